@@ -1,0 +1,33 @@
+# The compendium's commands. Every target builds .venv from environment.txt when it is missing.
+PY        := .venv/bin/python
+KERNEL    := banana-dem
+FIDELITY  ?= standard
+SCHEDULER ?=
+export PYTHONHASHSEED := 0
+
+.PHONY: setup test bench reproduce lab clean
+
+setup: .venv/.ready
+
+.venv/.ready: environment.txt
+	python3 -m venv .venv
+	.venv/bin/pip install --quiet --upgrade pip
+	.venv/bin/pip install --quiet -r environment.txt
+	$(PY) -c "import site, pathlib; pathlib.Path(site.getsitepackages()[0], 'banana_dem.pth').write_text('$(CURDIR)\n')"
+	$(PY) -m ipykernel install --sys-prefix --name $(KERNEL) --display-name "banana-screen DEM" >/dev/null
+	touch $@
+
+test: setup
+	$(PY) -m pytest -q tests
+
+bench: setup
+	$(PY) -m dem.bench
+
+reproduce: setup
+	$(PY) -m dem.reproduce --fidelity $(FIDELITY) $(if $(SCHEDULER),--scheduler $(SCHEDULER))
+
+lab: setup
+	.venv/bin/jupyter lab notebooks
+
+clean:
+	rm -rf build .pytest_cache

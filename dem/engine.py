@@ -1,0 +1,208 @@
+"""The engine: a scene turned into arrays (structure of arrays) and its compiled step."""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .errors import InstabilityError
+from .kernels.step import NAN, OK, OVERFLOW, OVERLAP, make_advance
+from .materials import effective_shear, effective_youngs
+from .scene import Scene
+from .shapes import unit_shape
+
+#: body states
+WAITING, ACTIVE, REMOVED = 0, 1, 2
+
+
+class Engine:
+    """Arrays of one scene and the step compiled for its effects.
+
+    Bodies (particles) carry centre of mass, velocity, angular velocity, orientation, mass and
+    principal inertia; spheres carry their body, body-frame offset, radius and material."""
+
+    def __init__(self, scene: Scene):
+        self.scene = scene
+        self.effects = scene.effects
+        t = time.perf_counter()
+        self._advance = make_advance(self.effects)
+        self.dt = scene.dt
+        self.time = 0.0
+        self.steps = 0
+        self.max_overlap_ratio = 0.0
+        self._arrays()
+        self._compiled = False
+        self.setup_seconds = time.perf_counter() - t
+        self.compile_seconds = 0.0
+
+    # ------------------------------------------------------------------ set-up
+    def _arrays(self):
+        sc = self.scene
+        names = [m.name for m in sc.materials]
+        index = {n: k for k, n in enumerate(names)}
+        nm = len(names)
+        self.estar = np.zeros((nm, nm))
+        self.gstar = np.zeros((nm, nm))
+        self.damp = np.zeros((nm, nm))
+        self.mu = np.zeros((nm, nm))
+        self.mur = np.zeros((nm, nm))
+        for a in sc.materials:
+            for b in sc.materials:
+                i, j = index[a.name], index[b.name]
+                self.estar[i, j] = effective_youngs(a, b)
+                self.gstar[i, j] = effective_shear(a, b)
+                key = tuple(sorted((a.name, b.name)))
+                if key in sc.interactions:
+                    it = sc.interactions[key]
+                    self.damp[i, j] = it.damping_factor
+                    self.mu[i, j] = it.friction
+                    self.mur[i, j] = it.rolling_friction
+        diam = sc.all_particles("diameter")
+        shapes = sc.all_particles("shape")
+        mats = [index[m] for m in sc.particle_material()]
+        nb = diam.size
+        self.bmass = np.empty(nb)
+        self.binertia = np.empty((nb, 3))
+        sbody, soff, srad, smat = [], [], [], []
+        for b, (d, shape, m) in enumerate(zip(diam, shapes, mats)):
+            u = unit_shape(shape)
+            r = d / u.virtual_diameter             # sphere radius: the clump has d_v = d
+            rho = sc.materials[m].density
+            self.bmass[b] = rho * u.volume * r**3
+            self.binertia[b] = rho * u.inertia * r**5
+            for off in u.offsets:
+                sbody.append(b)
+                soff.append(off * r)
+                srad.append(r)
+                smat.append(m)
+        self.sbody = np.array(sbody, np.int64)
+        self.soff = np.array(soff, float).reshape(-1, 3)
+        self.srad = np.array(srad, float)
+        self.smat = np.array(smat, np.int64)
+        ns = self.sbody.size
+        self.bx = sc.all_particles("position").copy()
+        self.bv = sc.all_particles("velocity").copy()
+        self.bw = sc.all_particles("angular_velocity").copy()
+        self.bq = sc.all_particles("orientation").copy()
+        self.brelease = sc.all_particles("release_time").copy()
+        self.bstate = np.where(self.brelease > 0, WAITING, ACTIVE).astype(np.int8)
+        self.bexit_t = np.full(nb, np.nan)
+        self.bforce = np.zeros((nb, 3))
+        self.btorque = np.zeros((nb, 3))
+        self.broll = np.zeros((nb, 3))
+        self.bvp = np.zeros((nb, 3))
+        self.bwp = np.zeros((nb, 3) if self.effects.clumps else (0, 3))
+        self.sx = self.bx if not self.effects.clumps else np.empty((ns, 3))
+        self.sactive = self.bstate[self.sbody] == ACTIVE
+        self._sphere_positions()
+        self.sx0 = self.sx.copy()
+        cap = 12 * ns + 64 if self.effects.pairs else 1
+        hist = cap if self.effects.friction else 1
+        self.pstart = np.zeros(ns + 1, np.int64)
+        self.pj = np.zeros(cap, np.int64)
+        self.phist = np.zeros((hist, 3))
+        self.nstart = np.zeros(ns + 1, np.int64)
+        self.nj = np.zeros(cap, np.int64)
+        self.nhist = np.zeros((hist, 3))
+        walls = sc.walls
+        nw = len(walls)
+        self.wp0 = np.array([w.point for w in walls], float).reshape(nw, 3)
+        self.wn = np.array([w.normal for w in walls], float).reshape(nw, 3)
+        self.wmat = np.array([index[w.material] for w in walls], np.int64)
+        self.wamp = np.array([np.multiply(w.motion.amplitude, w.motion.direction) if w.motion else (0, 0, 0)
+                              for w in walls], float).reshape(nw, 3)
+        self.womega = np.array([w.motion.omega if w.motion else 0.0 for w in walls], float)
+        self.whist = np.zeros((ns if self.effects.friction else 0, nw, 3))
+        box = sc.domain
+        self.lo = np.array(box.lower if box else (0.0, 0.0, 0.0), float)
+        self.hi = np.array(box.upper if box else (1.0, 1.0, 1.0), float)
+        self.periodic = np.array(box.periodic if box else (False, False, False), np.bool_)
+        waiting = np.flatnonzero(self.bstate == WAITING)
+        self.feed_order = waiting[np.argsort(self.brelease[waiting], kind="stable")].astype(np.int64)
+        self.counters = np.zeros(5, np.int64)
+        self.counters[2] = 1                       # build the pair list on the first step
+        self.scratch = np.zeros(4)
+        self.gravity = np.array(sc.gravity, float)
+        self.skin = sc.skin if sc.skin is not None else 0.5 * float(diam.max()) * 0.5
+
+    def _sphere_positions(self):
+        if self.effects.clumps:
+            self.sx[:] = self.bx[self.sbody] + rotate_vectors(self.bq[self.sbody], self.soff)
+
+    # ------------------------------------------------------------------ stepping
+    def advance(self, nsteps: int):
+        """Advance ``nsteps`` steps; raise InstabilityError naming particle, step and cause."""
+        if nsteps <= 0:
+            return
+        t0 = time.perf_counter()
+        resume = False
+        done_total = 0
+        while True:
+            status, index, done, ratio = self._advance(
+                nsteps - done_total, self.time + done_total * self.dt, self.dt, resume, self.gravity,
+                self.skin, self.scene.overlap_limit,
+                self.bx, self.bv, self.bw, self.bq, self.bmass, self.binertia, self.bstate,
+                self.brelease, self.bexit_t, self.bforce, self.btorque, self.broll, self.bvp, self.bwp,
+                self.sbody, self.soff, self.srad, self.smat, self.sx, self.sx0, self.sactive,
+                self.pstart, self.pj, self.phist, self.nstart, self.nj, self.nhist,
+                self.wp0, self.wn, self.wmat, self.wamp, self.womega, self.whist,
+                self.estar, self.gstar, self.damp, self.mu, self.mur,
+                self.lo, self.hi, self.periodic, self.feed_order, self.counters, self.scratch)
+            self.max_overlap_ratio = max(self.max_overlap_ratio, ratio)
+            if not self._compiled:
+                self._compiled = True
+                self.compile_seconds = time.perf_counter() - t0
+            done_total += done
+            if status == OVERFLOW:
+                self._grow(int(index))
+                resume = True
+                continue
+            break
+        self.steps += done_total
+        self.time = self.steps * self.dt
+        if status == OK:
+            return
+        step = self.steps + 1
+        if status == NAN:
+            cause = "its velocity or angular velocity became NaN or infinite"
+            who = f"particle {index}"
+        else:
+            cause = (f"an overlap exceeded the bound of {self.scene.overlap_limit:g} of the smaller "
+                     "radius (time step too large, impact too fast or material too soft)")
+            who = f"particle {int(self.sbody[index])} (sphere {index})"
+        raise InstabilityError(f"unstable run: {who} at step {step} (t = {step * self.dt:.6e} s): {cause}")
+
+    def _grow(self, needed: int):
+        cap = int(needed * 1.5) + 64
+        old_j, old_hist = self.pj, self.phist
+        self.pj = np.zeros(cap, np.int64)
+        self.pj[: old_j.size] = old_j
+        self.nj = np.zeros(cap, np.int64)
+        if self.effects.friction:
+            self.phist = np.zeros((cap, 3))
+            self.phist[: old_hist.shape[0]] = old_hist
+            self.nhist = np.zeros((cap, 3))
+
+    # ------------------------------------------------------------------ state
+    @property
+    def active(self) -> np.ndarray:
+        """(N,) bool: particles currently in the run."""
+        return self.bstate == ACTIVE
+
+    def kinetic_energy(self) -> float:
+        """Translational plus rotational kinetic energy (J) of the active particles."""
+        a = self.active
+        trans = 0.5 * np.sum(self.bmass[a] * np.sum(self.bv[a] ** 2, axis=1))
+        if self.effects.clumps:
+            wb = rotate_vectors(self.bq[a], self.bw[a], inverse=True)
+            rot = 0.5 * np.sum(self.binertia[a] * wb**2)
+        else:
+            rot = 0.5 * np.sum(self.binertia[a, 0] * np.sum(self.bw[a] ** 2, axis=1))
+        return float(trans + rot)
+
+
+def rotate_vectors(q: np.ndarray, v: np.ndarray, inverse: bool = False) -> np.ndarray:
+    """Rotate vectors v (n, 3) by unit quaternions q (n, 4) (w, x, y, z); ``inverse``: by q*."""
+    w, u = q[:, :1], (-q[:, 1:] if inverse else q[:, 1:])
+    t = 2.0 * np.cross(u, v)
+    return v + w * t + np.cross(u, t)

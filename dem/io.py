@@ -1,0 +1,58 @@
+"""Reading and writing run datasets: netCDF written atomically (temporary file, then rename)."""
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+
+def write_run(ds: xr.Dataset, path, compress: bool = True) -> Path:
+    """Write ``ds`` to netCDF at ``path`` atomically; a reader never sees a partial file."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    encoding = {}
+    if compress:
+        for name, var in ds.variables.items():
+            if var.dtype.kind in "fiub":
+                encoding[name] = {"zlib": True, "complevel": 4}
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        ds.to_netcdf(tmp, engine="netcdf4", encoding=encoding)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def read_run(path) -> xr.Dataset:
+    """Open a run dataset fully into memory (the file is closed on return)."""
+    with xr.open_dataset(path, engine="netcdf4") as ds:
+        return ds.load()
+
+
+def write_vtk(path, position, radius, values: dict | None = None) -> Path:
+    """Write spheres as a legacy-VTK point cloud (ParaView: Glyph by ``radius``), atomically.
+
+    position (n, 3) m; radius (n,) m; values: extra point scalars, name → (n,)."""
+    path = Path(path)
+    position = np.asarray(position, float)
+    n = position.shape[0]
+    lines = ["# vtk DataFile Version 3.0", "dem snapshot", "ASCII", "DATASET POLYDATA",
+             f"POINTS {n} double"]
+    lines += [f"{x:.9g} {y:.9g} {z:.9g}" for x, y, z in position]
+    lines += [f"VERTICES {n} {2 * n}"] + [f"1 {i}" for i in range(n)]
+    lines += [f"POINT_DATA {n}"]
+    for name, arr in {"radius": radius, **(values or {})}.items():
+        lines += [f"SCALARS {name} double 1", "LOOKUP_TABLE default"]
+        lines += [f"{v:.9g}" for v in np.asarray(arr, float)]
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    with os.fdopen(fd, "w") as fh:
+        fh.write("\n".join(lines) + "\n")
+    os.replace(tmp, path)
+    return path

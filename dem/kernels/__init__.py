@@ -1,0 +1,1 @@
+"""numba kernels: they know arrays and numbers only, never a scene object."""

@@ -1,0 +1,48 @@
+"""Hertz–Mindlin no-slip contact law (Eqs. 3–8), one contact at a time, vectors as scalars.
+
+Units: m, m/s, N, kg, Pa. ``damp`` is 2√(5/6)|β| of the pair's restitution."""
+import math
+
+from numba import njit
+
+
+@njit(inline="always")
+def normal_force(delta, vn, r_eff, m_eff, e_star, damp):
+    """Return (F_n Hertz, F_n + F_dn) in N for overlap ``delta`` and normal velocity ``vn``
+    (negative on approach). F_n = 4/3 E*√R* δ^(3/2) (Eq. 3), S_n = 2E*√(R*δ),
+    F_dn = −damp √(S_n m*) v_n (Eq. 4); the sum is not clipped at zero."""
+    sq = math.sqrt(r_eff * delta)
+    fn = (4.0 / 3.0) * e_star * sq * delta
+    s_n = 2.0 * e_star * sq
+    return fn, fn - damp * math.sqrt(s_n * m_eff) * vn
+
+
+@njit(inline="always")
+def tangential_force(hx, hy, hz, nx, ny, nz, vtx, vty, vtz, delta, r_eff, m_eff, g_star, damp,
+                     mu, fn, dt):
+    """Return the tangential force (fx, fy, fz) in N and the new spring (hx, hy, hz) in m.
+
+    The spring δ_t is turned into the current tangent plane keeping its length, advanced by
+    v_t dt; F = −S_t δ_t − damp √(S_t m*) v_t (Eqs. 5, 6) with S_t = 8G*√(R*δ); if |F| > μ F_n
+    the force is capped and the spring shortened to carry exactly the capped force."""
+    hn = hx * nx + hy * ny + hz * nz
+    px, py, pz = hx - hn * nx, hy - hn * ny, hz - hn * nz
+    lp2 = px * px + py * py + pz * pz
+    if lp2 > 0.0:
+        s = math.sqrt((hx * hx + hy * hy + hz * hz) / lp2)
+        px, py, pz = px * s, py * s, pz * s
+    px += vtx * dt
+    py += vty * dt
+    pz += vtz * dt
+    s_t = 8.0 * g_star * math.sqrt(r_eff * delta)
+    gt = damp * math.sqrt(s_t * m_eff)
+    fx = -s_t * px - gt * vtx
+    fy = -s_t * py - gt * vty
+    fz = -s_t * pz - gt * vtz
+    f2 = fx * fx + fy * fy + fz * fz
+    cap = mu * fn
+    if f2 > cap * cap:
+        k = cap / math.sqrt(f2)
+        fx, fy, fz = fx * k, fy * k, fz * k
+        px, py, pz = -fx / s_t, -fy / s_t, -fz / s_t
+    return fx, fy, fz, px, py, pz

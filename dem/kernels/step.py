@@ -1,0 +1,416 @@
+"""The compiled step, assembled from the effects a scene calls for.
+
+``make_advance(effects)`` returns an njit function in which every effect switch is a frozen
+constant, so the code of a switched-off effect is compiled away (no neighbour grid without
+particle–particle contacts, no history without friction, no orientation without clumps).
+Continuous parameters stay arguments. Velocity Verlet: half kick, drift, forces at the new
+positions, half kick; the normal damping sees the velocity predicted at the full step
+(v + h F_old/m), which keeps the restitution of short, strongly damped contacts within 2 %.
+"""
+import math
+from functools import lru_cache
+
+from numba import njit
+
+from .contact import normal_force, tangential_force
+from .neighbours import build_pairs, min_image
+from .rigid import inverse_inertia_apply, midpoint_rotation, rotate
+
+OK, NAN, OVERLAP, OVERFLOW = 0, 1, 2, 3
+
+
+@lru_cache(maxsize=None)
+def make_advance(effects):
+    """Compile ``advance`` for one ``dem.scene.Effects`` (cached per process)."""
+    PAIRS = effects.pairs
+    WALLS = effects.walls
+    FRICTION = effects.friction
+    ROLLING = effects.rolling
+    CLUMPS = effects.clumps
+    MOVING = effects.moving_walls
+    PERIODIC = effects.periodic
+    CLOSED = effects.closed
+    FEED = effects.feed
+
+    @njit(inline="always")
+    def kick(b, h, gx, gy, gz, bv, bw, bq, bmass, binertia, bforce, btorque, broll):
+        inv_m = 1.0 / bmass[b]
+        bv[b, 0] += h * (bforce[b, 0] * inv_m + gx)
+        bv[b, 1] += h * (bforce[b, 1] * inv_m + gy)
+        bv[b, 2] += h * (bforce[b, 2] * inv_m + gz)
+        if CLUMPS:
+            dwx, dwy, dwz = inverse_inertia_apply(bq[b], binertia[b], h * btorque[b, 0],
+                                                  h * btorque[b, 1], h * btorque[b, 2])
+        else:
+            k = h / binertia[b, 0]
+            dwx, dwy, dwz = k * btorque[b, 0], k * btorque[b, 1], k * btorque[b, 2]
+        bw[b, 0] += dwx
+        bw[b, 1] += dwy
+        bw[b, 2] += dwz
+        if ROLLING:
+            rx, ry, rz = broll[b, 0], broll[b, 1], broll[b, 2]
+            rn = math.sqrt(rx * rx + ry * ry + rz * rz)
+            if rn > 0.0:
+                # the rolling torque opposes û = −roll/|roll|; it may stop ω along û, never reverse it
+                ux, uy, uz = -rx / rn, -ry / rn, -rz / rn
+                c = bw[b, 0] * ux + bw[b, 1] * uy + bw[b, 2] * uz
+                if c > 0.0:
+                    if CLUMPS:
+                        ex, ey, ez = inverse_inertia_apply(bq[b], binertia[b], h * rx, h * ry, h * rz)
+                    else:
+                        k = h / binertia[b, 0]
+                        ex, ey, ez = k * rx, k * ry, k * rz
+                    dc = ex * ux + ey * uy + ez * uz
+                    if c + dc < 0.0:
+                        s = c / -dc
+                        ex, ey, ez = ex * s, ey * s, ez * s
+                    bw[b, 0] += ex
+                    bw[b, 1] += ey
+                    bw[b, 2] += ez
+
+    @njit
+    def advance(nsteps, t0, dt, resume, gravity, skin, overlap_limit,
+                bx, bv, bw, bq, bmass, binertia, bstate, brelease, bexit_t, bforce, btorque, broll, bvp, bwp,
+                sbody, soff, srad, smat, sx, sx0, sactive,
+                pstart, pj, phist, nstart, nj, nhist,
+                wp0, wn, wmat, wamp, womega, whist,
+                estar, gstar, damp, mu, mur,
+                lo, hi, periodic, feed_order, counters, scratch):
+        """Advance ``nsteps`` steps of ``dt`` (s) from time ``t0`` (s).
+
+        counters: [pair count, feed pointer, rebuild flag, rebuilds, feed blocked]. Returns
+        (status, index, steps done, largest overlap ratio); on OVERFLOW ``index`` is the pair
+        capacity needed and the call must be repeated with ``resume=True``."""
+        gx, gy, gz = gravity[0], gravity[1], gravity[2]
+        h = 0.5 * dt
+        nb = bx.shape[0]
+        ns = sx.shape[0]
+        nw = wp0.shape[0]
+        length0, length1, length2 = hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]
+        per0, per1, per2 = periodic[0], periodic[1], periodic[2]
+        max_ratio = 0.0
+        half_skin2 = 0.25 * skin * skin
+        for step in range(nsteps):
+            t1 = t0 + (step + 1) * dt
+            if not (resume and step == 0):
+                # ---- first half kick and drift
+                for b in range(nb):
+                    if bstate[b] != 1:
+                        continue
+                    kick(b, h, gx, gy, gz, bv, bw, bq, bmass, binertia, bforce, btorque, broll)
+                    bx[b, 0] += dt * bv[b, 0]
+                    bx[b, 1] += dt * bv[b, 1]
+                    bx[b, 2] += dt * bv[b, 2]
+                    if CLUMPS:
+                        wx, wy, wz = midpoint_rotation(bq[b], binertia[b], bw[b, 0], bw[b, 1],
+                                                       bw[b, 2], dt, scratch)
+                        bw[b, 0], bw[b, 1], bw[b, 2] = wx, wy, wz
+                    if CLOSED:
+                        for k in range(3):
+                            if not periodic[k] and (bx[b, k] < lo[k] or bx[b, k] > hi[k]):
+                                bstate[b] = 2
+                                bexit_t[b] = t1
+                if CLUMPS or CLOSED:
+                    for s in range(ns):
+                        b = sbody[s]
+                        sactive[s] = bstate[b] == 1
+                        if CLUMPS and sactive[s]:
+                            ox, oy, oz = rotate(bq[b], soff[s, 0], soff[s, 1], soff[s, 2])
+                            sx[s, 0] = bx[b, 0] + ox
+                            sx[s, 1] = bx[b, 1] + oy
+                            sx[s, 2] = bx[b, 2] + oz
+                if FEED:
+                    while counters[1] < feed_order.shape[0]:
+                        b = feed_order[counters[1]]
+                        if brelease[b] > t1 or (counters[4] > 0 and step % 16 != 0):
+                            break
+                        free = True
+                        for s in range(ns):
+                            if sbody[s] != b:
+                                continue
+                            if CLUMPS:
+                                ox, oy, oz = rotate(bq[b], soff[s, 0], soff[s, 1], soff[s, 2])
+                                sx[s, 0] = bx[b, 0] + ox
+                                sx[s, 1] = bx[b, 1] + oy
+                                sx[s, 2] = bx[b, 2] + oz
+                            for o in range(ns):
+                                if not sactive[o]:
+                                    continue
+                                dx = min_image(sx[s, 0] - sx[o, 0], length0, per0)
+                                dy = min_image(sx[s, 1] - sx[o, 1], length1, per1)
+                                dz = min_image(sx[s, 2] - sx[o, 2], length2, per2)
+                                reach = srad[s] + srad[o]
+                                if dx * dx + dy * dy + dz * dz < reach * reach:
+                                    free = False
+                                    break
+                            if not free:
+                                break
+                        if not free:
+                            counters[4] = 1      # blocked: retry every 16 steps
+                            break
+                        counters[4] = 0
+                        bstate[b] = 1
+                        for s in range(ns):
+                            if sbody[s] == b:
+                                sactive[s] = True
+                        counters[1] += 1
+                        counters[2] = 1
+            # ---- neighbour list
+            if PAIRS:
+                rebuild = counters[2] != 0
+                if not rebuild:
+                    for s in range(ns):
+                        if sactive[s]:
+                            dx = sx[s, 0] - sx0[s, 0]
+                            dy = sx[s, 1] - sx0[s, 1]
+                            dz = sx[s, 2] - sx0[s, 2]
+                            if dx * dx + dy * dy + dz * dz > half_skin2:
+                                rebuild = True
+                                break
+                if rebuild:
+                    if PERIODIC:
+                        for b in range(nb):
+                            if bstate[b] == 1:
+                                for k in range(3):
+                                    if periodic[k]:
+                                        bx[b, k] -= (hi[k] - lo[k]) * math.floor((bx[b, k] - lo[k]) / (hi[k] - lo[k]))
+                        if CLUMPS:
+                            for s in range(ns):
+                                if sactive[s]:
+                                    b = sbody[s]
+                                    ox, oy, oz = rotate(bq[b], soff[s, 0], soff[s, 1], soff[s, 2])
+                                    sx[s, 0] = bx[b, 0] + ox
+                                    sx[s, 1] = bx[b, 1] + oy
+                                    sx[s, 2] = bx[b, 2] + oz
+                    glo = lo.copy()
+                    ghi = hi.copy()
+                    if not (PERIODIC or CLOSED):
+                        for k in range(3):
+                            glo[k], ghi[k] = math.inf, -math.inf
+                        for s in range(ns):
+                            if sactive[s]:
+                                for k in range(3):
+                                    glo[k] = min(glo[k], sx[s, k])
+                                    ghi[k] = max(ghi[k], sx[s, k])
+                        for k in range(3):
+                            ghi[k] = max(ghi[k], glo[k] + 1e-12)
+                    count = build_pairs(sx, srad, sbody, sactive, glo, ghi, periodic, skin, CLUMPS,
+                                        FRICTION, pstart, pj, phist, nstart, nj, nhist)
+                    if count > nj.shape[0]:
+                        return OVERFLOW, count, step, max_ratio
+                    pstart[:] = nstart
+                    pj[:count] = nj[:count]
+                    if FRICTION:
+                        phist[:count] = nhist[:count]
+                    counters[0] = count
+                    counters[2] = 0
+                    counters[3] += 1
+                    for s in range(ns):
+                        sx0[s, 0], sx0[s, 1], sx0[s, 2] = sx[s, 0], sx[s, 1], sx[s, 2]
+            # ---- forces
+            # velocities predicted at the full step (v + h F_old/m), used by the normal damping
+            for b in range(nb):
+                if bstate[b] == 1:
+                    inv_m = h / bmass[b]
+                    bvp[b, 0] = bv[b, 0] + inv_m * bforce[b, 0] + h * gx
+                    bvp[b, 1] = bv[b, 1] + inv_m * bforce[b, 1] + h * gy
+                    bvp[b, 2] = bv[b, 2] + inv_m * bforce[b, 2] + h * gz
+                    if CLUMPS:
+                        dwx, dwy, dwz = inverse_inertia_apply(bq[b], binertia[b], h * btorque[b, 0],
+                                                              h * btorque[b, 1], h * btorque[b, 2])
+                        bwp[b, 0] = bw[b, 0] + dwx
+                        bwp[b, 1] = bw[b, 1] + dwy
+                        bwp[b, 2] = bw[b, 2] + dwz
+                    for k in range(3):
+                        bforce[b, k] = 0.0
+                        btorque[b, k] = 0.0
+                        if ROLLING:
+                            broll[b, k] = 0.0
+            if PAIRS:
+                for i in range(ns):
+                    if not sactive[i]:
+                        continue
+                    bi = sbody[i]
+                    ri = srad[i]
+                    mi = smat[i]
+                    for p in range(pstart[i], pstart[i + 1]):
+                        j = pj[p]
+                        if not sactive[j]:
+                            continue
+                        dx = sx[i, 0] - sx[j, 0]
+                        dy = sx[i, 1] - sx[j, 1]
+                        dz = sx[i, 2] - sx[j, 2]
+                        if PERIODIC:
+                            dx = min_image(dx, length0, per0)
+                            dy = min_image(dy, length1, per1)
+                            dz = min_image(dz, length2, per2)
+                        rj = srad[j]
+                        rs = ri + rj
+                        r2 = dx * dx + dy * dy + dz * dz
+                        if r2 >= rs * rs:
+                            if FRICTION:
+                                phist[p, 0] = 0.0
+                                phist[p, 1] = 0.0
+                                phist[p, 2] = 0.0
+                            continue
+                        dist = math.sqrt(r2)
+                        if dist > 1e-9 * rs:
+                            nx, ny, nz = dx / dist, dy / dist, dz / dist
+                        else:
+                            nx, ny, nz = 0.0, 0.0, 1.0
+                        delta = rs - dist
+                        ratio = delta / min(ri, rj)
+                        if ratio > max_ratio:
+                            max_ratio = ratio
+                            if ratio > overlap_limit:
+                                return OVERLAP, i, step, max_ratio
+                        bj = sbody[j]
+                        mj = smat[j]
+                        li = ri - 0.5 * delta
+                        lj = rj - 0.5 * delta
+                        aix, aiy, aiz = -li * nx, -li * ny, -li * nz
+                        ajx, ajy, ajz = lj * nx, lj * ny, lj * nz
+                        if CLUMPS:
+                            aix += sx[i, 0] - bx[bi, 0]
+                            aiy += sx[i, 1] - bx[bi, 1]
+                            aiz += sx[i, 2] - bx[bi, 2]
+                            ajx += sx[j, 0] - bx[bj, 0]
+                            ajy += sx[j, 1] - bx[bj, 1]
+                            ajz += sx[j, 2] - bx[bj, 2]
+                        wix, wiy, wiz = bw[bi, 0], bw[bi, 1], bw[bi, 2]
+                        wjx, wjy, wjz = bw[bj, 0], bw[bj, 1], bw[bj, 2]
+                        vx = (bv[bi, 0] + wiy * aiz - wiz * aiy) - (bv[bj, 0] + wjy * ajz - wjz * ajy)
+                        vy = (bv[bi, 1] + wiz * aix - wix * aiz) - (bv[bj, 1] + wjz * ajx - wjx * ajz)
+                        vz = (bv[bi, 2] + wix * aiy - wiy * aix) - (bv[bj, 2] + wjx * ajy - wjy * ajx)
+                        vn = vx * nx + vy * ny + vz * nz
+                        ux = bvp[bi, 0] - bvp[bj, 0]
+                        uy = bvp[bi, 1] - bvp[bj, 1]
+                        uz = bvp[bi, 2] - bvp[bj, 2]
+                        if CLUMPS:
+                            ux += (bwp[bi, 1] * aiz - bwp[bi, 2] * aiy) - (bwp[bj, 1] * ajz - bwp[bj, 2] * ajy)
+                            uy += (bwp[bi, 2] * aix - bwp[bi, 0] * aiz) - (bwp[bj, 2] * ajx - bwp[bj, 0] * ajz)
+                            uz += (bwp[bi, 0] * aiy - bwp[bi, 1] * aix) - (bwp[bj, 0] * ajy - bwp[bj, 1] * ajx)
+                        m_eff = bmass[bi] * bmass[bj] / (bmass[bi] + bmass[bj])
+                        r_eff = ri * rj / rs
+                        fn, fnt = normal_force(delta, ux * nx + uy * ny + uz * nz, r_eff, m_eff,
+                                               estar[mi, mj], damp[mi, mj])
+                        fx, fy, fz = fnt * nx, fnt * ny, fnt * nz
+                        if FRICTION:
+                            tx, ty, tz, hx, hy, hz = tangential_force(
+                                phist[p, 0], phist[p, 1], phist[p, 2], nx, ny, nz,
+                                vx - vn * nx, vy - vn * ny, vz - vn * nz, delta, r_eff, m_eff,
+                                gstar[mi, mj], damp[mi, mj], mu[mi, mj], fn, dt)
+                            phist[p, 0], phist[p, 1], phist[p, 2] = hx, hy, hz
+                            fx += tx
+                            fy += ty
+                            fz += tz
+                        bforce[bi, 0] += fx
+                        bforce[bi, 1] += fy
+                        bforce[bi, 2] += fz
+                        bforce[bj, 0] -= fx
+                        bforce[bj, 1] -= fy
+                        bforce[bj, 2] -= fz
+                        btorque[bi, 0] += aiy * fz - aiz * fy
+                        btorque[bi, 1] += aiz * fx - aix * fz
+                        btorque[bi, 2] += aix * fy - aiy * fx
+                        btorque[bj, 0] -= ajy * fz - ajz * fy
+                        btorque[bj, 1] -= ajz * fx - ajx * fz
+                        btorque[bj, 2] -= ajx * fy - ajy * fx
+                        if ROLLING:
+                            k = mur[mi, mj] * fn
+                            wn_i = math.sqrt(wix * wix + wiy * wiy + wiz * wiz)
+                            if wn_i > 0.0:
+                                c = k * li / wn_i
+                                broll[bi, 0] -= c * wix
+                                broll[bi, 1] -= c * wiy
+                                broll[bi, 2] -= c * wiz
+                            wn_j = math.sqrt(wjx * wjx + wjy * wjy + wjz * wjz)
+                            if wn_j > 0.0:
+                                c = k * lj / wn_j
+                                broll[bj, 0] -= c * wjx
+                                broll[bj, 1] -= c * wjy
+                                broll[bj, 2] -= c * wjz
+            if WALLS:
+                for w in range(nw):
+                    px, py, pz = wp0[w, 0], wp0[w, 1], wp0[w, 2]
+                    uvx, uvy, uvz = 0.0, 0.0, 0.0
+                    if MOVING:
+                        sn = math.sin(womega[w] * t1)
+                        cs = womega[w] * math.cos(womega[w] * t1)
+                        px += wamp[w, 0] * sn
+                        py += wamp[w, 1] * sn
+                        pz += wamp[w, 2] * sn
+                        uvx, uvy, uvz = wamp[w, 0] * cs, wamp[w, 1] * cs, wamp[w, 2] * cs
+                    nx, ny, nz = wn[w, 0], wn[w, 1], wn[w, 2]
+                    mw = wmat[w]
+                    for i in range(ns):
+                        if not sactive[i]:
+                            continue
+                        ri = srad[i]
+                        d = (sx[i, 0] - px) * nx + (sx[i, 1] - py) * ny + (sx[i, 2] - pz) * nz
+                        if d >= ri or d <= -ri:
+                            if FRICTION:
+                                whist[i, w, 0] = 0.0
+                                whist[i, w, 1] = 0.0
+                                whist[i, w, 2] = 0.0
+                            continue
+                        delta = ri - d
+                        ratio = delta / ri
+                        if ratio > max_ratio:
+                            max_ratio = ratio
+                            if ratio > overlap_limit:
+                                return OVERLAP, i, step, max_ratio
+                        bi = sbody[i]
+                        mi = smat[i]
+                        aix, aiy, aiz = -d * nx, -d * ny, -d * nz
+                        if CLUMPS:
+                            aix += sx[i, 0] - bx[bi, 0]
+                            aiy += sx[i, 1] - bx[bi, 1]
+                            aiz += sx[i, 2] - bx[bi, 2]
+                        wix, wiy, wiz = bw[bi, 0], bw[bi, 1], bw[bi, 2]
+                        vx = bv[bi, 0] + wiy * aiz - wiz * aiy - uvx
+                        vy = bv[bi, 1] + wiz * aix - wix * aiz - uvy
+                        vz = bv[bi, 2] + wix * aiy - wiy * aix - uvz
+                        vn = vx * nx + vy * ny + vz * nz
+                        ux, uy, uz = bvp[bi, 0] - uvx, bvp[bi, 1] - uvy, bvp[bi, 2] - uvz
+                        if CLUMPS:
+                            ux += bwp[bi, 1] * aiz - bwp[bi, 2] * aiy
+                            uy += bwp[bi, 2] * aix - bwp[bi, 0] * aiz
+                            uz += bwp[bi, 0] * aiy - bwp[bi, 1] * aix
+                        m_eff = bmass[bi]
+                        fn, fnt = normal_force(delta, ux * nx + uy * ny + uz * nz, ri, m_eff,
+                                               estar[mi, mw], damp[mi, mw])
+                        fx, fy, fz = fnt * nx, fnt * ny, fnt * nz
+                        if FRICTION:
+                            tx, ty, tz, hx, hy, hz = tangential_force(
+                                whist[i, w, 0], whist[i, w, 1], whist[i, w, 2], nx, ny, nz,
+                                vx - vn * nx, vy - vn * ny, vz - vn * nz, delta, ri, m_eff,
+                                gstar[mi, mw], damp[mi, mw], mu[mi, mw], fn, dt)
+                            whist[i, w, 0], whist[i, w, 1], whist[i, w, 2] = hx, hy, hz
+                            fx += tx
+                            fy += ty
+                            fz += tz
+                        bforce[bi, 0] += fx
+                        bforce[bi, 1] += fy
+                        bforce[bi, 2] += fz
+                        btorque[bi, 0] += aiy * fz - aiz * fy
+                        btorque[bi, 1] += aiz * fx - aix * fz
+                        btorque[bi, 2] += aix * fy - aiy * fx
+                        if ROLLING:
+                            wn_i = math.sqrt(wix * wix + wiy * wiy + wiz * wiz)
+                            if wn_i > 0.0:
+                                c = mur[mi, mw] * fn * d / wn_i
+                                broll[bi, 0] -= c * wix
+                                broll[bi, 1] -= c * wiy
+                                broll[bi, 2] -= c * wiz
+            # ---- second half kick
+            for b in range(nb):
+                if bstate[b] != 1:
+                    continue
+                kick(b, h, gx, gy, gz, bv, bw, bq, bmass, binertia, bforce, btorque, broll)
+                if not (math.isfinite(bv[b, 0]) and math.isfinite(bv[b, 1]) and math.isfinite(bv[b, 2])
+                        and math.isfinite(bw[b, 0]) and math.isfinite(bw[b, 1]) and math.isfinite(bw[b, 2])):
+                    return NAN, b, step, max_ratio
+        return OK, -1, nsteps, max_ratio
+
+    return advance

@@ -1,0 +1,36 @@
+"""Facts about the software that made a run: package versions and the git commit."""
+from __future__ import annotations
+
+import subprocess
+from functools import lru_cache
+from importlib import metadata
+from pathlib import Path
+
+from .version import MODEL_VERSION
+
+PACKAGES = ("numpy", "numba", "scipy", "xarray", "netCDF4")
+
+
+@lru_cache(maxsize=None)
+def package_versions() -> str:
+    """'name==version' of the packages a run depends on, comma separated."""
+    return ", ".join(f"{p}=={metadata.version(p)}" for p in PACKAGES)
+
+
+@lru_cache(maxsize=None)
+def git_commit() -> str:
+    """The project's git commit (with '+dirty' for local changes), or 'unknown'."""
+    root = Path(__file__).resolve().parent.parent
+    try:
+        rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True,
+                             text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
+                               capture_output=True, text=True).stdout.strip()
+        return rev + ("+dirty" if dirty else "")
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def run_attrs() -> dict:
+    """attrs every run dataset carries about its software."""
+    return {"model_version": MODEL_VERSION, "packages": package_versions(), "git_commit": git_commit()}
