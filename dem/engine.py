@@ -21,9 +21,13 @@ class Engine:
     Bodies (particles) carry centre of mass, velocity, angular velocity, orientation, mass and
     principal inertia; spheres carry their body, body-frame offset, radius and material."""
 
-    def __init__(self, scene: Scene):
+    def __init__(self, scene: Scene, effects=None):
+        """``effects``: compile more effects than the scene needs (benchmarks of idle code)."""
         self.scene = scene
-        self.effects = scene.effects
+        self.effects = scene.effects if effects is None else effects
+        missing = [k for k, v in vars(scene.effects).items() if v and not getattr(self.effects, k)]
+        if missing:
+            raise ValueError(f"Engine effects: the scene needs {missing}, which are switched off")
         t = time.perf_counter()
         self._advance = make_advance(self.effects)
         self.dt = scene.dt
@@ -90,6 +94,7 @@ class Engine:
         self.bforce = np.zeros((nb, 3))
         self.btorque = np.zeros((nb, 3))
         self.broll = np.zeros((nb, 3))
+        self.bwhat = np.zeros((nb, 3) if self.effects.rolling else (0, 3))
         self.bvp = np.zeros((nb, 3))
         self.bwp = np.zeros((nb, 3) if self.effects.clumps else (0, 3))
         self.sx = self.bx if not self.effects.clumps else np.empty((ns, 3))
@@ -142,7 +147,7 @@ class Engine:
                 nsteps - done_total, self.time + done_total * self.dt, self.dt, resume, self.gravity,
                 self.skin, self.scene.overlap_limit,
                 self.bx, self.bv, self.bw, self.bq, self.bmass, self.binertia, self.bstate,
-                self.brelease, self.bexit_t, self.bforce, self.btorque, self.broll, self.bvp, self.bwp,
+                self.brelease, self.bexit_t, self.bforce, self.btorque, self.broll, self.bwhat, self.bvp, self.bwp,
                 self.sbody, self.soff, self.srad, self.smat, self.sx, self.sx0, self.sactive,
                 self.pstart, self.pj, self.phist, self.nstart, self.nj, self.nhist,
                 self.wp0, self.wn, self.wmat, self.wamp, self.womega, self.whist,

@@ -15,7 +15,7 @@ from .particles import Particles
 from .shapes import unit_shape
 
 #: initial overlaps up to this fraction of the smaller radius are tolerated
-START_OVERLAP_TOLERANCE = 0.01
+START_OVERLAP_TOLERANCE = 0.05
 #: a step longer than this fraction of the fastest impact's Hertz contact time is refused
 IMPACT_STEP_FRACTION = 0.1
 

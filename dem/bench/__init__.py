@@ -1,0 +1,1 @@
+"""Benchmarks (``make bench``): throughput in sphere-steps per second, memory, compile time."""

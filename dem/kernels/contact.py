@@ -3,10 +3,10 @@
 Units: m, m/s, N, kg, Pa. ``damp`` is 2√(5/6)|β| of the pair's restitution."""
 import math
 
-from numba import njit
+from .jit import inline, kernel
 
 
-@njit(inline="always")
+@inline
 def normal_force(delta, vn, r_eff, m_eff, e_star, damp):
     """Return (F_n Hertz, F_n + F_dn) in N for overlap ``delta`` and normal velocity ``vn``
     (negative on approach). F_n = 4/3 E*√R* δ^(3/2) (Eq. 3), S_n = 2E*√(R*δ),
@@ -17,7 +17,7 @@ def normal_force(delta, vn, r_eff, m_eff, e_star, damp):
     return fn, fn - damp * math.sqrt(s_n * m_eff) * vn
 
 
-@njit(inline="always")
+@inline
 def tangential_force(hx, hy, hz, nx, ny, nz, vtx, vty, vtz, delta, r_eff, m_eff, g_star, damp,
                      mu, fn, dt):
     """Return the tangential force (fx, fy, fz) in N and the new spring (hx, hy, hz) in m.

@@ -2,10 +2,10 @@
 import math
 
 import numpy as np
-from numba import njit
+from .jit import inline, kernel
 
 
-@njit(inline="always")
+@inline
 def min_image(d, length, periodic):
     """Shortest periodic image of the separation d along one axis of ``length`` (m)."""
     if periodic:
@@ -13,7 +13,7 @@ def min_image(d, length, periodic):
     return d
 
 
-@njit(inline="always")
+@inline
 def neighbour_cell(base, a, n, periodic):
     """The a-th neighbour cell index along one axis of n cells, or −1 when outside.
 
@@ -29,7 +29,7 @@ def neighbour_cell(base, a, n, periodic):
     return c
 
 
-@njit
+@kernel
 def grid_shape(lo, hi, cell, n_spheres):
     """Cells per axis (≥ 1) of side ≥ ``cell``, coarsened until at most 8 N + 4096 cells."""
     nc = np.empty(3, np.int64)
@@ -41,7 +41,7 @@ def grid_shape(lo, hi, cell, n_spheres):
         cell *= 1.26
 
 
-@njit
+@kernel
 def build_pairs(sx, srad, sbody, sactive, lo, hi, periodic, cutoff_extra, same_body_excluded,
                 keep_history, old_start, old_j, old_hist, new_start, new_j, new_hist):
     """Fill the half pair list (i < j, CSR by i) of active spheres closer than r_i + r_j + skin.

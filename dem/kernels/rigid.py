@@ -1,10 +1,10 @@
 """Rigid-body helpers for clumps: quaternions (w, x, y, z) body → world, inertia in the world."""
 import math
 
-from numba import njit
+from .jit import inline, kernel
 
 
-@njit(inline="always")
+@inline
 def rotate(q, vx, vy, vz):
     """Rotate the body-frame vector v by the unit quaternion q (4,) into the world frame."""
     w, x, y, z = q[0], q[1], q[2], q[3]
@@ -16,7 +16,7 @@ def rotate(q, vx, vy, vz):
             vz + w * tz + (x * ty - y * tx))
 
 
-@njit(inline="always")
+@inline
 def unrotate(q, vx, vy, vz):
     """World-frame vector into the body frame (rotation by the conjugate of q)."""
     w, x, y, z = q[0], -q[1], -q[2], -q[3]
@@ -28,21 +28,21 @@ def unrotate(q, vx, vy, vz):
             vz + w * tz + (x * ty - y * tx))
 
 
-@njit(inline="always")
+@inline
 def inverse_inertia_apply(q, inertia, lx, ly, lz):
     """ω = I_world⁻¹ L for principal moments ``inertia`` (3,) (kg m²) and orientation q."""
     bx, by, bz = unrotate(q, lx, ly, lz)
     return rotate(q, bx / inertia[0], by / inertia[1], bz / inertia[2])
 
 
-@njit(inline="always")
+@inline
 def inertia_apply(q, inertia, wx, wy, wz):
     """L = I_world ω."""
     bx, by, bz = unrotate(q, wx, wy, wz)
     return rotate(q, bx * inertia[0], by * inertia[1], bz * inertia[2])
 
 
-@njit(inline="always")
+@inline
 def spin(q, wx, wy, wz, h, out):
     """out = exp(h ω/2) ⊗ q, normalised: q turned by the world angular velocity ω for time h."""
     wn = math.sqrt(wx * wx + wy * wy + wz * wz)
@@ -62,7 +62,7 @@ def spin(q, wx, wy, wz, h, out):
     out[0], out[1], out[2], out[3] = ow / n, ox / n, oy / n, oz / n
 
 
-@njit
+@kernel
 def midpoint_rotation(q, inertia, wx, wy, wz, dt, scratch):
     """Second-order (midpoint) update of q (in place) over dt at constant angular momentum;
     returns the new world angular velocity."""

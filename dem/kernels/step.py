@@ -10,7 +10,7 @@ positions, half kick; the normal damping sees the velocity predicted at the full
 import math
 from functools import lru_cache
 
-from numba import njit
+from .jit import inline, kernel
 
 from .contact import normal_force, tangential_force
 from .neighbours import build_pairs, min_image
@@ -32,7 +32,7 @@ def make_advance(effects):
     CLOSED = effects.closed
     FEED = effects.feed
 
-    @njit(inline="always")
+    @inline
     def kick(b, h, gx, gy, gz, bv, bw, bq, bmass, binertia, bforce, btorque, broll):
         inv_m = 1.0 / bmass[b]
         bv[b, 0] += h * (bforce[b, 0] * inv_m + gx)
@@ -68,9 +68,9 @@ def make_advance(effects):
                     bw[b, 1] += ey
                     bw[b, 2] += ez
 
-    @njit
+    @kernel
     def advance(nsteps, t0, dt, resume, gravity, skin, overlap_limit,
-                bx, bv, bw, bq, bmass, binertia, bstate, brelease, bexit_t, bforce, btorque, broll, bvp, bwp,
+                bx, bv, bw, bq, bmass, binertia, bstate, brelease, bexit_t, bforce, btorque, broll, bwhat, bvp, bwp,
                 sbody, soff, srad, smat, sx, sx0, sactive,
                 pstart, pj, phist, nstart, nj, nhist,
                 wp0, wn, wmat, wamp, womega, whist,
@@ -221,11 +221,15 @@ def make_advance(effects):
                         bwp[b, 0] = bw[b, 0] + dwx
                         bwp[b, 1] = bw[b, 1] + dwy
                         bwp[b, 2] = bw[b, 2] + dwz
+                    if ROLLING:
+                        wn_b = math.sqrt(bw[b, 0] ** 2 + bw[b, 1] ** 2 + bw[b, 2] ** 2)
+                        inv_w = 1.0 / wn_b if wn_b > 0.0 else 0.0
+                        for k in range(3):
+                            bwhat[b, k] = bw[b, k] * inv_w
+                            broll[b, k] = 0.0
                     for k in range(3):
                         bforce[b, k] = 0.0
                         btorque[b, k] = 0.0
-                        if ROLLING:
-                            broll[b, k] = 0.0
             if PAIRS:
                 for i in range(ns):
                     if not sactive[i]:
@@ -316,20 +320,15 @@ def make_advance(effects):
                         btorque[bj, 0] -= ajy * fz - ajz * fy
                         btorque[bj, 1] -= ajz * fx - ajx * fz
                         btorque[bj, 2] -= ajx * fy - ajy * fx
-                        if ROLLING:
-                            k = mur[mi, mj] * fn
-                            wn_i = math.sqrt(wix * wix + wiy * wiy + wiz * wiz)
-                            if wn_i > 0.0:
-                                c = k * li / wn_i
-                                broll[bi, 0] -= c * wix
-                                broll[bi, 1] -= c * wiy
-                                broll[bi, 2] -= c * wiz
-                            wn_j = math.sqrt(wjx * wjx + wjy * wjy + wjz * wjz)
-                            if wn_j > 0.0:
-                                c = k * lj / wn_j
-                                broll[bj, 0] -= c * wjx
-                                broll[bj, 1] -= c * wjy
-                                broll[bj, 2] -= c * wjz
+                        if ROLLING:    # T = −μ_r F_n R ω̂ on each particle (Eq. 7)
+                            c = mur[mi, mj] * fn * li
+                            broll[bi, 0] -= c * bwhat[bi, 0]
+                            broll[bi, 1] -= c * bwhat[bi, 1]
+                            broll[bi, 2] -= c * bwhat[bi, 2]
+                            c = mur[mi, mj] * fn * lj
+                            broll[bj, 0] -= c * bwhat[bj, 0]
+                            broll[bj, 1] -= c * bwhat[bj, 1]
+                            broll[bj, 2] -= c * bwhat[bj, 2]
             if WALLS:
                 for w in range(nw):
                     px, py, pz = wp0[w, 0], wp0[w, 1], wp0[w, 2]
@@ -397,12 +396,10 @@ def make_advance(effects):
                         btorque[bi, 1] += aiz * fx - aix * fz
                         btorque[bi, 2] += aix * fy - aiy * fx
                         if ROLLING:
-                            wn_i = math.sqrt(wix * wix + wiy * wiy + wiz * wiz)
-                            if wn_i > 0.0:
-                                c = mur[mi, mw] * fn * d / wn_i
-                                broll[bi, 0] -= c * wix
-                                broll[bi, 1] -= c * wiy
-                                broll[bi, 2] -= c * wiz
+                            c = mur[mi, mw] * fn * d
+                            broll[bi, 0] -= c * bwhat[bi, 0]
+                            broll[bi, 1] -= c * bwhat[bi, 1]
+                            broll[bi, 2] -= c * bwhat[bi, 2]
             # ---- second half kick
             for b in range(nb):
                 if bstate[b] != 1:

@@ -1,0 +1,134 @@
+"""``make bench``: throughput (sphere-steps per second) and memory of the engine, beside LIGGGHTS.
+
+Tables: the settle scene at 2 000, 8 000, 32 000 spheres; the same beds on a plane vibrating at
+20 Hz, 2 mm, 45°; the cost of each effect switched on and off; and, when Debian's ``liggghts``
+is installed, the settle scene run by LIGGGHTS on the same particles, dt and skin.
+Numba compile time is reported apart from run time.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import resource
+import shutil
+import tempfile
+import time
+
+import numpy as np
+
+from ..engine import Engine
+from . import liggghts
+from .scenes import DT, SKIN, TABLE1, Interaction, bed_scene, lattice
+
+SETTLE_STEPS = 50_000
+TIMED_STEPS = 20_000
+
+
+def engine_bytes(e: Engine) -> int:
+    """Bytes held in the engine's arrays."""
+    return sum(v.nbytes for v in vars(e).values() if isinstance(v, np.ndarray))
+
+
+def timed(e: Engine, steps: int) -> float:
+    """Sphere-steps per second over ``steps`` steps."""
+    t = time.perf_counter()
+    e.advance(steps)
+    return e.srad.size * steps / (time.perf_counter() - t)
+
+
+def settle_table(sizes, settle, steps, with_liggghts):
+    rows = []
+    for n in sizes:
+        d, p, lo, hi = lattice(n)
+        e = Engine(bed_scene(d, p, lo, hi))
+        t = time.perf_counter()
+        e.advance(1)
+        compile_s = time.perf_counter() - t
+        e.advance(settle - 1)
+        settle_rate = timed(e, steps)
+        vib = Engine(bed_scene(d, e.bx.copy(), lo, hi, velocity=e.bv.copy(),
+                               angular_velocity=e.bw.copy(), vibrating=True))
+        vib.advance(1)
+        vib_rate = timed(vib, steps)
+        row = dict(n=n, compile_s=compile_s, settle=settle_rate, vibrating=vib_rate,
+                   mbytes=engine_bytes(e) / 1e6, pairs=int(e.counters[0]))
+        if with_liggghts:
+            work = tempfile.mkdtemp(prefix="liggghts-")
+            try:
+                res = liggghts.run_settle(d, p, lo, (hi[0], hi[1], hi[2] + 0.02), DT, settle, steps, SKIN, work)
+                row["liggghts"] = res["sphere_steps_per_s"]
+                row["liggghts_version"] = res["version"]
+            finally:
+                shutil.rmtree(work, ignore_errors=True)
+        rows.append(row)
+        print_row(row, with_liggghts)
+    return rows
+
+
+def print_row(r, with_liggghts):
+    line = (f"| {r['n']:>6} | {r['settle'] / 1e6:8.2f} | {r['vibrating'] / 1e6:8.2f} | "
+            f"{r['mbytes']:7.1f} | {r['pairs']:>7} | {r['compile_s']:6.1f} |")
+    if with_liggghts:
+        line += f" {r['liggghts'] / 1e6:8.2f} | {r['settle'] / r['liggghts']:5.2f} |"
+    print(line, flush=True)
+
+
+def effect_table(n, settle, steps):
+    """Each effect on and off in one scene; 'idle' = compiled in but doing nothing."""
+    d, p, lo, hi = lattice(n)
+    base = Engine(bed_scene(d, p, lo, hi))
+    base.advance(settle)
+    x, v, w = base.bx.copy(), base.bv.copy(), base.bw.copy()
+
+    def rate(interactions=TABLE1, vibrating=False, shape=None, force=None):
+        sc = bed_scene(d, x, lo, hi, velocity=v, angular_velocity=w, vibrating=vibrating,
+                       interactions=interactions, shape=shape)
+        e = Engine(sc, effects=dataclasses.replace(sc.effects, **force) if force else None)
+        e.advance(1)
+        return timed(e, steps)
+
+    no_roll = {k: Interaction(i.restitution, i.friction, 0.0) for k, i in TABLE1.items()}
+    no_fric = {k: Interaction(i.restitution, 0.0, 0.0) for k, i in TABLE1.items()}
+    full = rate()
+    rows = [
+        ("all of Table 1 (friction, rolling, static wall)", full, full),
+        ("rolling friction", rate(no_roll), full),
+        ("rolling friction compiled in, μ_r = 0", rate(no_roll), rate(no_roll, force={"rolling": True})),
+        ("tangential friction (and rolling)", rate(no_fric), rate(no_roll)),
+        ("moving wall (20 Hz, 2 mm, 45°)", full, rate(vibrating=True)),
+        ("clump code with all shapes spheres", full, rate(force={"clumps": True})),
+    ]
+    print(f"\nCost of each effect ({n} spheres, {steps} steps, M sphere-steps/s)\n")
+    print("| effect | off | on | cost |")
+    print("|---|---:|---:|---:|")
+    for name, off, on in rows[1:]:
+        print(f"| {name} | {off / 1e6:.2f} | {on / 1e6:.2f} | {100 * (off / on - 1):+.0f} % |")
+    return rows
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python -m dem.bench", description=__doc__)
+    ap.add_argument("--sizes", type=int, nargs="+", default=[2000, 8000, 32000])
+    ap.add_argument("--settle-steps", type=int, default=SETTLE_STEPS)
+    ap.add_argument("--steps", type=int, default=TIMED_STEPS)
+    ap.add_argument("--effects-size", type=int, default=2000)
+    ap.add_argument("--no-liggghts", action="store_true")
+    a = ap.parse_args(argv)
+    with_l = not a.no_liggghts and shutil.which("liggghts") is not None
+    print(f"Settle scene: polydisperse sand 0.4–1.2 mm on steel, periodic x, y; dt = {DT:g} s, "
+          f"skin = {SKIN * 1e3:g} mm; {a.settle_steps} settling steps, then {a.steps} timed steps; "
+          "one core (numba, serial).\n")
+    head = "|      N | settle M/s | vibrating M/s | MB arrays | pairs | compile s |"
+    if with_l:
+        head += " LIGGGHTS M/s | ratio |"
+    print(head)
+    print("|" + "|".join("---:" for _ in range(head.count("|") - 1)) + "|")
+    settle_table(a.sizes, a.settle_steps, a.steps, with_l)
+    if not with_l:
+        print("\n(LIGGGHTS not installed: `apt-get install liggghts` adds the peer column)")
+    effect_table(a.effects_size, a.settle_steps, a.steps)
+    print(f"\npeak resident memory of this process: {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,46 @@
+"""The benchmark scenes: a polydisperse sand bed on a steel plane, periodic in x and y."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .. import Box, Interaction, Material, Particles, Plane, Scene, Vibration
+
+SAND = Material("sand", density=2678, shear_modulus=23e6, poisson=0.3)
+STEEL = Material("steel", density=7861, shear_modulus=79.98e9, poisson=0.29)
+TABLE1 = {("sand", "sand"): Interaction(0.1, 0.545, 0.01), ("sand", "steel"): Interaction(0.2, 0.5, 0.01)}
+D_MIN, D_MAX = 0.4e-3, 1.2e-3     # m
+SPACING = 1.3e-3                  # m, lattice spacing of the initial packing
+DT = 1e-6                         # s
+SKIN = 3e-4                       # m
+LAYERS = 10
+
+
+def lattice(n: int, seed: int = 0):
+    """Diameters (n,) uniform in 0.4–1.2 mm on a square-base lattice of ~10 layers.
+
+    Returns (diameter, position, box_lower, box_upper) in m; the floor is z = 0."""
+    rng = np.random.default_rng(seed)
+    side = int(math.ceil(math.sqrt(n / LAYERS)))
+    layers = int(math.ceil(n / side**2))
+    k = np.arange(side**2 * layers)[:n]
+    ix, iy, iz = k % side, (k // side) % side, k // side**2
+    pos = np.column_stack([(ix + 0.5) * SPACING, (iy + 0.5) * SPACING, 0.7e-3 + iz * SPACING])
+    diam = rng.uniform(D_MIN, D_MAX, n)
+    length = side * SPACING
+    top = pos[:, 2].max() + 2 * SPACING
+    return diam, pos, (0.0, 0.0, 0.0), (length, length, top)
+
+
+def bed_scene(diameter, position, lower, upper, velocity=None, angular_velocity=None,
+              vibrating=False, interactions=TABLE1, shape=None, duration=1e-3) -> Scene:
+    """The settle scene (or, ``vibrating``, the same bed on a plane at 20 Hz, 2 mm, 45°)."""
+    motion = Vibration(20.0, 2e-3, (math.sqrt(0.5), 0.0, math.sqrt(0.5))) if vibrating else None
+    return Scene(
+        materials=[SAND, STEEL], interactions=interactions,
+        particles=Particles("sand", diameter, position, velocity=velocity,
+                            angular_velocity=angular_velocity, shape=shape),
+        walls=[Plane((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), "steel", motion=motion)],
+        domain=Box(lower, (upper[0], upper[1], upper[2] + 0.02), periodic=(True, True, False)),
+        duration=duration, dt=DT, skin=SKIN)
