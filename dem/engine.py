@@ -6,6 +6,7 @@ import time
 import numpy as np
 
 from .errors import InstabilityError
+from .kernels.mesh import MAX_WIRE_CONTACTS
 from .kernels.step import NAN, OK, OVERFLOW, OVERLAP, make_advance
 from .materials import effective_shear, effective_youngs
 from .scene import Scene
@@ -33,6 +34,7 @@ class Engine:
         self.dt = scene.dt
         self.time = 0.0
         self.steps = 0
+        self.sphere_steps = 0
         self.max_overlap_ratio = 0.0
         self._arrays()
         self._compiled = False
@@ -128,7 +130,40 @@ class Engine:
         self.counters[2] = 1                       # build the pair list on the first step
         self.scratch = np.zeros(4)
         self.gravity = np.array(sc.gravity, float)
+        self._mesh_arrays(index, nb, ns)
         self.skin = sc.skin if sc.skin is not None else 0.5 * float(diam.max()) * 0.5
+
+    def _mesh_arrays(self, index, nb, ns):
+        """Panels, wire pattern, screen motion, product records (empty without a screen)."""
+        scr = self.scene.screen
+        self.bfate = np.zeros(nb, np.int8)
+        self.bpanel = np.full(nb, -1, np.int8)
+        self.bexit_x = np.full((nb, 3), np.nan)
+        reach = np.linalg.norm(self.soff, axis=1) + self.srad
+        self.bbound = np.zeros(nb)
+        np.maximum.at(self.bbound, self.sbody, reach)
+        self.cid = np.zeros(MAX_WIRE_CONTACTS, np.int64)
+        self.cgeo = np.zeros((MAX_WIRE_CONTACTS, 5))
+        if scr is None:
+            self.mesh_org = self.mesh_tan = self.mesh_nrm = np.zeros((0, 3))
+            self.mesh_len = np.zeros(0)
+            self.mesh_par = np.zeros(7)
+            self.mesh_motion = np.zeros(4)
+            self.mesh_mat = 0
+            self.mids = np.zeros((0, MAX_WIRE_CONTACTS), np.int64)
+            self.mhist = np.zeros((0, MAX_WIRE_CONTACTS, 3))
+            return
+        self.mesh_org, self.mesh_tan, self.mesh_nrm, self.mesh_len = scr.panels()
+        box = self.scene.domain
+        periodic_y = box is not None and box.periodic[1]
+        p = scr.pitch
+        self.mesh_par = np.array([p, 0.5 * scr.wire_diameter, scr.width, float(periodic_y),
+                                  0.5 * p, 0.5 * p, scr.discharge_x])
+        m = scr.motion
+        self.mesh_motion = np.array([*(np.multiply(m.amplitude, m.direction)), m.omega] if m else [0.0] * 4)
+        self.mesh_mat = index[scr.material]
+        self.mids = np.full((ns, MAX_WIRE_CONTACTS), -1, np.int64)
+        self.mhist = np.zeros((ns if self.effects.friction else 0, MAX_WIRE_CONTACTS, 3))
 
     def _sphere_positions(self):
         if self.effects.clumps:
@@ -140,6 +175,7 @@ class Engine:
         if nsteps <= 0:
             return
         t0 = time.perf_counter()
+        spheres_in = int(self.sactive.sum())
         resume = False
         done_total = 0
         while True:
@@ -152,7 +188,10 @@ class Engine:
                 self.pstart, self.pj, self.phist, self.nstart, self.nj, self.nhist,
                 self.wp0, self.wn, self.wmat, self.wamp, self.womega, self.whist,
                 self.estar, self.gstar, self.damp, self.mu, self.mur,
-                self.lo, self.hi, self.periodic, self.feed_order, self.counters, self.scratch)
+                self.lo, self.hi, self.periodic, self.feed_order, self.counters, self.scratch,
+                self.mesh_org, self.mesh_tan, self.mesh_nrm, self.mesh_len, self.mesh_par,
+                self.mesh_motion, self.mesh_mat, self.mids, self.mhist, self.cid, self.cgeo,
+                self.bfate, self.bpanel, self.bexit_x, self.bbound)
             self.max_overlap_ratio = max(self.max_overlap_ratio, ratio)
             if not self._compiled:
                 self._compiled = True
@@ -164,6 +203,7 @@ class Engine:
                 continue
             break
         self.steps += done_total
+        self.sphere_steps += spheres_in * done_total
         self.time = self.steps * self.dt
         if status == OK:
             return

@@ -18,10 +18,11 @@ def run(scene: Scene) -> xr.Dataset:
 
     Variables: position (m), velocity (m/s), angular_velocity (rad/s) over (time, particle,
     xyz), NaN where a particle is not in the run; kinetic_energy (J) and active count over
-    time. attrs: the scene as JSON, dt, steps, wall time, throughput, software."""
-    builder = getattr(scene, "run_builder", None)
-    if builder is not None:
-        return builder(scene)
+    time. attrs: the scene as JSON, dt, steps, wall time, throughput, software. A scene with a
+    screen gives the screen dataset instead (``dem.products.run_screen``)."""
+    if scene.screen is not None:
+        from .products import run_screen
+        return run_screen(scene)
     engine = Engine(scene)
     total = max(1, int(math.ceil(scene.duration / scene.dt - 1e-9)))
     every = total if scene.output_interval is None else max(1, int(round(scene.output_interval / scene.dt)))
@@ -44,7 +45,6 @@ def run(scene: Scene) -> xr.Dataset:
         record()
     wall = time.perf_counter() - wall
     run_seconds = wall - engine.compile_seconds
-    spheres = engine.srad.size
     vec = ("time", "particle", "xyz")
     ds = xr.Dataset(
         {
@@ -66,7 +66,7 @@ def run(scene: Scene) -> xr.Dataset:
             "scene": json.dumps(scene.to_dict()),
             "dt": engine.dt, "steps": engine.steps,
             "wall_seconds": wall, "compile_seconds": engine.compile_seconds,
-            "sphere_steps_per_second": spheres * engine.steps / run_seconds if run_seconds > 0 else math.nan,
+            "sphere_steps_per_second": engine.sphere_steps / run_seconds if run_seconds > 0 else math.nan,
             "neighbour_rebuilds": int(engine.counters[3]),
             "max_overlap_ratio": engine.max_overlap_ratio,
             "effects": json.dumps(vars(scene.effects)),

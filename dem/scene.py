@@ -12,6 +12,7 @@ from .errors import StepTooLargeError, check_range
 from .geometry import Box, Plane, Vibration
 from .materials import Interaction, Material, effective_youngs, hertz_contact_time, rayleigh_time
 from .particles import Particles
+from .screen import Screen
 from .shapes import unit_shape
 
 #: initial overlaps up to this fraction of the smaller radius are tolerated
@@ -34,6 +35,7 @@ class Effects:
     periodic: bool
     closed: bool         # removal through closed box sides
     feed: bool           # particles released after t = 0
+    mesh: bool           # a woven-wire screen deck, with undersize / oversize products
 
 
 @dataclass(frozen=True, eq=False)
@@ -44,7 +46,10 @@ class Scene:
     materials that can touch needs one. dt None: ``dt_fraction`` × the Rayleigh time of the
     smallest sphere. output_interval None: only the final state is recorded.
     overlap_limit: largest overlap / smaller radius before the run is declared unstable.
-    skin: neighbour-list skin (m), default a quarter of the largest sphere diameter."""
+    skin: neighbour-list skin (m), default a quarter of the largest sphere diameter.
+    screen: a woven-wire deck (``dem.screen.Screen``); origin: the builder call that made
+    the scene (stored with the run instead of the particle arrays). impact_speed (m/s): the
+    fastest normal impact to expect, if the builder knows it better than the general bound."""
 
     materials: list
     interactions: dict
@@ -58,6 +63,9 @@ class Scene:
     dt_fraction: float = 0.2
     overlap_limit: float = 0.5
     skin: float | None = None
+    screen: Screen | None = None
+    origin: dict | None = None
+    impact_speed: float | None = None
 
     def __post_init__(self):
         mats = list(self.materials)
@@ -70,6 +78,8 @@ class Scene:
         if not groups or not all(isinstance(g, Particles) for g in groups):
             raise ValueError("Scene.particles: expected dem.Particles or a list of them")
         walls = list(self.walls)
+        if self.screen is not None and not isinstance(self.screen, Screen):
+            raise ValueError("Scene.screen: expected None or dem.screen.Screen")
         for w in walls:
             if not isinstance(w, Plane):
                 raise ValueError(f"Scene.walls: expected dem.Plane objects, got {type(w).__name__}")
@@ -84,12 +94,13 @@ class Scene:
             if not isinstance(value, Interaction):
                 raise ValueError(f"Scene.interactions[{key!r}]: expected dem.Interaction")
             inter[tuple(sorted(key))] = value
-        for obj, what in [(g, "Particles") for g in groups] + [(w, "Plane") for w in walls]:
+        surfaces = walls + ([self.screen] if self.screen is not None else [])
+        for obj, what in [(g, "Particles") for g in groups] + [(w, type(w).__name__) for w in surfaces]:
             if obj.material not in names:
                 raise ValueError(f"{what}.material = {obj.material!r} is not one of Scene.materials {names}")
         pmats = sorted({g.material for g in groups})
         needed = set(itertools.combinations_with_replacement(pmats, 2))
-        needed |= {tuple(sorted((p, w.material))) for p in pmats for w in walls}
+        needed |= {tuple(sorted((p, w.material))) for p in pmats for w in surfaces}
         for pair in sorted(needed):
             if pair not in inter:
                 raise ValueError(f"Scene.interactions: missing interaction for material pair {pair}")
@@ -144,7 +155,8 @@ class Scene:
         """Which physics this scene needs (a switched-off effect is compiled away)."""
         pairs_used = {tuple(sorted(p)) for p in itertools.combinations_with_replacement(
             sorted({g.material for g in self.particles}), 2)} if self.n_particles > 1 else set()
-        pairs_used |= {tuple(sorted((g.material, w.material))) for g in self.particles for w in self.walls}
+        pairs_used |= {tuple(sorted((g.material, w.material))) for g in self.particles
+                       for w in self.walls + ([self.screen] if self.screen else [])}
         used = [self.interactions[p] for p in pairs_used]
         box = self.domain
         return Effects(
@@ -155,6 +167,7 @@ class Scene:
             rolling=any(i.rolling_friction > 0 for i in used),
             clumps=bool(np.any(self.all_particles("shape") != "sphere")),
             moving_walls=any(w.motion is not None and w.motion.amplitude > 0 for w in self.walls),
+            mesh=self.screen is not None,
             periodic=box is not None and any(box.periodic),
             closed=box is not None and not all(box.periodic),
             feed=bool(np.any(self.all_particles("release_time") > 0)),
@@ -167,6 +180,8 @@ class Scene:
 
     def fastest_impact(self) -> float:
         """Conservative bound (m/s) on the normal speed of any impact in this run."""
+        if self.impact_speed is not None:
+            return self.impact_speed
         v = self.all_particles("velocity")
         w = self.all_particles("angular_velocity")
         r = 0.5 * self.all_particles("diameter")
@@ -183,7 +198,8 @@ class Scene:
                 pts = np.concatenate([self.all_particles("position") @ down,
                                       [np.dot(wl.point, down) for wl in self.walls]])
             fall = math.sqrt(2.0 * gn * max(pts.max() - pts.min(), 0.0))
-        wall = max([wl.motion.peak_speed for wl in self.walls if wl.motion is not None], default=0.0)
+        moving = self.walls + ([self.screen] if self.screen is not None else [])
+        wall = max([wl.motion.peak_speed for wl in moving if wl.motion is not None], default=0.0)
         return 2.0 * own + fall + wall
 
     def impact_contact_time(self) -> float:
@@ -194,7 +210,8 @@ class Scene:
         mat = self.material(mats[k])
         mass = mat.density * math.pi / 6.0 * d[k] ** 3
         radius = self.sphere_radius()[k]
-        others = [self.material(m) for m in {*mats, *(wl.material for wl in self.walls)}]
+        others = [self.material(m) for m in {*mats, *(wl.material for wl in self.walls),
+                                             *([self.screen.material] if self.screen else [])}]
         e_star = max(effective_youngs(mat, o) for o in others)
         return hertz_contact_time(0.5 * mass, 0.5 * radius, e_star, max(self.fastest_impact(), 1e-3))
 
@@ -255,24 +272,31 @@ class Scene:
     def to_dict(self) -> dict:
         """A JSON-able description from which ``Scene.from_dict`` rebuilds the scene."""
         def plain(o):
-            if isinstance(o, (Material, Interaction, Box, Plane, Vibration)):
+            if isinstance(o, (Material, Interaction, Box, Plane, Vibration, Screen)):
                 return {"type": type(o).__name__, **{f.name: plain(getattr(o, f.name)) for f in fields(o)}}
             if isinstance(o, (tuple, list)):
                 return [plain(v) for v in o]
             return o
         return {
+            "origin": self.origin,
             "materials": plain(self.materials),
             "interactions": [[list(k), plain(v)] for k, v in self.interactions.items()],
-            "particles": [g.to_dict() for g in self.particles],
+            "particles": [g.to_dict() for g in self.particles] if self.origin is None else "from origin",
             "walls": plain(self.walls),
             "domain": plain(self.domain),
+            "screen": plain(self.screen),
             **{k: plain(getattr(self, k)) for k in ("gravity", "duration", "output_interval", "dt",
-                                                    "dt_fraction", "overlap_limit", "skin")},
+                                                    "dt_fraction", "overlap_limit", "skin",
+                                                    "impact_speed")},
         }
 
     @classmethod
     def from_dict(cls, d: dict) -> "Scene":
-        types = {c.__name__: c for c in (Material, Interaction, Box, Plane, Vibration)}
+        if d.get("origin"):
+            from . import scenes
+            fn = getattr(scenes, d["origin"]["function"].rsplit(".", 1)[1])
+            return fn(**d["origin"]["kwargs"])
+        types = {c.__name__: c for c in (Material, Interaction, Box, Plane, Vibration, Screen)}
 
         def build(o):
             if isinstance(o, dict) and "type" in o:
@@ -280,8 +304,10 @@ class Scene:
             if isinstance(o, list):
                 return [build(v) for v in o]
             return o
-        kw = {k: v for k, v in d.items() if k not in ("materials", "interactions", "particles", "walls", "domain")}
+        kw = {k: v for k, v in d.items()
+              if k not in ("materials", "interactions", "particles", "walls", "domain", "screen", "origin")}
         return cls(materials=build(d["materials"]),
                    interactions={tuple(k): build(v) for k, v in d["interactions"]},
                    particles=[Particles(**p) for p in d["particles"]],
-                   walls=build(d["walls"]), domain=build(d["domain"]), **kw)
+                   walls=build(d["walls"]), domain=build(d["domain"]),
+                   screen=build(d.get("screen")), **kw)

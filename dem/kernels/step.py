@@ -13,6 +13,7 @@ from functools import lru_cache
 from .jit import inline, kernel
 
 from .contact import normal_force, tangential_force
+from .mesh import MAX_WIRE_CONTACTS, WIRE_R, classify, wire_contacts
 from .neighbours import build_pairs, min_image
 from .rigid import inverse_inertia_apply, midpoint_rotation, rotate
 
@@ -31,6 +32,7 @@ def make_advance(effects):
     PERIODIC = effects.periodic
     CLOSED = effects.closed
     FEED = effects.feed
+    MESH = effects.mesh
 
     @inline
     def kick(b, h, gx, gy, gz, bv, bw, bq, bmass, binertia, bforce, btorque, broll):
@@ -69,16 +71,71 @@ def make_advance(effects):
                     bw[b, 2] += ez
 
     @kernel
+    def flat_contact(i, nx, ny, nz, delta, arm, uvx, uvy, uvz, mw, h0, h1, h2, dt,
+                     bx, bv, bw, bmass, bforce, btorque, broll, bwhat, bvp, bwp,
+                     sbody, smat, sx, estar, gstar, damp, mu, mur):
+        """Sphere i on a flat surface (plane or wire: R* = R_i, m* = body mass) of material mw
+        moving at (uvx, uvy, uvz) m/s; unit normal n towards the sphere, ``arm`` = distance (m)
+        from the sphere's centre to the contact point. Adds force and torques to the body and
+        returns the new tangential spring (zeros without friction)."""
+        bi = sbody[i]
+        mi = smat[i]
+        ri_ = arm + delta
+        aix, aiy, aiz = -arm * nx, -arm * ny, -arm * nz
+        if CLUMPS:
+            aix += sx[i, 0] - bx[bi, 0]
+            aiy += sx[i, 1] - bx[bi, 1]
+            aiz += sx[i, 2] - bx[bi, 2]
+        wix, wiy, wiz = bw[bi, 0], bw[bi, 1], bw[bi, 2]
+        vx = bv[bi, 0] + wiy * aiz - wiz * aiy - uvx
+        vy = bv[bi, 1] + wiz * aix - wix * aiz - uvy
+        vz = bv[bi, 2] + wix * aiy - wiy * aix - uvz
+        vn = vx * nx + vy * ny + vz * nz
+        ux, uy, uz = bvp[bi, 0] - uvx, bvp[bi, 1] - uvy, bvp[bi, 2] - uvz
+        if CLUMPS:
+            ux += bwp[bi, 1] * aiz - bwp[bi, 2] * aiy
+            uy += bwp[bi, 2] * aix - bwp[bi, 0] * aiz
+            uz += bwp[bi, 0] * aiy - bwp[bi, 1] * aix
+        m_eff = bmass[bi]
+        fn, fnt = normal_force(delta, ux * nx + uy * ny + uz * nz, ri_, m_eff,
+                               estar[mi, mw], damp[mi, mw])
+        fx, fy, fz = fnt * nx, fnt * ny, fnt * nz
+        hx, hy, hz = 0.0, 0.0, 0.0
+        if FRICTION:
+            tx, ty, tz, hx, hy, hz = tangential_force(
+                h0, h1, h2, nx, ny, nz, vx - vn * nx, vy - vn * ny, vz - vn * nz, delta, ri_,
+                m_eff, gstar[mi, mw], damp[mi, mw], mu[mi, mw], fn, dt)
+            fx += tx
+            fy += ty
+            fz += tz
+        bforce[bi, 0] += fx
+        bforce[bi, 1] += fy
+        bforce[bi, 2] += fz
+        btorque[bi, 0] += aiy * fz - aiz * fy
+        btorque[bi, 1] += aiz * fx - aix * fz
+        btorque[bi, 2] += aix * fy - aiy * fx
+        if ROLLING:
+            c = mur[mi, mw] * fn * arm
+            broll[bi, 0] -= c * bwhat[bi, 0]
+            broll[bi, 1] -= c * bwhat[bi, 1]
+            broll[bi, 2] -= c * bwhat[bi, 2]
+        return hx, hy, hz
+
+    @kernel
     def advance(nsteps, t0, dt, resume, gravity, skin, overlap_limit,
                 bx, bv, bw, bq, bmass, binertia, bstate, brelease, bexit_t, bforce, btorque, broll, bwhat, bvp, bwp,
                 sbody, soff, srad, smat, sx, sx0, sactive,
                 pstart, pj, phist, nstart, nj, nhist,
                 wp0, wn, wmat, wamp, womega, whist,
                 estar, gstar, damp, mu, mur,
-                lo, hi, periodic, feed_order, counters, scratch):
+                lo, hi, periodic, feed_order, counters, scratch,
+                mesh_org, mesh_tan, mesh_nrm, mesh_len, mesh_par, mesh_motion, mesh_mat, mids, mhist,
+                cid, cgeo, bfate, bpanel, bexit_x, bbound):
         """Advance ``nsteps`` steps of ``dt`` (s) from time ``t0`` (s).
 
-        counters: [pair count, feed pointer, rebuild flag, rebuilds, feed blocked]. Returns
+        counters: [pair count, feed pointer, rebuild flag, rebuilds, feed blocked].
+        mesh_motion: [A ê_x, A ê_y, A ê_z (m), ω (rad/s)] of the screen; bfate: 1 undersize
+        (bpanel: which panel), 2 oversize, 3 left a closed side of the domain. Returns
         (status, index, steps done, largest overlap ratio); on OVERFLOW ``index`` is the pair
         capacity needed and the call must be repeated with ``resume=True``."""
         gx, gy, gz = gravity[0], gravity[1], gravity[2]
@@ -89,9 +146,15 @@ def make_advance(effects):
         length0, length1, length2 = hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]
         per0, per1, per2 = periodic[0], periodic[1], periodic[2]
         max_ratio = 0.0
+        mux = muy = muz = mvx = mvy = mvz = 0.0
         half_skin2 = 0.25 * skin * skin
         for step in range(nsteps):
             t1 = t0 + (step + 1) * dt
+            if MESH:
+                msn = math.sin(mesh_motion[3] * t1)
+                mcs = mesh_motion[3] * math.cos(mesh_motion[3] * t1)
+                mux, muy, muz = mesh_motion[0] * msn, mesh_motion[1] * msn, mesh_motion[2] * msn
+                mvx, mvy, mvz = mesh_motion[0] * mcs, mesh_motion[1] * mcs, mesh_motion[2] * mcs
             if not (resume and step == 0):
                 # ---- first half kick and drift
                 for b in range(nb):
@@ -110,7 +173,18 @@ def make_advance(effects):
                             if not periodic[k] and (bx[b, k] < lo[k] or bx[b, k] > hi[k]):
                                 bstate[b] = 2
                                 bexit_t[b] = t1
-                if CLUMPS or CLOSED:
+                                bfate[b] = 3
+                    if MESH and bstate[b] == 1:
+                        fate, panel = classify(bx[b, 0] - mux, bx[b, 1] - muy, bx[b, 2] - muz, bbound[b],
+                                               mesh_org, mesh_tan, mesh_nrm, mesh_len,
+                                               mesh_par[6], mesh_par[WIRE_R])
+                        if fate != 0:
+                            bstate[b] = 2
+                            bfate[b] = fate
+                            bpanel[b] = panel
+                            bexit_t[b] = t1
+                            bexit_x[b, 0], bexit_x[b, 1], bexit_x[b, 2] = bx[b, 0], bx[b, 1], bx[b, 2]
+                if CLUMPS or CLOSED or MESH:
                     for s in range(ns):
                         b = sbody[s]
                         sactive[s] = bstate[b] == 1
@@ -359,47 +433,60 @@ def make_advance(effects):
                             max_ratio = ratio
                             if ratio > overlap_limit:
                                 return OVERLAP, i, step, max_ratio
-                        bi = sbody[i]
-                        mi = smat[i]
-                        aix, aiy, aiz = -d * nx, -d * ny, -d * nz
-                        if CLUMPS:
-                            aix += sx[i, 0] - bx[bi, 0]
-                            aiy += sx[i, 1] - bx[bi, 1]
-                            aiz += sx[i, 2] - bx[bi, 2]
-                        wix, wiy, wiz = bw[bi, 0], bw[bi, 1], bw[bi, 2]
-                        vx = bv[bi, 0] + wiy * aiz - wiz * aiy - uvx
-                        vy = bv[bi, 1] + wiz * aix - wix * aiz - uvy
-                        vz = bv[bi, 2] + wix * aiy - wiy * aix - uvz
-                        vn = vx * nx + vy * ny + vz * nz
-                        ux, uy, uz = bvp[bi, 0] - uvx, bvp[bi, 1] - uvy, bvp[bi, 2] - uvz
-                        if CLUMPS:
-                            ux += bwp[bi, 1] * aiz - bwp[bi, 2] * aiy
-                            uy += bwp[bi, 2] * aix - bwp[bi, 0] * aiz
-                            uz += bwp[bi, 0] * aiy - bwp[bi, 1] * aix
-                        m_eff = bmass[bi]
-                        fn, fnt = normal_force(delta, ux * nx + uy * ny + uz * nz, ri, m_eff,
-                                               estar[mi, mw], damp[mi, mw])
-                        fx, fy, fz = fnt * nx, fnt * ny, fnt * nz
+                        h0, h1, h2 = 0.0, 0.0, 0.0
                         if FRICTION:
-                            tx, ty, tz, hx, hy, hz = tangential_force(
-                                whist[i, w, 0], whist[i, w, 1], whist[i, w, 2], nx, ny, nz,
-                                vx - vn * nx, vy - vn * ny, vz - vn * nz, delta, ri, m_eff,
-                                gstar[mi, mw], damp[mi, mw], mu[mi, mw], fn, dt)
+                            h0, h1, h2 = whist[i, w, 0], whist[i, w, 1], whist[i, w, 2]
+                        hx, hy, hz = flat_contact(
+                            i, nx, ny, nz, delta, d, uvx, uvy, uvz, mw, h0, h1, h2, dt,
+                            bx, bv, bw, bmass, bforce, btorque, broll, bwhat, bvp, bwp,
+                            sbody, smat, sx, estar, gstar, damp, mu, mur)
+                        if FRICTION:
                             whist[i, w, 0], whist[i, w, 1], whist[i, w, 2] = hx, hy, hz
-                            fx += tx
-                            fy += ty
-                            fz += tz
-                        bforce[bi, 0] += fx
-                        bforce[bi, 1] += fy
-                        bforce[bi, 2] += fz
-                        btorque[bi, 0] += aiy * fz - aiz * fy
-                        btorque[bi, 1] += aiz * fx - aix * fz
-                        btorque[bi, 2] += aix * fy - aiy * fx
-                        if ROLLING:
-                            c = mur[mi, mw] * fn * d
-                            broll[bi, 0] -= c * bwhat[bi, 0]
-                            broll[bi, 1] -= c * bwhat[bi, 1]
-                            broll[bi, 2] -= c * bwhat[bi, 2]
+            if MESH:
+                for i in range(ns):
+                    if not sactive[i]:
+                        continue
+                    nc = wire_contacts(sx[i, 0] - mux, sx[i, 1] - muy, sx[i, 2] - muz, srad[i],
+                                       mesh_org, mesh_tan, mesh_nrm, mesh_len, mesh_par, cid, cgeo)
+                    if FRICTION:    # free the history slots of wires no longer touched
+                        for sl in range(MAX_WIRE_CONTACTS):
+                            if mids[i, sl] >= 0:
+                                touched = False
+                                for c in range(nc):
+                                    if cid[c] == mids[i, sl]:
+                                        touched = True
+                                if not touched:
+                                    mids[i, sl] = -1
+                                    mhist[i, sl, 0] = 0.0
+                                    mhist[i, sl, 1] = 0.0
+                                    mhist[i, sl, 2] = 0.0
+                    for c in range(nc):
+                        delta = cgeo[c, 3]
+                        ratio = delta / srad[i]
+                        if ratio > max_ratio:
+                            max_ratio = ratio
+                            if ratio > overlap_limit:
+                                return OVERLAP, i, step, max_ratio
+                        slot = -1
+                        h0, h1, h2 = 0.0, 0.0, 0.0
+                        if FRICTION:
+                            for sl in range(MAX_WIRE_CONTACTS):
+                                if mids[i, sl] == cid[c]:
+                                    slot = sl
+                            if slot < 0:
+                                for sl in range(MAX_WIRE_CONTACTS):
+                                    if mids[i, sl] < 0:
+                                        slot = sl
+                                        mids[i, sl] = cid[c]
+                                        break
+                            h0, h1, h2 = mhist[i, slot, 0], mhist[i, slot, 1], mhist[i, slot, 2]
+                        hx, hy, hz = flat_contact(
+                            i, cgeo[c, 0], cgeo[c, 1], cgeo[c, 2], delta, cgeo[c, 4], mvx, mvy, mvz,
+                            mesh_mat, h0, h1, h2, dt,
+                            bx, bv, bw, bmass, bforce, btorque, broll, bwhat, bvp, bwp,
+                            sbody, smat, sx, estar, gstar, damp, mu, mur)
+                        if FRICTION:
+                            mhist[i, slot, 0], mhist[i, slot, 1], mhist[i, slot, 2] = hx, hy, hz
             # ---- second half kick
             for b in range(nb):
                 if bstate[b] != 1:

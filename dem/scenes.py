@@ -1,0 +1,130 @@
+"""Ready-made scenes. ``banana_screen``: the paper's five-panel screen under one vibration."""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields, replace
+
+import numpy as np
+
+from .errors import check_range
+from .feed import Feed, SizeDistribution
+from .geometry import Box, Plane, Vibration
+from .materials import Interaction, Material
+from .particles import Particles
+from .scene import Scene
+from .screen import PAPER_SLOPES_DEG, Screen, vibration_direction
+from .shapes import SHAPE_NAMES
+
+#: Table 1 of the paper
+PARTICLE = dict(density=2678.0, shear_modulus=23e6, poisson=0.3)
+DECK = dict(density=7861.0, shear_modulus=79.98e9, poisson=0.29)
+PARTICLE_PARTICLE = dict(restitution=0.1, friction=0.545, rolling_friction=0.01)
+PARTICLE_DECK = dict(restitution=0.2, friction=0.5, rolling_friction=0.01)
+PAPER_COUNT, PAPER_RATE, PAPER_WIDTH = 10_000, 1666.0, 30e-3
+
+
+@dataclass(frozen=True)
+class ScreenSetup:
+    """Every knob of the screen scene; a fidelity preset is one ScreenSetup.
+
+    width (m) of the screen or of its periodic slice; count of particles; rate (particles/s,
+    by default the paper's 1666/s scaled by width / 30 mm); shear_modulus_scale multiplies the
+    particle's G; spheres_only replaces the clumps by spheres of the same d_v; rolling: keep
+    rolling friction; time_limit (s); output_interval (s) of the time series;
+    reference_slope_deg: the deck the vibration angle is measured from."""
+
+    width: float = PAPER_WIDTH
+    periodic: bool = False
+    count: int = PAPER_COUNT
+    rate: float | None = None
+    shear_modulus_scale: float = 1.0
+    dt_fraction: float = 0.2
+    spheres_only: bool = False
+    rolling: bool = True
+    time_limit: float = 12.0
+    output_interval: float = 0.01
+    snapshots: int = 6
+    reference_slope_deg: float = 14.0
+
+    @property
+    def feed_rate(self) -> float:
+        return self.rate if self.rate is not None else PAPER_RATE * self.width / PAPER_WIDTH
+
+
+FIDELITY = {
+    "paper": ScreenSetup(),
+    "standard": ScreenSetup(width=4.2e-3, periodic=True, count=600, shear_modulus_scale=0.1,
+                            time_limit=6.0),
+    "quick": ScreenSetup(width=2.8e-3, periodic=True, count=120, shear_modulus_scale=0.1,
+                         time_limit=3.0),
+}
+
+
+def setup_for(fidelity: str, **overrides) -> ScreenSetup:
+    """The preset ``fidelity`` with ``overrides`` (names of ScreenSetup fields) applied."""
+    if fidelity not in FIDELITY:
+        raise ValueError(f"fidelity = {fidelity!r} is not a preset; allowed: {', '.join(FIDELITY)}")
+    names = {f.name for f in fields(ScreenSetup)}
+    bad = sorted(set(overrides) - names)
+    if bad:
+        raise ValueError(f"banana_screen: unknown override {bad[0]!r}; allowed: {', '.join(sorted(names))}")
+    return replace(FIDELITY[fidelity], **overrides)
+
+
+def banana_screen(frequency_hz: float, amplitude_mm: float, angle_deg: float,
+                  fidelity: str = "standard", seed: int = 0, **overrides) -> Scene:
+    """The banana screen vibrating at ``frequency_hz`` (Hz), ``amplitude_mm`` (mm) and
+    ``angle_deg`` (° from the reference deck), fed by the factory of Table 1, as a Scene."""
+    check_range("frequency_hz", frequency_hz, 0.0, 100.0, "Hz", closed_low=True, closed_high=True)
+    check_range("amplitude_mm", amplitude_mm, 0.0, 10.0, "mm", closed_low=True, closed_high=True)
+    check_range("angle_deg", angle_deg, 0.0, 90.0, "°", closed_low=True, closed_high=True)
+    if int(seed) != seed or seed < 0:
+        raise ValueError(f"seed = {seed!r}: expected a whole number >= 0")
+    s = setup_for(fidelity, **overrides)
+    sand = Material("sand", density=PARTICLE["density"], poisson=PARTICLE["poisson"],
+                    shear_modulus=PARTICLE["shear_modulus"] * s.shear_modulus_scale)
+    steel = Material("steel", **DECK)
+    roll = (lambda d: d) if s.rolling else (lambda d: {**d, "rolling_friction": 0.0})
+    interactions = {("sand", "sand"): Interaction(**roll(PARTICLE_PARTICLE)),
+                    ("sand", "steel"): Interaction(**roll(PARTICLE_DECK))}
+    motion = Vibration(frequency_hz, amplitude_mm * 1e-3,
+                       vibration_direction(angle_deg, s.reference_slope_deg))
+    screen = Screen("steel", PAPER_SLOPES_DEG, width=s.width, motion=motion)
+    top = screen.vertices()[0, 2]
+    walls = [Plane((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), "steel", motion=motion)]       # back wall
+    if not s.periodic:
+        walls += [Plane((0.0, 0.0, 0.0), (0.0, 1.0, 0.0), "steel", motion=motion),
+                  Plane((0.0, s.width, 0.0), (0.0, -1.0, 0.0), "steel", motion=motion)]
+    sizes = SizeDistribution()
+    r_max = 0.5 * sizes.range[1] * 1.3
+    y_lo, y_hi = (0.0, s.width) if s.periodic else (r_max, s.width - r_max)
+    feed = Feed(s.count, s.feed_rate, lower=(2e-3 + r_max, y_lo, top + 4e-3),
+                upper=(22e-3, y_hi, top + 14e-3), sizes=sizes,
+                shapes=("sphere",) if s.spheres_only else SHAPE_NAMES)
+    rng = np.random.default_rng(seed)
+    drawn = feed.draw(rng)
+    margin = 5e-3
+    domain = Box((-margin, 0.0 if s.periodic else -margin, -0.03),
+                 (screen.discharge_x + 0.03, s.width if s.periodic else s.width + margin, top + 0.03),
+                 periodic=(False, s.periodic, False))
+    scene = Scene(
+        materials=[sand, steel], interactions=interactions,
+        particles=Particles("sand", drawn["diameter"], drawn["position"], shape=drawn["shape"],
+                            orientation=drawn["orientation"], release_time=drawn["release_time"]),
+        walls=walls, domain=domain, screen=screen, gravity=(0.0, 0.0, -9.81),
+        impact_speed=math.sqrt(2 * 9.81 * (feed.upper[2] - top)) + motion.peak_speed,
+        duration=s.time_limit, output_interval=s.output_interval, dt_fraction=s.dt_fraction,
+        origin={"function": "dem.scenes.banana_screen",
+                "kwargs": dict(frequency_hz=float(frequency_hz), amplitude_mm=float(amplitude_mm),
+                               angle_deg=float(angle_deg), fidelity=fidelity, seed=int(seed),
+                               **overrides)},
+    )
+    object.__setattr__(scene, "setup", s)
+    return scene
+
+
+def describe(fidelity: str) -> dict:
+    """A preset's knobs as a plain dict (README tables)."""
+    return asdict(FIDELITY[fidelity])
+
+
