@@ -10,7 +10,7 @@ import xarray as xr
 
 from .engine import ACTIVE, REMOVED, Engine
 from .provenance import run_attrs
-from .screening import CUT_SIZES, UNDERSIZE, OVERSIZE, efficiency_parts
+from .screening import CUT_SIZES, LOST, OVERSIZE, UNDERSIZE, efficiency_parts
 
 LEFT_FRACTION = 0.99   # the run ends when this share of the fed mass has left the screen
 
@@ -37,7 +37,8 @@ def run_screen(scene, progress: bool | None = None) -> xr.Dataset:
     n_snap = getattr(getattr(scene, "setup", None), "snapshots", 6)
     feed_end = float(e.brelease.max())
     snap_every = max(1, int(np.ceil(feed_end / max(n_snap - 1, 1) / scene.output_interval)))
-    series = {k: [] for k in ("time", "under", "over", "on", "fed", "ke", "ratio")}
+    series = {k: [] for k in ("time", "under", "over", "on", "fed", "ke", "ratio", "n_under", "n_over",
+                              "on_mass", "fed_mass", "lost")}
     snaps = {"time": [], "position": []}
     bar = _progress(scene.duration, progress)
     wall = time.perf_counter()
@@ -51,8 +52,14 @@ def run_screen(scene, progress: bool | None = None) -> xr.Dataset:
         series["time"].append(e.time)
         series["under"].append(under)
         series["over"].append(over)
-        series["on"].append(int((e.bstate == ACTIVE).sum()))
+        on = e.bstate == ACTIVE
+        series["on"].append(int(on.sum()))
         series["fed"].append(int(released.sum()))
+        series["n_under"].append(int((e.bfate == UNDERSIZE).sum()))
+        series["n_over"].append(int((e.bfate == OVERSIZE).sum()))
+        series["lost"].append(int((e.bfate == LOST).sum()))
+        series["on_mass"].append(mass[on].sum())
+        series["fed_mass"].append(mass[released].sum())
         series["ke"].append(e.kinetic_energy())
         series["ratio"].append(e.max_overlap_ratio)
         if len(series["time"]) % snap_every == 0 and len(snaps["time"]) < n_snap:
@@ -94,6 +101,12 @@ def _dataset(scene, e, series, snaps, n_panels, sieving, wall, finished):
         "oversize_mass": ("time", np.array(series["over"]), {"units": "kg", "long_name": "cumulative oversize mass"}),
         "on_screen": ("time", np.array(series["on"], np.int32), {"units": "1", "long_name": "particles on the screen"}),
         "fed": ("time", np.array(series["fed"], np.int32), {"units": "1", "long_name": "particles released"}),
+        "fed_mass": ("time", np.array(series["fed_mass"]), {"units": "kg", "long_name": "mass released"}),
+        "on_screen_mass": ("time", np.array(series["on_mass"]), {"units": "kg", "long_name": "mass on the screen"}),
+        "undersize_count": ("time", np.array(series["n_under"], np.int32), {"units": "1", "long_name": "particles in the undersize"}),
+        "oversize_count": ("time", np.array(series["n_over"], np.int32), {"units": "1", "long_name": "particles in the oversize"}),
+        "lost_count": ("time", np.array(series["lost"], np.int32),
+                       {"units": "1", "long_name": "particles that left through a closed side of the domain"}),
         "kinetic_energy": ("time", np.array(series["ke"], f32), {"units": "J", "long_name": "kinetic energy on the screen"}),
         "max_overlap_ratio": ("time", np.array(series["ratio"], f32),
                               {"units": "1", "long_name": "largest overlap / radius in the interval"}),

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 CUT_SIZES = (0.6e-3, 0.7e-3)   # m, the paper's two target sizes
-UNDERSIZE, OVERSIZE = 1, 2
+UNDERSIZE, OVERSIZE, LOST = 1, 2, 3   # fate codes of a screen run
 
 
 def efficiency_parts(diameter, mass, undersize, duration, cut_size):

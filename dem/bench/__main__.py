@@ -124,7 +124,7 @@ def main(argv=None):
     print(head)
     print("|" + "|".join("---:" for _ in range(head.count("|") - 1)) + "|")
     settle_table(a.sizes, a.settle_steps, a.steps, with_l)
-    if not with_l:
+    if shutil.which("liggghts") is None:
         print("\n(LIGGGHTS not installed: `apt-get install liggghts` adds the peer column)")
     effect_table(a.effects_size, a.settle_steps, a.steps)
     print(f"\npeak resident memory of this process: {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
