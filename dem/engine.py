@@ -95,10 +95,7 @@ class Engine:
         self.bexit_t = np.full(nb, np.nan)
         self.bforce = np.zeros((nb, 3))
         self.btorque = np.zeros((nb, 3))
-        self.broll = np.zeros((nb, 3))
-        self.bwhat = np.zeros((nb, 3) if self.effects.rolling else (0, 3))
-        self.bvp = np.zeros((nb, 3))
-        self.bwp = np.zeros((nb, 3) if self.effects.clumps else (0, 3))
+        self.broll = np.zeros(nb)
         self.sx = self.bx if not self.effects.clumps else np.empty((ns, 3))
         self.sactive = self.bstate[self.sbody] == ACTIVE
         self._sphere_positions()
@@ -183,7 +180,7 @@ class Engine:
                 nsteps - done_total, self.time + done_total * self.dt, self.dt, resume, self.gravity,
                 self.skin, self.scene.overlap_limit,
                 self.bx, self.bv, self.bw, self.bq, self.bmass, self.binertia, self.bstate,
-                self.brelease, self.bexit_t, self.bforce, self.btorque, self.broll, self.bwhat, self.bvp, self.bwp,
+                self.brelease, self.bexit_t, self.bforce, self.btorque, self.broll,
                 self.sbody, self.soff, self.srad, self.smat, self.sx, self.sx0, self.sactive,
                 self.pstart, self.pj, self.phist, self.nstart, self.nj, self.nhist,
                 self.wp0, self.wn, self.wmat, self.wamp, self.womega, self.whist,

@@ -69,3 +69,24 @@ def products(run, ax=None):
     return ax
 
 
+
+
+def shapes(fig=None):
+    """The six clump shapes (unit spheres, one radius apart), drawn in 3-D with their d_v."""
+    from .shapes import SHAPE_NAMES, unit_shape
+    fig = fig or plt.figure(figsize=(13, 3.2))
+    u = np.linspace(0, 2 * np.pi, 24)
+    v = np.linspace(0, np.pi, 12)
+    sx, sy, sz = np.outer(np.cos(u), np.sin(v)), np.outer(np.sin(u), np.sin(v)), np.outer(np.ones_like(u), np.cos(v))
+    for k, name in enumerate(SHAPE_NAMES):
+        ax = fig.add_subplot(1, len(SHAPE_NAMES), k + 1, projection="3d")
+        ax.view_init(elev=35, azim=-60)
+        shp = unit_shape(name)
+        for c in shp.offsets:
+            ax.plot_surface(sx + c[0], sy + c[1], sz + c[2], color="tan", linewidth=0, shade=True)
+        ax.set_box_aspect((1, 1, 1))
+        lim = 1.6
+        ax.set(xlim=(-lim, lim), ylim=(-lim, lim), zlim=(-lim, lim))
+        ax.set_axis_off()
+        ax.set_title(f"{name}: {len(shp.offsets)} sphere(s)\nd_v = {shp.virtual_diameter:.3f} r", fontsize=9)
+    return fig

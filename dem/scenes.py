@@ -27,15 +27,16 @@ PAPER_COUNT, PAPER_RATE, PAPER_WIDTH = 10_000, 1666.0, 30e-3
 class ScreenSetup:
     """Every knob of the screen scene; a fidelity preset is one ScreenSetup.
 
-    width (m) of the screen or of its periodic slice; count of particles; rate (particles/s,
-    by default the paper's 1666/s scaled by width / 30 mm); shear_modulus_scale multiplies the
+    width (m) of the screen or of its periodic slice; count of particles and rate
+    (particles/s), by default the paper's 10 000 and 1666/s scaled by width / 30 mm (the same
+    feed per unit width and the same 6 s of feeding); shear_modulus_scale multiplies the
     particle's G; spheres_only replaces the clumps by spheres of the same d_v; rolling: keep
     rolling friction; time_limit (s); output_interval (s) of the time series;
     reference_slope_deg: the deck the vibration angle is measured from."""
 
     width: float = PAPER_WIDTH
     periodic: bool = False
-    count: int = PAPER_COUNT
+    count: int | None = None
     rate: float | None = None
     shear_modulus_scale: float = 1.0
     dt_fraction: float = 0.2
@@ -48,15 +49,20 @@ class ScreenSetup:
 
     @property
     def feed_rate(self) -> float:
+        """Particles per second."""
         return self.rate if self.rate is not None else PAPER_RATE * self.width / PAPER_WIDTH
+
+    @property
+    def feed_count(self) -> int:
+        """Particles fed in all."""
+        return self.count if self.count is not None else round(PAPER_COUNT * self.width / PAPER_WIDTH)
 
 
 FIDELITY = {
     "paper": ScreenSetup(),
-    "standard": ScreenSetup(width=4.2e-3, periodic=True, count=600, shear_modulus_scale=0.1,
-                            time_limit=6.0),
-    "quick": ScreenSetup(width=2.8e-3, periodic=True, count=120, shear_modulus_scale=0.1,
-                         time_limit=3.0),
+    "standard": ScreenSetup(width=4.2e-3, periodic=True, shear_modulus_scale=0.1),
+    "quick": ScreenSetup(width=2.8e-3, periodic=True, count=150, shear_modulus_scale=0.1,
+                         time_limit=4.0),
 }
 
 
@@ -98,7 +104,7 @@ def banana_screen(frequency_hz: float, amplitude_mm: float, angle_deg: float,
     sizes = SizeDistribution()
     r_max = 0.5 * sizes.range[1] * 1.3
     y_lo, y_hi = (0.0, s.width) if s.periodic else (r_max, s.width - r_max)
-    feed = Feed(s.count, s.feed_rate, lower=(2e-3 + r_max, y_lo, top + 4e-3),
+    feed = Feed(s.feed_count, s.feed_rate, lower=(2e-3 + r_max, y_lo, top + 4e-3),
                 upper=(22e-3, y_hi, top + 14e-3), sizes=sizes,
                 shapes=("sphere",) if s.spheres_only else SHAPE_NAMES)
     rng = np.random.default_rng(seed)

@@ -47,7 +47,7 @@ def contact_time(m_eff, r_eff, es, v) -> float:
 
 def peak_overlap(m_eff, r_eff, es, v) -> float:
     """Undamped Hertz impact peak overlap δ_max = (15 m* v²/(16 E* √R*))^(2/5)."""
-    return (15.0 * m_eff * v ** 2 / (16.0 * es * math.sqrt(r_eff))) ** 0.4
+    return (15.0 * m_eff * v ** 2 / (16.0 * es * np.sqrt(r_eff))) ** 0.4
 
 
 def static_overlap(weight, r_eff, es) -> float:

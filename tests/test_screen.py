@@ -38,10 +38,12 @@ def test_no_particle_leaves_through_side_or_back_and_none_hides_below_the_mesh(r
     over = r.fate == OVERSIZE
     # oversize left past the discharge end (the screen moves by at most A along x)
     assert (r.exit_position.sel(xyz="x")[over] > scr.discharge_x - 2.2e-3).all()
-    under = r.fate == UNDERSIZE
-    x = r.exit_position.sel(xyz="x")[under].values
-    z = r.exit_position.sel(xyz="z")[under].values
-    assert (z < scr.surface_z(x)).all()
+    under = (r.fate == UNDERSIZE).values
+    motion = scenes.banana_screen(22.0, 2.2, 39.0, seed=0, **SMALL).screen.motion
+    u = motion.displacement(r.exit_time.values[under].astype(float))      # the screen then
+    x = r.exit_position.sel(xyz="x").values[under] - u[:, 0]
+    z = r.exit_position.sel(xyz="z").values[under] - u[:, 2]
+    assert (z < scr.surface_z(x) - scr.wire_diameter).all()
     # every particle on the screen at a snapshot is above its panel's mesh plane minus r + d_wire
     pos = r.snapshot_position.values
     d = r.diameter.values

@@ -7,14 +7,19 @@ from .jit import inline, kernel
 
 
 @inline
-def normal_force(delta, vn, r_eff, m_eff, e_star, damp):
+def normal_force(delta, vn, r_eff, m_eff, e_star, damp, h=0.0):
     """Return (F_n Hertz, F_n + F_dn) in N for overlap ``delta`` and normal velocity ``vn``
     (negative on approach). F_n = 4/3 E*√R* δ^(3/2) (Eq. 3), S_n = 2E*√(R*δ),
-    F_dn = −damp √(S_n m*) v_n (Eq. 4); the sum is not clipped at zero."""
+    F_dn = −damp √(S_n m*) u (Eq. 4); the sum is not clipped at zero.
+
+    h = 0: u = v_n. h > 0 (the half step, s, in the integrator, where v_n is the half-step
+    velocity): u is the normal velocity at the end of the step, implicit in the damping,
+    u = (v_n + h F_n/m*)/(1 + h γ/m*) with γ = damp √(S_n m*)."""
     sq = math.sqrt(r_eff * delta)
     fn = (4.0 / 3.0) * e_star * sq * delta
-    s_n = 2.0 * e_star * sq
-    return fn, fn - damp * math.sqrt(s_n * m_eff) * vn
+    gamma = damp * math.sqrt(2.0 * e_star * sq * m_eff)
+    u = (vn + h * fn / m_eff) / (1.0 + h * gamma / m_eff)
+    return fn, fn - gamma * u
 
 
 @inline

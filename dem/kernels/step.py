@@ -4,8 +4,8 @@
 constant, so the code of a switched-off effect is compiled away (no neighbour grid without
 particle–particle contacts, no history without friction, no orientation without clumps).
 Continuous parameters stay arguments. Velocity Verlet: half kick, drift, forces at the new
-positions, half kick; the normal damping sees the velocity predicted at the full step
-(v + h F_old/m), which keeps the restitution of short, strongly damped contacts within 2 %.
+positions, half kick; the normal damping of each contact is implicit in the end-of-step
+normal velocity, which keeps the restitution of short, strongly damped contacts accurate.
 """
 import math
 from functools import lru_cache
@@ -36,6 +36,8 @@ def make_advance(effects):
 
     @inline
     def kick(b, h, gx, gy, gz, bv, bw, bq, bmass, binertia, bforce, btorque, broll):
+        """Half kick of body b. Rolling friction (capacity broll[b] = Σ μ_r F_n R, N m) opposes
+        the resulting spin and may stop it, never reverse it; below the capacity ω stays 0."""
         inv_m = 1.0 / bmass[b]
         bv[b, 0] += h * (bforce[b, 0] * inv_m + gx)
         bv[b, 1] += h * (bforce[b, 1] * inv_m + gy)
@@ -46,33 +48,26 @@ def make_advance(effects):
         else:
             k = h / binertia[b, 0]
             dwx, dwy, dwz = k * btorque[b, 0], k * btorque[b, 1], k * btorque[b, 2]
-        bw[b, 0] += dwx
-        bw[b, 1] += dwy
-        bw[b, 2] += dwz
-        if ROLLING:
-            rx, ry, rz = broll[b, 0], broll[b, 1], broll[b, 2]
-            rn = math.sqrt(rx * rx + ry * ry + rz * rz)
-            if rn > 0.0:
-                # the rolling torque opposes û = −roll/|roll|; it may stop ω along û, never reverse it
-                ux, uy, uz = -rx / rn, -ry / rn, -rz / rn
-                c = bw[b, 0] * ux + bw[b, 1] * uy + bw[b, 2] * uz
-                if c > 0.0:
-                    if CLUMPS:
-                        ex, ey, ez = inverse_inertia_apply(bq[b], binertia[b], h * rx, h * ry, h * rz)
-                    else:
-                        k = h / binertia[b, 0]
-                        ex, ey, ez = k * rx, k * ry, k * rz
-                    dc = ex * ux + ey * uy + ez * uz
-                    if c + dc < 0.0:
-                        s = c / -dc
-                        ex, ey, ez = ex * s, ey * s, ez * s
-                    bw[b, 0] += ex
-                    bw[b, 1] += ey
-                    bw[b, 2] += ez
+        wx, wy, wz = bw[b, 0] + dwx, bw[b, 1] + dwy, bw[b, 2] + dwz
+        if ROLLING and broll[b] > 0.0:
+            wn = math.sqrt(wx * wx + wy * wy + wz * wz)
+            if wn > 0.0:
+                m = h * broll[b] / wn          # torque impulse per unit ω, along −ω̂
+                if CLUMPS:
+                    ex, ey, ez = inverse_inertia_apply(bq[b], binertia[b], -m * wx, -m * wy, -m * wz)
+                else:
+                    k = m / binertia[b, 0]
+                    ex, ey, ez = -k * wx, -k * wy, -k * wz
+                dc = (ex * wx + ey * wy + ez * wz) / wn
+                if wn + dc <= 0.0:
+                    wx, wy, wz = 0.0, 0.0, 0.0
+                else:
+                    wx, wy, wz = wx + ex, wy + ey, wz + ez
+        bw[b, 0], bw[b, 1], bw[b, 2] = wx, wy, wz
 
     @kernel
     def flat_contact(i, nx, ny, nz, delta, arm, uvx, uvy, uvz, mw, h0, h1, h2, dt,
-                     bx, bv, bw, bmass, bforce, btorque, broll, bwhat, bvp, bwp,
+                     bx, bv, bw, bmass, bforce, btorque, broll,
                      sbody, smat, sx, estar, gstar, damp, mu, mur):
         """Sphere i on a flat surface (plane or wire: R* = R_i, m* = body mass) of material mw
         moving at (uvx, uvy, uvz) m/s; unit normal n towards the sphere, ``arm`` = distance (m)
@@ -91,14 +86,8 @@ def make_advance(effects):
         vy = bv[bi, 1] + wiz * aix - wix * aiz - uvy
         vz = bv[bi, 2] + wix * aiy - wiy * aix - uvz
         vn = vx * nx + vy * ny + vz * nz
-        ux, uy, uz = bvp[bi, 0] - uvx, bvp[bi, 1] - uvy, bvp[bi, 2] - uvz
-        if CLUMPS:
-            ux += bwp[bi, 1] * aiz - bwp[bi, 2] * aiy
-            uy += bwp[bi, 2] * aix - bwp[bi, 0] * aiz
-            uz += bwp[bi, 0] * aiy - bwp[bi, 1] * aix
         m_eff = bmass[bi]
-        fn, fnt = normal_force(delta, ux * nx + uy * ny + uz * nz, ri_, m_eff,
-                               estar[mi, mw], damp[mi, mw])
+        fn, fnt = normal_force(delta, vn, ri_, m_eff, estar[mi, mw], damp[mi, mw], 0.5 * dt)
         fx, fy, fz = fnt * nx, fnt * ny, fnt * nz
         hx, hy, hz = 0.0, 0.0, 0.0
         if FRICTION:
@@ -114,16 +103,13 @@ def make_advance(effects):
         btorque[bi, 0] += aiy * fz - aiz * fy
         btorque[bi, 1] += aiz * fx - aix * fz
         btorque[bi, 2] += aix * fy - aiy * fx
-        if ROLLING:
-            c = mur[mi, mw] * fn * arm
-            broll[bi, 0] -= c * bwhat[bi, 0]
-            broll[bi, 1] -= c * bwhat[bi, 1]
-            broll[bi, 2] -= c * bwhat[bi, 2]
+        if ROLLING:    # |T| = μ_r F_n R_i (Eq. 7), applied against ω in the kick
+            broll[bi] += mur[mi, mw] * fn * arm
         return hx, hy, hz
 
     @kernel
     def advance(nsteps, t0, dt, resume, gravity, skin, overlap_limit,
-                bx, bv, bw, bq, bmass, binertia, bstate, brelease, bexit_t, bforce, btorque, broll, bwhat, bvp, bwp,
+                bx, bv, bw, bq, bmass, binertia, bstate, brelease, bexit_t, bforce, btorque, broll,
                 sbody, soff, srad, smat, sx, sx0, sactive,
                 pstart, pj, phist, nstart, nj, nhist,
                 wp0, wn, wmat, wamp, womega, whist,
@@ -282,28 +268,13 @@ def make_advance(effects):
                     for s in range(ns):
                         sx0[s, 0], sx0[s, 1], sx0[s, 2] = sx[s, 0], sx[s, 1], sx[s, 2]
             # ---- forces
-            # velocities predicted at the full step (v + h F_old/m), used by the normal damping
             for b in range(nb):
                 if bstate[b] == 1:
-                    inv_m = h / bmass[b]
-                    bvp[b, 0] = bv[b, 0] + inv_m * bforce[b, 0] + h * gx
-                    bvp[b, 1] = bv[b, 1] + inv_m * bforce[b, 1] + h * gy
-                    bvp[b, 2] = bv[b, 2] + inv_m * bforce[b, 2] + h * gz
-                    if CLUMPS:
-                        dwx, dwy, dwz = inverse_inertia_apply(bq[b], binertia[b], h * btorque[b, 0],
-                                                              h * btorque[b, 1], h * btorque[b, 2])
-                        bwp[b, 0] = bw[b, 0] + dwx
-                        bwp[b, 1] = bw[b, 1] + dwy
-                        bwp[b, 2] = bw[b, 2] + dwz
-                    if ROLLING:
-                        wn_b = math.sqrt(bw[b, 0] ** 2 + bw[b, 1] ** 2 + bw[b, 2] ** 2)
-                        inv_w = 1.0 / wn_b if wn_b > 0.0 else 0.0
-                        for k in range(3):
-                            bwhat[b, k] = bw[b, k] * inv_w
-                            broll[b, k] = 0.0
                     for k in range(3):
                         bforce[b, k] = 0.0
                         btorque[b, k] = 0.0
+                    if ROLLING:
+                        broll[b] = 0.0
             if PAIRS:
                 for i in range(ns):
                     if not sactive[i]:
@@ -361,17 +332,9 @@ def make_advance(effects):
                         vy = (bv[bi, 1] + wiz * aix - wix * aiz) - (bv[bj, 1] + wjz * ajx - wjx * ajz)
                         vz = (bv[bi, 2] + wix * aiy - wiy * aix) - (bv[bj, 2] + wjx * ajy - wjy * ajx)
                         vn = vx * nx + vy * ny + vz * nz
-                        ux = bvp[bi, 0] - bvp[bj, 0]
-                        uy = bvp[bi, 1] - bvp[bj, 1]
-                        uz = bvp[bi, 2] - bvp[bj, 2]
-                        if CLUMPS:
-                            ux += (bwp[bi, 1] * aiz - bwp[bi, 2] * aiy) - (bwp[bj, 1] * ajz - bwp[bj, 2] * ajy)
-                            uy += (bwp[bi, 2] * aix - bwp[bi, 0] * aiz) - (bwp[bj, 2] * ajx - bwp[bj, 0] * ajz)
-                            uz += (bwp[bi, 0] * aiy - bwp[bi, 1] * aix) - (bwp[bj, 0] * ajy - bwp[bj, 1] * ajx)
                         m_eff = bmass[bi] * bmass[bj] / (bmass[bi] + bmass[bj])
                         r_eff = ri * rj / rs
-                        fn, fnt = normal_force(delta, ux * nx + uy * ny + uz * nz, r_eff, m_eff,
-                                               estar[mi, mj], damp[mi, mj])
+                        fn, fnt = normal_force(delta, vn, r_eff, m_eff, estar[mi, mj], damp[mi, mj], h)
                         fx, fy, fz = fnt * nx, fnt * ny, fnt * nz
                         if FRICTION:
                             tx, ty, tz, hx, hy, hz = tangential_force(
@@ -394,15 +357,9 @@ def make_advance(effects):
                         btorque[bj, 0] -= ajy * fz - ajz * fy
                         btorque[bj, 1] -= ajz * fx - ajx * fz
                         btorque[bj, 2] -= ajx * fy - ajy * fx
-                        if ROLLING:    # T = −μ_r F_n R ω̂ on each particle (Eq. 7)
-                            c = mur[mi, mj] * fn * li
-                            broll[bi, 0] -= c * bwhat[bi, 0]
-                            broll[bi, 1] -= c * bwhat[bi, 1]
-                            broll[bi, 2] -= c * bwhat[bi, 2]
-                            c = mur[mi, mj] * fn * lj
-                            broll[bj, 0] -= c * bwhat[bj, 0]
-                            broll[bj, 1] -= c * bwhat[bj, 1]
-                            broll[bj, 2] -= c * bwhat[bj, 2]
+                        if ROLLING:    # |T| = μ_r F_n R on each particle (Eq. 7), applied in the kick
+                            broll[bi] += mur[mi, mj] * fn * li
+                            broll[bj] += mur[mi, mj] * fn * lj
             if WALLS:
                 for w in range(nw):
                     px, py, pz = wp0[w, 0], wp0[w, 1], wp0[w, 2]
@@ -438,7 +395,7 @@ def make_advance(effects):
                             h0, h1, h2 = whist[i, w, 0], whist[i, w, 1], whist[i, w, 2]
                         hx, hy, hz = flat_contact(
                             i, nx, ny, nz, delta, d, uvx, uvy, uvz, mw, h0, h1, h2, dt,
-                            bx, bv, bw, bmass, bforce, btorque, broll, bwhat, bvp, bwp,
+                            bx, bv, bw, bmass, bforce, btorque, broll,
                             sbody, smat, sx, estar, gstar, damp, mu, mur)
                         if FRICTION:
                             whist[i, w, 0], whist[i, w, 1], whist[i, w, 2] = hx, hy, hz
@@ -483,7 +440,7 @@ def make_advance(effects):
                         hx, hy, hz = flat_contact(
                             i, cgeo[c, 0], cgeo[c, 1], cgeo[c, 2], delta, cgeo[c, 4], mvx, mvy, mvz,
                             mesh_mat, h0, h1, h2, dt,
-                            bx, bv, bw, bmass, bforce, btorque, broll, bwhat, bvp, bwp,
+                            bx, bv, bw, bmass, bforce, btorque, broll,
                             sbody, smat, sx, estar, gstar, damp, mu, mur)
                         if FRICTION:
                             mhist[i, slot, 0], mhist[i, slot, 1], mhist[i, slot, 2] = hx, hy, hz

@@ -1,0 +1,48 @@
+"""Writing figures and tables atomically into figures/ (nothing half-written is ever seen)."""
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+FIGURES = Path(__file__).resolve().parent.parent / "figures"
+
+
+def _atomic(path: Path, write):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
+    os.close(fd)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def save_figure(fig, name: str, folder=FIGURES) -> list:
+    """Write ``fig`` as <folder>/<name>.png and .pdf; returns the paths."""
+    out = []
+    for ext in ("png", "pdf"):
+        path = Path(folder) / f"{name}.{ext}"
+        _atomic(path, lambda tmp, ext=ext: fig.savefig(tmp, format=ext, dpi=150, bbox_inches="tight"))
+        out.append(path)
+    return out
+
+
+def save_table(df, name: str, folder=FIGURES, floatfmt: str = ".3f") -> list:
+    """Write a pandas DataFrame as <folder>/<name>.csv and .md; returns the paths."""
+    csv, md = Path(folder) / f"{name}.csv", Path(folder) / f"{name}.md"
+    _atomic(csv, lambda tmp: df.to_csv(tmp))
+    _atomic(md, lambda tmp: Path(tmp).write_text(markdown(df, floatfmt) + "\n"))
+    return [csv, md]
+
+
+def markdown(df, floatfmt: str = ".3f") -> str:
+    """A pipe table of ``df`` (index included) without extra dependencies."""
+    cols = [df.index.name or ""] + [str(c) for c in df.columns]
+    fmt = lambda v: format(v, floatfmt) if isinstance(v, float) else str(v)  # noqa: E731
+    rows = [[str(i)] + [fmt(v) for v in row] for i, row in zip(df.index, df.itertuples(index=False))]
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    return "\n".join(lines + ["| " + " | ".join(r) + " |" for r in rows])

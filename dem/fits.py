@@ -1,0 +1,142 @@
+"""The empirical curves of Section 3.4 (Eqs. 11-13), screening efficiency per unit time y (%/s)
+against one vibration parameter x, and their least-squares fits."""
+from __future__ import annotations
+
+import functools
+import warnings
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+import scipy.optimize
+
+_SEARCH = np.linspace(-30.0, 30.0, 601)   # grid of q * max|u(x)|, the largest exponent q u(x)
+
+
+@dataclass(frozen=True)
+class Equation:
+    """y = basis(x, q) @ theta: linear in the coefficients theta once the one nonlinear
+    coefficient q is fixed; q enters the exponent as exp(-q u(x))."""
+    number: int                                          # Eq. N of the paper
+    variable: str                                        # what x is, with its unit
+    names: tuple[str, ...]                               # coefficients in the paper's order
+    nonlinear: str                                       # the name of q
+    exponent: Callable[[np.ndarray], np.ndarray]         # u(x)
+    basis: Callable[[np.ndarray, float], np.ndarray]     # (n, len(linear)) columns
+
+    @property
+    def linear(self) -> tuple[str, ...]:
+        """The coefficients theta, in basis column order."""
+        return tuple(n for n in self.names if n != self.nonlinear)
+
+    def __call__(self, x, **coefficients: float) -> np.ndarray:
+        """y (%/s) at x with the named coefficients."""
+        x = np.asarray(x, dtype=float)
+        theta = np.array([coefficients[n] for n in self.linear])
+        return (self.basis(x.ravel(), coefficients[self.nonlinear]) @ theta).reshape(x.shape)
+
+
+EQUATIONS = {
+    # Eq. 11: y = (a + b x + c x^2 + d x^3) exp(-p x)
+    "frequency": Equation(11, "frequency (Hz)", ("a", "b", "c", "d", "p"), "p",
+                          lambda x: x,
+                          lambda x, p: np.vander(x, 4, increasing=True) * np.exp(-p * x)[:, None]),
+    # Eq. 12: y = a / x^3 exp(-b / x^3) + c
+    "amplitude": Equation(12, "amplitude (mm)", ("a", "b", "c"), "b",
+                          lambda x: x ** -3.0,
+                          lambda x, b: np.column_stack([x ** -3.0 * np.exp(-b / x ** 3),
+                                                        np.ones_like(x)])),
+    # Eq. 13: y = (a + b / x^2) exp(-c / x)
+    "angle": Equation(13, "vibration direction angle (deg)", ("a", "b", "c"), "c",
+                      lambda x: 1.0 / x,
+                      lambda x, c: np.exp(-c / x)[:, None] * np.column_stack([np.ones_like(x),
+                                                                              x ** -2.0])),
+}
+
+
+@dataclass(frozen=True)
+class FitResult:
+    """A fitted curve: ``curve(x)`` gives y (%/s); ``rel_error`` is RelE (%) at the data."""
+    factor: str
+    names: tuple[str, ...]
+    coefficients: dict[str, float]
+    rel_error: float
+    curve: Callable[..., np.ndarray]
+
+
+def relative_error(y, y_fit) -> float:
+    """RelE (%) = mean over the data points of |y_fit - y| / |y| x 100 %."""
+    y, y_fit = np.asarray(y, dtype=float), np.asarray(y_fit, dtype=float)
+    return float(np.mean(np.abs(y_fit - y) / np.abs(y)) * 100.0)
+
+
+def _linear_solve(equation: Equation, x, y, q) -> tuple[np.ndarray, float]:
+    """Least-squares theta at fixed q (columns scaled to unit norm) and the residual sum of
+    squares."""
+    basis = equation.basis(x, q)
+    norms = np.linalg.norm(basis, axis=0)
+    norms[norms == 0] = 1.0
+    scaled, *_ = np.linalg.lstsq(basis / norms, y, rcond=None)
+    theta = scaled / norms
+    return theta, float(np.sum((basis @ theta - y) ** 2))
+
+
+def _check(factor: str, x, y) -> tuple[Equation, np.ndarray, np.ndarray]:
+    """Validated (equation, x, y)."""
+    if factor not in EQUATIONS:
+        raise ValueError(f"factor = {factor!r} is unknown; allowed: {', '.join(EQUATIONS)}")
+    equation = EQUATIONS[factor]
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if x.ndim != 1 or x.shape != y.shape:
+        raise ValueError(f"x and y must be 1-D of equal length, got shapes {x.shape} and {y.shape}")
+    if np.unique(x).size < len(equation.names):
+        raise ValueError(f"x has {np.unique(x).size} distinct points; Eq. {equation.number} has "
+                         f"{len(equation.names)} coefficients, so at least that many are needed")
+    if not (np.all(np.isfinite(x)) and np.all(x > 0)):
+        raise ValueError(f"x, the {equation.variable}, must be finite and > 0")
+    if not (np.all(np.isfinite(y)) and np.all(y != 0)):
+        raise ValueError("y, the efficiency (%/s), must be finite and nonzero (RelE divides by y)")
+    return equation, x, y
+
+
+def fit(factor: str, x, y) -> FitResult:
+    """Least-squares fit of the equation for ``factor`` ("frequency": Eq. 11, x in Hz;
+    "amplitude": Eq. 12, x in mm; "angle": Eq. 13, x in degrees) to efficiencies y (%/s).
+
+    Variable projection: a grid search and a bounded 1-D minimisation over the nonlinear
+    coefficient, with linear least squares for the others inside, give the starting values
+    of a joint ``curve_fit``, whose result is kept only where it lowers the residual.
+    ``rel_error`` is RelE = mean over the data points of |y_fit - y| / |y| x 100 %."""
+    equation, x, y = _check(factor, x, y)
+    scale = np.max(np.abs(equation.exponent(x)))
+    rss = [_linear_solve(equation, x, y, s / scale)[1] for s in _SEARCH]
+    i = int(np.argmin(rss))
+    best = scipy.optimize.minimize_scalar(
+        lambda s: _linear_solve(equation, x, y, s / scale)[1], method="bounded",
+        bounds=(_SEARCH[max(i - 1, 0)], _SEARCH[min(i + 1, _SEARCH.size - 1)]),
+        options={"xatol": 1e-12})
+    q = best.x / scale
+    theta, start_rss = _linear_solve(equation, x, y, q)
+    solved = dict(zip(equation.linear, theta)) | {equation.nonlinear: q}
+    start = {n: float(solved[n]) for n in equation.names}
+    coefficients = _polish(equation, x, y, start, start_rss)
+    curve = functools.partial(equation, **coefficients)
+    return FitResult(factor, equation.names, coefficients, relative_error(y, curve(x)), curve)
+
+
+def _polish(equation: Equation, x, y, start: dict, start_rss: float) -> dict:
+    """Joint curve_fit of all coefficients from ``start``; the start where it does no better."""
+    def model(x, *values):
+        return equation(x, **dict(zip(equation.names, values)))
+
+    with warnings.catch_warnings():
+        # The covariance is not used; it is undefined when the points just determine the curve.
+        warnings.simplefilter("ignore", scipy.optimize.OptimizeWarning)
+        try:
+            values, _ = scipy.optimize.curve_fit(model, x, y,
+                                                 p0=[start[n] for n in equation.names])
+        except RuntimeError:
+            return start
+    if np.sum((model(x, *values) - y) ** 2) >= start_rss:
+        return start
+    return {n: float(v) for n, v in zip(equation.names, values)}

@@ -1,0 +1,58 @@
+"""``make reproduce``: the campaign (cached), then every notebook executed with papermill.
+
+Executed notebooks go to build/<fidelity>/; figures and tables to figures/.
+"""
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from . import campaign
+
+ROOT = Path(__file__).resolve().parent.parent
+NOTEBOOKS = ROOT / "notebooks"
+KERNEL = "banana-dem"
+#: (notebook, extra parameters) in the order they run
+PLAN = [("single_factor", {"factor": "frequency"}), ("single_factor", {"factor": "amplitude"}),
+        ("single_factor", {"factor": "angle"}), ("screen_snapshot", {}), ("sieve_analysis", {}),
+        ("validation", {"factor": "frequency"}), ("validation", {"factor": "amplitude"}),
+        ("validation", {"factor": "angle"}), ("orthogonal", {})]
+
+
+def execute(name: str, params: dict, build: Path) -> Path:
+    """Run notebooks/<name>.ipynb with papermill into ``build``; returns the executed copy."""
+    import papermill as pm
+    suffix = f"_{params['factor']}" if "factor" in params else ""
+    out = build / f"{name}{suffix}.ipynb"
+    pm.execute_notebook(str(NOTEBOOKS / f"{name}.ipynb"), str(out), parameters=params,
+                        kernel_name=KERNEL, cwd=str(NOTEBOOKS), progress_bar=False)
+    return out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python -m dem.reproduce", description=__doc__)
+    ap.add_argument("--fidelity", default="standard", choices=("quick", "standard", "paper"))
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0])
+    ap.add_argument("--scheduler", default=None,
+                    help='dask scheduler address ("tcp://host:8786") or "local"; default: local processes')
+    ap.add_argument("--workers", type=int, default=None)
+    a = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    runs = campaign.paper_campaign(a.fidelity, a.seeds)
+    campaign.ensure(runs, workers=a.workers, scheduler=a.scheduler)
+    t1 = time.perf_counter()
+    print(f"campaign: {len(runs)} runs cached in data/runs/{a.fidelity}/ ({t1 - t0:.0f} s)", flush=True)
+    build = ROOT / "build" / a.fidelity
+    build.mkdir(parents=True, exist_ok=True)
+    common = {"fidelity": a.fidelity, "seeds": a.seeds, "figures_dir": str(ROOT / "figures"),
+              "scheduler": a.scheduler}
+    for name, extra in PLAN:
+        out = execute(name, {**common, **extra}, build)
+        print(f"executed {out.relative_to(ROOT)}", flush=True)
+    print(f"make reproduce: {time.perf_counter() - t0:.0f} s in all "
+          f"({time.perf_counter() - t1:.0f} s for the notebooks)")
+
+
+if __name__ == "__main__":
+    main()
