@@ -18,9 +18,9 @@ import numpy as np
 
 from ..engine import Engine
 from . import liggghts
-from .scenes import DT, SKIN, TABLE1, Interaction, bed_scene, lattice
+from .scenes import DT, SKIN, TABLE1, Interaction, bed_scene, settled_bed
 
-SETTLE_STEPS = 50_000
+SETTLE_STEPS = 5_000      # steps of each code on the prepared bed before timing
 TIMED_STEPS = 20_000
 
 
@@ -39,18 +39,19 @@ def timed(e: Engine, steps: int) -> float:
 def settle_table(sizes, settle, steps, with_liggghts):
     rows = []
     for n in sizes:
-        d, p, lo, hi = lattice(n)
+        d, p, lo, hi = settled_bed(n)
         e = Engine(bed_scene(d, p, lo, hi))
         t = time.perf_counter()
         e.advance(1)
         compile_s = time.perf_counter() - t
         e.advance(settle - 1)
+        ke_settled = e.kinetic_energy() / n
         settle_rate = timed(e, steps)
         vib = Engine(bed_scene(d, e.bx.copy(), lo, hi, velocity=e.bv.copy(),
                                angular_velocity=e.bw.copy(), vibrating=True))
         vib.advance(1)
         vib_rate = timed(vib, steps)
-        row = dict(n=n, compile_s=compile_s, settle=settle_rate, vibrating=vib_rate,
+        row = dict(n=n, compile_s=compile_s, settle=settle_rate, vibrating=vib_rate, ke=ke_settled,
                    mbytes=engine_bytes(e) / 1e6, pairs=int(e.counters[0]))
         if with_liggghts:
             work = tempfile.mkdtemp(prefix="liggghts-")
@@ -66,7 +67,7 @@ def settle_table(sizes, settle, steps, with_liggghts):
 
 
 def print_row(r, with_liggghts):
-    line = (f"| {r['n']:>6} | {r['settle'] / 1e6:8.2f} | {r['vibrating'] / 1e6:8.2f} | "
+    line = (f"| {r['n']:>6} | {r['ke']:.1e} | {r['settle'] / 1e6:8.2f} | {r['vibrating'] / 1e6:8.2f} | "
             f"{r['mbytes']:7.1f} | {r['pairs']:>7} | {r['compile_s']:6.1f} |")
     if with_liggghts:
         line += f" {r['liggghts'] / 1e6:8.2f} | {r['settle'] / r['liggghts']:5.2f} |"
@@ -75,7 +76,7 @@ def print_row(r, with_liggghts):
 
 def effect_table(n, settle, steps):
     """Each effect on and off in one scene; 'idle' = compiled in but doing nothing."""
-    d, p, lo, hi = lattice(n)
+    d, p, lo, hi = settled_bed(n)
     base = Engine(bed_scene(d, p, lo, hi))
     base.advance(settle)
     x, v, w = base.bx.copy(), base.bv.copy(), base.bw.copy()
@@ -115,10 +116,11 @@ def main(argv=None):
     ap.add_argument("--no-liggghts", action="store_true")
     a = ap.parse_args(argv)
     with_l = not a.no_liggghts and shutil.which("liggghts") is not None
-    print(f"Settle scene: polydisperse sand 0.4–1.2 mm on steel, periodic x, y; dt = {DT:g} s, "
-          f"skin = {SKIN * 1e3:g} mm; {a.settle_steps} settling steps, then {a.steps} timed steps; "
-          "one core (numba, serial).\n")
-    head = "|      N | settle M/s | vibrating M/s | MB arrays | pairs | compile s |"
+    print(f"Settle scene: polydisperse sand 0.4–1.2 mm on steel, periodic x, y, a bed at rest "
+          f"(a ~10-layer lattice collapsed in a preparation run); dt = {DT:g} s, skin = "
+          f"{SKIN * 1e3:g} mm; each code runs {a.settle_steps} steps on it, then {a.steps} timed "
+          "steps; one core (numba serial, LIGGGHTS one MPI rank).\n")
+    head = "|      N | KE/particle settled (J) | settle M/s | vibrating M/s | MB arrays | pairs | compile s |"
     if with_l:
         head += " LIGGGHTS M/s | ratio |"
     print(head)

@@ -2,23 +2,31 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 
 from .. import Box, Interaction, Material, Particles, Plane, Scene, Vibration
+from ..engine import Engine
+from ..version import MODEL_VERSION
 
 SAND = Material("sand", density=2678, shear_modulus=23e6, poisson=0.3)
 STEEL = Material("steel", density=7861, shear_modulus=79.98e9, poisson=0.29)
 TABLE1 = {("sand", "sand"): Interaction(0.1, 0.545, 0.01), ("sand", "steel"): Interaction(0.2, 0.5, 0.01)}
 D_MIN, D_MAX = 0.4e-3, 1.2e-3     # m
-SPACING = 1.3e-3                  # m, lattice spacing of the initial packing
 DT = 1e-6                         # s
 SKIN = 3e-4                       # m
+SPACING = 1.3e-3                  # m, lattice spacing of the initial packing
 LAYERS = 10
+PREPARE_DT = 1.6e-6               # s, step of the preparation run (its impact limit)
+PREPARE_STEPS = 50_000            # 80 ms: the lattice collapses into a bed at rest
+CACHE = Path(__file__).resolve().parents[2] / "build" / "bench"
 
 
 def lattice(n: int, seed: int = 0):
-    """Diameters (n,) uniform in 0.4–1.2 mm on a square-base lattice of ~10 layers.
+    """Diameters (n,) uniform in 0.4–1.2 mm on a square-base lattice of ~10 layers, every
+    other layer shifted by half a spacing (so the falling spheres do not land on each other
+    in columns) and each sphere by up to 0.05 mm at random.
 
     Returns (diameter, position, box_lower, box_upper) in m; the floor is z = 0."""
     rng = np.random.default_rng(seed)
@@ -26,15 +34,31 @@ def lattice(n: int, seed: int = 0):
     layers = int(math.ceil(n / side**2))
     k = np.arange(side**2 * layers)[:n]
     ix, iy, iz = k % side, (k // side) % side, k // side**2
-    pos = np.column_stack([(ix + 0.5) * SPACING, (iy + 0.5) * SPACING, 0.7e-3 + iz * SPACING])
+    shift = 0.5 * (iz % 2) + rng.uniform(-0.05e-3, 0.05e-3, (2, k.size)) / SPACING
+    pos = np.column_stack([(ix + 0.5 + shift[0]) * SPACING, (iy + 0.5 + shift[1]) * SPACING,
+                           0.7e-3 + iz * SPACING])
     diam = rng.uniform(D_MIN, D_MAX, n)
     length = side * SPACING
     top = pos[:, 2].max() + 2 * SPACING
     return diam, pos, (0.0, 0.0, 0.0), (length, length, top)
 
 
+def settled_bed(n: int, seed: int = 0):
+    """The lattice of ``lattice`` collapsed under gravity into a bed at rest (cached in
+    build/bench/): (diameter, position, box_lower, box_upper) in m, velocities zero."""
+    path = CACHE / f"settled_{n}_{seed}_v{MODEL_VERSION}.npz"
+    d, p, lo, hi = lattice(n, seed)
+    if path.exists():
+        return d, np.load(path)["position"], lo, hi
+    e = Engine(bed_scene(d, p, lo, hi, dt=PREPARE_DT))
+    e.advance(PREPARE_STEPS)
+    CACHE.mkdir(parents=True, exist_ok=True)
+    np.savez(path, position=e.bx)
+    return d, e.bx.copy(), lo, hi
+
+
 def bed_scene(diameter, position, lower, upper, velocity=None, angular_velocity=None,
-              vibrating=False, interactions=TABLE1, shape=None, duration=1e-3) -> Scene:
+              vibrating=False, interactions=TABLE1, shape=None, duration=1e-3, dt=DT) -> Scene:
     """The settle scene (or, ``vibrating``, the same bed on a plane at 20 Hz, 2 mm, 45°)."""
     motion = Vibration(20.0, 2e-3, (math.sqrt(0.5), 0.0, math.sqrt(0.5))) if vibrating else None
     return Scene(
@@ -43,4 +67,4 @@ def bed_scene(diameter, position, lower, upper, velocity=None, angular_velocity=
                             angular_velocity=angular_velocity, shape=shape),
         walls=[Plane((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), "steel", motion=motion)],
         domain=Box(lower, (upper[0], upper[1], upper[2] + 0.02), periodic=(True, True, False)),
-        duration=duration, dt=DT, skin=SKIN)
+        duration=duration, dt=dt, skin=SKIN)
