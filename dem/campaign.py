@@ -152,7 +152,11 @@ def _execute(todo, workers, threads, scheduler):
         with ProcessPoolExecutor(workers, initializer=_init_worker, initargs=(threads,)) as pool:
             futures = {pool.submit(simulate, r): r for r in todo}
             for fut in as_completed(futures):
-                yield futures[fut], fut.result()
+                try:
+                    yield futures[fut], fut.result()
+                except Exception as err:
+                    pool.shutdown(wait=False, cancel_futures=True)
+                    raise RuntimeError(f"campaign run {futures[fut]} failed: {err}") from err
         return
     from dask.distributed import Client, LocalCluster, as_completed as dask_completed
     cluster = None

@@ -39,6 +39,13 @@ def save_table(df, name: str, folder=FIGURES, floatfmt: str = ".3f") -> list:
     return [csv, md]
 
 
+def save_text(text: str, name: str, folder=FIGURES) -> Path:
+    """Write ``text`` to <folder>/<name>; returns the path."""
+    path = Path(folder) / name
+    _atomic(path, lambda tmp: Path(tmp).write_text(text + "\n"))
+    return path
+
+
 def markdown(df, floatfmt: str = ".3f") -> str:
     """A pipe table of ``df`` (index included) without extra dependencies."""
     cols = [df.index.name or ""] + [str(c) for c in df.columns]

@@ -104,8 +104,9 @@ def banana_screen(frequency_hz: float, amplitude_mm: float, angle_deg: float,
     sizes = SizeDistribution()
     r_max = 0.5 * sizes.range[1] * 1.3
     y_lo, y_hi = (0.0, s.width) if s.periodic else (r_max, s.width - r_max)
-    feed = Feed(s.feed_count, s.feed_rate, lower=(2e-3 + r_max, y_lo, top + 4e-3),
-                upper=(22e-3, y_hi, top + 14e-3), sizes=sizes,
+    x_lo = motion.amplitude * abs(motion.direction[0]) + r_max + 1e-3   # clear of the back wall's stroke
+    feed = Feed(s.feed_count, s.feed_rate, lower=(x_lo, y_lo, top + 4e-3),
+                upper=(x_lo + 20e-3, y_hi, top + 14e-3), sizes=sizes,
                 shapes=("sphere",) if s.spheres_only else SHAPE_NAMES)
     rng = np.random.default_rng(seed)
     drawn = feed.draw(rng)

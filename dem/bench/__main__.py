@@ -16,7 +16,9 @@ import time
 
 import numpy as np
 
+from .. import readme
 from ..engine import Engine
+from ..figures import save_text
 from . import liggghts
 from .scenes import DT, SKIN, TABLE1, Interaction, bed_scene, settled_bed
 
@@ -66,12 +68,21 @@ def settle_table(sizes, settle, steps, with_liggghts):
     return rows
 
 
+LINES: list = []
+
+
+def out(line: str = ""):
+    """Print a line of the report and keep it for figures/bench.md."""
+    print(line, flush=True)
+    LINES.append(line)
+
+
 def print_row(r, with_liggghts):
     line = (f"| {r['n']:>6} | {r['ke']:.1e} | {r['settle'] / 1e6:8.2f} | {r['vibrating'] / 1e6:8.2f} | "
             f"{r['mbytes']:7.1f} | {r['pairs']:>7} | {r['compile_s']:6.1f} |")
     if with_liggghts:
         line += f" {r['liggghts'] / 1e6:8.2f} | {r['settle'] / r['liggghts']:5.2f} |"
-    print(line, flush=True)
+    out(line)
 
 
 def effect_table(n, settle, steps):
@@ -99,12 +110,22 @@ def effect_table(n, settle, steps):
         ("moving wall (20 Hz, 2 mm, 45°)", full, rate(vibrating=True)),
         ("clump code with all shapes spheres", full, rate(force={"clumps": True})),
     ]
-    print(f"\nCost of each effect ({n} spheres, {steps} steps, M sphere-steps/s)\n")
-    print("| effect | off | on | cost |")
-    print("|---|---:|---:|---:|")
+    out(f"\nCost of each effect ({n} spheres, {steps} steps, M sphere-steps/s; cost = extra time)\n")
+    out("| effect | off | on | cost |")
+    out("|---|---:|---:|---:|")
     for name, off, on in rows[1:]:
-        print(f"| {name} | {off / 1e6:.2f} | {on / 1e6:.2f} | {100 * (off / on - 1):+.0f} % |")
+        out(f"| {name} | {off / 1e6:.2f} | {on / 1e6:.2f} | {100 * (off / on - 1):+.0f} % |")
     return rows
+
+
+def screen_run(fidelity: str):
+    """Wall time and throughput of one screen run at the orthogonal optimum."""
+    from ..products import run_screen
+    from ..scenes import banana_screen
+    ds = run_screen(banana_screen(22.0, 2.2, 39.0, fidelity=fidelity), progress=False)
+    eta = ", ".join(f"{v:.2f}" for v in ds["efficiency"].values)
+    out(f"| {fidelity} | {ds.attrs['wall_seconds']:.1f} | {ds.attrs['compile_seconds']:.1f} | "
+        f"{ds.attrs['sphere_steps_per_second'] / 1e6:.2f} | {ds.attrs['sieving_time']:.2f} | {eta} |")
 
 
 def main(argv=None):
@@ -114,22 +135,31 @@ def main(argv=None):
     ap.add_argument("--steps", type=int, default=TIMED_STEPS)
     ap.add_argument("--effects-size", type=int, default=2000)
     ap.add_argument("--no-liggghts", action="store_true")
+    ap.add_argument("--screens", nargs="*", default=["quick", "standard"],
+                    help="fidelities of the screen-run benchmark")
     a = ap.parse_args(argv)
     with_l = not a.no_liggghts and shutil.which("liggghts") is not None
-    print(f"Settle scene: polydisperse sand 0.4–1.2 mm on steel, periodic x, y, a bed at rest "
+    out(f"Settle scene: polydisperse sand 0.4–1.2 mm on steel, periodic x, y, a bed at rest "
           f"(a ~10-layer lattice collapsed in a preparation run); dt = {DT:g} s, skin = "
           f"{SKIN * 1e3:g} mm; each code runs {a.settle_steps} steps on it, then {a.steps} timed "
           "steps; one core (numba serial, LIGGGHTS one MPI rank).\n")
     head = "|      N | KE/particle settled (J) | settle M/s | vibrating M/s | MB arrays | pairs | compile s |"
     if with_l:
         head += " LIGGGHTS M/s | ratio |"
-    print(head)
-    print("|" + "|".join("---:" for _ in range(head.count("|") - 1)) + "|")
+    out(head)
+    out("|" + "|".join("---:" for _ in range(head.count("|") - 1)) + "|")
     settle_table(a.sizes, a.settle_steps, a.steps, with_l)
     if shutil.which("liggghts") is None:
-        print("\n(LIGGGHTS not installed: `apt-get install liggghts` adds the peer column)")
+        out("\n(LIGGGHTS not installed: `apt-get install liggghts` adds the peer column)")
     effect_table(a.effects_size, a.settle_steps, a.steps)
-    print(f"\npeak resident memory of this process: {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
+    out("\nOne screen run at 22 Hz, 2.2 mm, 39° (wall time includes the compile)\n")
+    out("| fidelity | wall s | compile s | M sphere-steps/s | sieving t (s) | η at 0.6, 0.7 mm (%/s) |")
+    out("|---|---:|---:|---:|---:|---|")
+    for fid in a.screens:
+        screen_run(fid)
+    out(f"\npeak resident memory of this process: {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
+    save_text("\n".join(LINES), "bench.md")
+    readme.update(with_pictures=False)
 
 
 if __name__ == "__main__":

@@ -2,7 +2,8 @@
 
 Panel k: origin o_k, unit tangent t_k (down the slope), unit normal n_k (up), slope length
 L_k; y runs across. Wires across the width lie at s = s0 + j·pitch (0 ≤ s ≤ L_k), wires along
-the slope at y = y0 + i·pitch; all have radius ``wire_r`` and axes in the panel plane.
+the slope at y = y0 + i·pitch (with rounded ends at s = 0 and L_k, so the contact is
+continuous across a joint); all have radius ``wire_r`` and axes in the panel plane.
 ``par`` = [pitch, wire_r, width, periodic_y (0/1), s0, y0]."""
 import math
 
@@ -52,22 +53,26 @@ def wire_contacts(qx, qy, qz, r, org, tan, nrm, length, par, out_id, out_geo):
                 out_geo[count, 4] = d - wr
                 out_id[count] = (k * 2) * 1_000_000 + j + 1000
                 count += 1
-        # wires along the slope (axis along t), at y = y0 + i·pitch, only over the panel
-        if s < 0.0 or s > length[k]:
-            continue
+        # wires along the slope (axis along t), at y = y0 + i·pitch, from s = 0 to L_k with
+        # rounded ends: beyond an end the nearest point is the end of the axis
+        sc = min(max(s, 0.0), length[k])
+        ds = s - sc
         i0 = int(math.floor((qy - par[Y0]) / pitch))
         for i in range(i0, i0 + 2):
             yw = par[Y0] + i * pitch
             if par[PERIODIC_Y] == 0.0 and (yw < 0.0 or yw > par[WIDTH]):
                 continue
             dyw = qy - yw
-            d2 = dyw * dyw + zeta * zeta
+            d2 = ds * ds + dyw * dyw + zeta * zeta
             if d2 < reach * reach and count < MAX_WIRE_CONTACTS:
                 d = math.sqrt(d2)
-                inv = 1.0 / d if d > 1e-12 else 0.0
-                out_geo[count, 0] = zeta * nrm[k, 0] * inv
-                out_geo[count, 1] = dyw * inv + (0.0 if d > 1e-12 else 1.0)
-                out_geo[count, 2] = zeta * nrm[k, 2] * inv
+                if d > 1e-12:
+                    inv = 1.0 / d
+                    out_geo[count, 0] = (ds * tan[k, 0] + zeta * nrm[k, 0]) * inv
+                    out_geo[count, 1] = (ds * tan[k, 1] + dyw + zeta * nrm[k, 1]) * inv
+                    out_geo[count, 2] = (ds * tan[k, 2] + zeta * nrm[k, 2]) * inv
+                else:
+                    out_geo[count, 0], out_geo[count, 1], out_geo[count, 2] = nrm[k, 0], nrm[k, 1], nrm[k, 2]
                 out_geo[count, 3] = reach - d
                 out_geo[count, 4] = d - wr
                 out_id[count] = (k * 2 + 1) * 1_000_000 + i + 1000

@@ -1,0 +1,82 @@
+"""Fill the generated blocks of README.md (numbers printed by the code, never typed).
+
+A block is the text between ``<!-- BEGIN name -->`` and ``<!-- END name -->``; ``make
+reproduce`` and ``make bench`` call this after they have written figures/.
+"""
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pandas as pd
+
+from . import campaign, paper, plot
+from .figures import FIGURES, markdown, save_figure
+from .scenes import FIDELITY, PAPER_WIDTH, describe
+
+ROOT = Path(__file__).resolve().parent.parent
+README = ROOT / "README.md"
+
+
+def presets_block() -> str:
+    rows = {}
+    for name in FIDELITY:
+        d = describe(name)
+        s = FIDELITY[name]
+        rows[name] = {
+            "width (mm)": f"{d['width'] * 1e3:g}" + (" periodic" if d["periodic"] else " walls"),
+            "particles": s.feed_count, "feed (1/s)": f"{s.feed_rate:.0f}",
+            "G scale": f"{d['shear_modulus_scale']:g}", "dt / T_R": f"{d['dt_fraction']:g}",
+            "shapes": "spheres" if d["spheres_only"] else "6 clumps",
+            "rolling friction": "on" if d["rolling"] else "off", "time limit (s)": f"{d['time_limit']:g}"}
+    df = pd.DataFrame(rows).T
+    df.index.name = "preset"
+    return markdown(df) + f"\n\n(The paper's screen is {PAPER_WIDTH * 1e3:g} mm wide.)"
+
+
+def headline_block() -> str:
+    path = FIGURES / "table4_range_analysis.csv"
+    if not path.exists():
+        return "(run `make reproduce` to fill this block)"
+    ours = pd.read_csv(path, index_col=0)
+    from . import orthogonal
+    pub = paper.optima()
+    settings = orthogonal.settings([[orthogonal.optimal_levels(ours)[f] for f in orthogonal.FACTORS]]).iloc[0]
+    return "\n".join([
+        "| | this project | paper |", "|---|---|---|",
+        f"| factor order (by range) | {orthogonal.order_of_importance(ours)} | {pub['order_of_importance']} |",
+        f"| optimum levels | {orthogonal.optimum(ours)} | {pub['optimum']} |",
+        f"| optimum setting | {settings.frequency_hz:g} Hz, {settings.amplitude_mm:g} mm, {settings.angle_deg:g}° | "
+        f"{pub['orthogonal']['frequency_hz']:g} Hz, {pub['orthogonal']['amplitude_mm']:g} mm, {pub['orthogonal']['angle_deg']:g}° |"])
+
+
+def file_block(name: str) -> str:
+    path = FIGURES / name
+    return path.read_text().strip() if path.exists() else f"(run the make target that writes figures/{name})"
+
+
+def pictures():
+    """The README's pictures: the clump shapes and one quick run (snapshot, products)."""
+    save_figure(plot.shapes(), "readme_shapes")
+    run = campaign.spec(22.0, 2.2, 39.0, "quick", 0)
+    campaign.ensure([run], progress=False)
+    ds = campaign.load([run])[0]
+    save_figure(plot.snapshot(ds, index=len(ds.snapshot) // 2), "readme_snapshot")
+    save_figure(plot.products(ds).figure, "readme_products")
+
+
+def update(path=README, with_pictures: bool = True):
+    """Rewrite every generated block of the README in place."""
+    if with_pictures:
+        pictures()
+    blocks = {"presets": presets_block, "headline": headline_block,
+              "bench": lambda: file_block("bench.md")}
+    text = Path(path).read_text()
+    for name, make in blocks.items():
+        text = re.sub(rf"(<!-- BEGIN {name} -->\n).*?(\n<!-- END {name} -->)",
+                      lambda m: m.group(1) + make() + m.group(2), text, flags=re.S)
+    Path(path).write_text(text)
+
+
+if __name__ == "__main__":
+    update()
