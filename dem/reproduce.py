@@ -8,7 +8,7 @@ import argparse
 import time
 from pathlib import Path
 
-from . import campaign
+from . import campaign, readme
 
 ROOT = Path(__file__).resolve().parent.parent
 NOTEBOOKS = ROOT / "notebooks"
@@ -50,8 +50,10 @@ def main(argv=None):
     for name, extra in PLAN:
         out = execute(name, {**common, **extra}, build)
         print(f"executed {out.relative_to(ROOT)}", flush=True)
+    if a.fidelity == "standard" and a.seeds == [0]:
+        readme.update()                  # the README's numbers are the standard campaign's
     print(f"make reproduce: {time.perf_counter() - t0:.0f} s in all "
-          f"({time.perf_counter() - t1:.0f} s for the notebooks)")
+          f"({time.perf_counter() - t1:.0f} s for the notebooks and the README)")
 
 
 if __name__ == "__main__":

@@ -51,3 +51,23 @@ def tangential_force(hx, hy, hz, nx, ny, nz, vtx, vty, vtz, delta, r_eff, m_eff,
         fx, fy, fz = fx * k, fy * k, fz * k
         px, py, pz = -fx / s_t, -fy / s_t, -fz / s_t
     return fx, fy, fz, px, py, pz
+
+
+@inline
+def hertz_mindlin(delta, nx, ny, nz, vx, vy, vz, r_eff, m_eff, e_star, g_star, damp, mu,
+                  friction, hx, hy, hz, dt):
+    """Total contact force on the first body (N) and the new tangential spring (m), for unit
+    normal n towards it and relative contact velocity v (m/s): Eqs. 3–6 with the normal
+    damping implicit over the half step; without ``friction`` the spring stays zero.
+    Returns (F_n Hertz, fx, fy, fz, hx, hy, hz)."""
+    vn = vx * nx + vy * ny + vz * nz
+    fn, fnt = normal_force(delta, vn, r_eff, m_eff, e_star, damp, 0.5 * dt)
+    fx, fy, fz = fnt * nx, fnt * ny, fnt * nz
+    if friction:
+        tx, ty, tz, hx, hy, hz = tangential_force(
+            hx, hy, hz, nx, ny, nz, vx - vn * nx, vy - vn * ny, vz - vn * nz, delta, r_eff,
+            m_eff, g_star, damp, mu, fn, dt)
+        fx += tx
+        fy += ty
+        fz += tz
+    return fn, fx, fy, fz, hx, hy, hz

@@ -5,9 +5,8 @@ from .jit import inline, kernel
 
 
 @inline
-def rotate(q, vx, vy, vz):
-    """Rotate the body-frame vector v by the unit quaternion q (4,) into the world frame."""
-    w, x, y, z = q[0], q[1], q[2], q[3]
+def _turn(w, x, y, z, vx, vy, vz):
+    """v rotated by the unit quaternion (w, x, y, z): v + w t + u × t with t = 2 u × v."""
     tx = 2.0 * (y * vz - z * vy)
     ty = 2.0 * (z * vx - x * vz)
     tz = 2.0 * (x * vy - y * vx)
@@ -17,15 +16,15 @@ def rotate(q, vx, vy, vz):
 
 
 @inline
+def rotate(q, vx, vy, vz):
+    """Rotate the body-frame vector v by the unit quaternion q (4,) into the world frame."""
+    return _turn(q[0], q[1], q[2], q[3], vx, vy, vz)
+
+
+@inline
 def unrotate(q, vx, vy, vz):
     """World-frame vector into the body frame (rotation by the conjugate of q)."""
-    w, x, y, z = q[0], -q[1], -q[2], -q[3]
-    tx = 2.0 * (y * vz - z * vy)
-    ty = 2.0 * (z * vx - x * vz)
-    tz = 2.0 * (x * vy - y * vx)
-    return (vx + w * tx + (y * tz - z * ty),
-            vy + w * ty + (z * tx - x * tz),
-            vz + w * tz + (x * ty - y * tx))
+    return _turn(q[0], -q[1], -q[2], -q[3], vx, vy, vz)
 
 
 @inline

@@ -12,7 +12,7 @@ from functools import lru_cache
 
 from .jit import inline, kernel
 
-from .contact import normal_force, tangential_force
+from .contact import hertz_mindlin
 from .mesh import MAX_WIRE_CONTACTS, WIRE_R, classify, wire_contacts
 from .neighbours import build_pairs, min_image
 from .rigid import inverse_inertia_apply, midpoint_rotation, rotate
@@ -85,18 +85,9 @@ def make_advance(effects):
         vx = bv[bi, 0] + wiy * aiz - wiz * aiy - uvx
         vy = bv[bi, 1] + wiz * aix - wix * aiz - uvy
         vz = bv[bi, 2] + wix * aiy - wiy * aix - uvz
-        vn = vx * nx + vy * ny + vz * nz
-        m_eff = bmass[bi]
-        fn, fnt = normal_force(delta, vn, ri_, m_eff, estar[mi, mw], damp[mi, mw], 0.5 * dt)
-        fx, fy, fz = fnt * nx, fnt * ny, fnt * nz
-        hx, hy, hz = 0.0, 0.0, 0.0
-        if FRICTION:
-            tx, ty, tz, hx, hy, hz = tangential_force(
-                h0, h1, h2, nx, ny, nz, vx - vn * nx, vy - vn * ny, vz - vn * nz, delta, ri_,
-                m_eff, gstar[mi, mw], damp[mi, mw], mu[mi, mw], fn, dt)
-            fx += tx
-            fy += ty
-            fz += tz
+        fn, fx, fy, fz, hx, hy, hz = hertz_mindlin(
+            delta, nx, ny, nz, vx, vy, vz, ri_, bmass[bi], estar[mi, mw], gstar[mi, mw],
+            damp[mi, mw], mu[mi, mw], FRICTION, h0, h1, h2, dt)
         bforce[bi, 0] += fx
         bforce[bi, 1] += fy
         bforce[bi, 2] += fz
@@ -331,20 +322,15 @@ def make_advance(effects):
                         vx = (bv[bi, 0] + wiy * aiz - wiz * aiy) - (bv[bj, 0] + wjy * ajz - wjz * ajy)
                         vy = (bv[bi, 1] + wiz * aix - wix * aiz) - (bv[bj, 1] + wjz * ajx - wjx * ajz)
                         vz = (bv[bi, 2] + wix * aiy - wiy * aix) - (bv[bj, 2] + wjx * ajy - wjy * ajx)
-                        vn = vx * nx + vy * ny + vz * nz
-                        m_eff = bmass[bi] * bmass[bj] / (bmass[bi] + bmass[bj])
-                        r_eff = ri * rj / rs
-                        fn, fnt = normal_force(delta, vn, r_eff, m_eff, estar[mi, mj], damp[mi, mj], h)
-                        fx, fy, fz = fnt * nx, fnt * ny, fnt * nz
+                        h0, h1, h2 = 0.0, 0.0, 0.0
                         if FRICTION:
-                            tx, ty, tz, hx, hy, hz = tangential_force(
-                                phist[p, 0], phist[p, 1], phist[p, 2], nx, ny, nz,
-                                vx - vn * nx, vy - vn * ny, vz - vn * nz, delta, r_eff, m_eff,
-                                gstar[mi, mj], damp[mi, mj], mu[mi, mj], fn, dt)
+                            h0, h1, h2 = phist[p, 0], phist[p, 1], phist[p, 2]
+                        fn, fx, fy, fz, hx, hy, hz = hertz_mindlin(
+                            delta, nx, ny, nz, vx, vy, vz, ri * rj / rs,
+                            bmass[bi] * bmass[bj] / (bmass[bi] + bmass[bj]), estar[mi, mj],
+                            gstar[mi, mj], damp[mi, mj], mu[mi, mj], FRICTION, h0, h1, h2, dt)
+                        if FRICTION:
                             phist[p, 0], phist[p, 1], phist[p, 2] = hx, hy, hz
-                            fx += tx
-                            fy += ty
-                            fz += tz
                         bforce[bi, 0] += fx
                         bforce[bi, 1] += fy
                         bforce[bi, 2] += fz
