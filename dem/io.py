@@ -22,6 +22,7 @@ def write_run(ds: xr.Dataset, path, compress: bool = True) -> Path:
     os.close(fd)
     try:
         ds.to_netcdf(tmp, engine="netcdf4", encoding=encoding)
+        os.chmod(tmp, 0o644)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -54,5 +55,6 @@ def write_vtk(path, position, radius, values: dict | None = None) -> Path:
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     with os.fdopen(fd, "w") as fh:
         fh.write("\n".join(lines) + "\n")
+    os.chmod(tmp, 0o644)
     os.replace(tmp, path)
     return path
