@@ -18,6 +18,7 @@ DT = 1e-6                         # s
 SKIN = 3e-4                       # m
 SPACING = 1.3e-3                  # m, lattice spacing of the initial packing
 LAYERS = 10
+BASE = 2000                       # spheres of the prepared bed
 PREPARE_DT = 1.6e-6               # s, step of the preparation run (its impact limit)
 PREPARE_STEPS = 50_000            # 80 ms: the lattice collapses into a bed at rest
 CACHE = Path(__file__).resolve().parents[2] / "build" / "bench"
@@ -44,17 +45,29 @@ def lattice(n: int, seed: int = 0):
 
 
 def settled_bed(n: int, seed: int = 0):
-    """The lattice of ``lattice`` collapsed under gravity into a bed at rest (cached in
-    build/bench/): (diameter, position, box_lower, box_upper) in m, velocities zero."""
-    path = CACHE / f"settled_{n}_{seed}_v{MODEL_VERSION}.npz"
-    d, p, lo, hi = lattice(n, seed)
+    """A bed at rest of n = BASE · 4^k spheres: the ``lattice`` of BASE spheres collapsed
+    under gravity in a preparation run (cached in build/bench/), tiled 2 × 2 k times in the
+    periodic x–y plane. Returns (diameter, position, box_lower, box_upper) in m."""
+    tiles = int(round(math.log(n / BASE, 4))) if n >= BASE else -1
+    if tiles < 0 or BASE * 4**tiles != n:
+        raise ValueError(f"settled_bed: n = {n} must be {BASE} × 4^k")
+    path = CACHE / f"settled_{BASE}_{seed}_v{MODEL_VERSION}.npz"
+    d, p, lo, hi = lattice(BASE, seed)
     if path.exists():
-        return d, np.load(path)["position"], lo, hi
-    e = Engine(bed_scene(d, p, lo, hi, dt=PREPARE_DT))
-    e.advance(PREPARE_STEPS)
-    CACHE.mkdir(parents=True, exist_ok=True)
-    np.savez(path, position=e.bx)
-    return d, e.bx.copy(), lo, hi
+        p = np.load(path)["position"]
+    else:
+        e = Engine(bed_scene(d, p, lo, hi, dt=PREPARE_DT))
+        e.advance(PREPARE_STEPS)
+        CACHE.mkdir(parents=True, exist_ok=True)
+        p = e.bx.copy()
+        np.savez(path, position=p)
+    hi = np.array(hi, float)
+    for _ in range(tiles):
+        shifts = [(0, 0), (hi[0], 0), (0, hi[1]), (hi[0], hi[1])]
+        p = np.concatenate([p + (sx, sy, 0.0) for sx, sy in shifts])
+        d = np.tile(d, 4)
+        hi[:2] *= 2
+    return d, p, lo, tuple(hi)
 
 
 def bed_scene(diameter, position, lower, upper, velocity=None, angular_velocity=None,
