@@ -140,7 +140,8 @@ def main(argv=None):
     a = ap.parse_args(argv)
     with_l = not a.no_liggghts and shutil.which("liggghts") is not None
     out(f"Settle scene: polydisperse sand 0.4–1.2 mm on steel, periodic x, y, a bed at rest "
-          f"(a ~10-layer lattice collapsed in a preparation run); dt = {DT:g} s, skin = "
+          f"(a ~10-layer lattice of 2000 collapsed in a preparation run, tiled 2 x 2 for larger N); "
+          f"dt = {DT:g} s, skin = "
           f"{SKIN * 1e3:g} mm; each code runs {a.settle_steps} steps on it, then {a.steps} timed "
           "steps; one core (numba serial, LIGGGHTS one MPI rank).\n")
     head = "|      N | KE/particle settled (J) | settle M/s | vibrating M/s | MB arrays | pairs | compile s |"
