@@ -7,7 +7,7 @@ import numpy as np
 
 from .errors import InstabilityError
 from .kernels.mesh import MAX_WIRE_CONTACTS
-from .kernels.step import NAN, OK, OVERFLOW, OVERLAP, make_advance
+from .kernels.step import NAN, OK, OVERFLOW, make_advance
 from .materials import effective_shear, effective_youngs
 from .scene import Scene
 from .shapes import unit_shape

@@ -118,7 +118,6 @@ def _dataset(scene, e, series, snaps, n_panels, sieving, wall, finished):
         "m_l1": ("cut_size", [p["m_l1"] for p in eff], {"units": "kg", "long_name": "coarse mass in the undersize"}),
         "m_l2": ("cut_size", [p["m_l2"] for p in eff], {"units": "kg", "long_name": "coarse mass fed"}),
     }
-    spheres = e.srad.size
     ds = xr.Dataset(vars_, coords={
         "particle": np.arange(n), "xyz": ["x", "y", "z"], "panel": np.arange(n_panels),
         "time": ("time", np.array(series["time"]), {"units": "s", "long_name": "simulated time"}),

@@ -13,7 +13,6 @@ from .geometry import Box, Plane, Vibration
 from .materials import Interaction, Material, effective_youngs, hertz_contact_time, rayleigh_time
 from .particles import Particles
 from .screen import Screen
-from .shapes import unit_shape
 
 #: initial overlaps up to this fraction of the smaller radius are tolerated
 START_OVERLAP_TOLERANCE = 0.05

@@ -3,7 +3,7 @@
 Units: m, m/s, N, kg, Pa. ``damp`` is 2√(5/6)|β| of the pair's restitution."""
 import math
 
-from .jit import inline, kernel
+from .jit import inline
 
 
 @inline
