@@ -6,6 +6,7 @@ from .particles import Particles
 from .runner import run
 from .scene import Scene
 from .version import MODEL_VERSION
+from . import scenes, screening  # noqa: E402  (dem.scenes.banana_screen, dem.screening.efficiency)
 
 __all__ = ["Box", "Interaction", "InstabilityError", "MODEL_VERSION", "Material", "Particles",
-           "Plane", "Scene", "StepTooLargeError", "Vibration", "run"]
+           "Plane", "Scene", "StepTooLargeError", "Vibration", "run", "scenes", "screening"]

@@ -23,11 +23,14 @@ def _atomic(path: Path, write):
 
 
 def save_figure(fig, name: str, folder=FIGURES) -> list:
-    """Write ``fig`` as <folder>/<name>.png and .pdf; returns the paths."""
+    """Write ``fig`` as <folder>/<name>.png and .pdf (without creation dates, so the same
+    figure gives the same bytes); returns the paths."""
     out = []
+    stamps = {"png": {"Software": None}, "pdf": {"CreationDate": None, "Producer": None}}
     for ext in ("png", "pdf"):
         path = Path(folder) / f"{name}.{ext}"
-        _atomic(path, lambda tmp, ext=ext: fig.savefig(tmp, format=ext, dpi=150, bbox_inches="tight"))
+        _atomic(path, lambda tmp, ext=ext: fig.savefig(tmp, format=ext, dpi=150, bbox_inches="tight",
+                                                       metadata=stamps[ext]))
         out.append(path)
     return out
 

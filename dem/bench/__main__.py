@@ -86,7 +86,7 @@ def print_row(r, with_liggghts):
 
 
 def effect_table(n, settle, steps):
-    """Each effect on and off in one scene; 'idle' = compiled in but doing nothing."""
+    """Each effect on and off in one scene, from the same bed at rest."""
     d, p, lo, hi = settled_bed(n)
     base = Engine(bed_scene(d, p, lo, hi))
     base.advance(settle)
@@ -101,19 +101,20 @@ def effect_table(n, settle, steps):
 
     no_roll = {k: Interaction(i.restitution, i.friction, 0.0) for k, i in TABLE1.items()}
     no_fric = {k: Interaction(i.restitution, 0.0, 0.0) for k, i in TABLE1.items()}
-    full = rate()
+    r_nofric, r_noroll, r_full = rate(no_fric), rate(no_roll), rate()
     rows = [
-        ("all of Table 1 (friction, rolling, static wall)", full, full),
-        ("rolling friction", rate(no_roll), full),
-        ("rolling friction compiled in, μ_r = 0", rate(no_roll), rate(no_roll, force={"rolling": True})),
-        ("tangential friction (and rolling)", rate(no_fric), rate(no_roll)),
-        ("moving wall (20 Hz, 2 mm, 45°)", full, rate(vibrating=True)),
-        ("clump code with all shapes spheres", full, rate(force={"clumps": True})),
+        ("tangential friction (Table 1's μ_s)", r_nofric, r_noroll),
+        ("tangential-friction code, μ_s = 0 (idle)", r_nofric, rate(no_fric, force={"friction": True})),
+        ("rolling friction (Table 1's μ_r)", r_noroll, r_full),
+        ("rolling-friction code, μ_r = 0 (idle)", r_noroll, rate(no_roll, force={"rolling": True})),
+        ("moving-wall code, amplitude 0 (idle)", r_full, rate(force={"moving_walls": True})),
+        ("clump code, every clump one sphere (idle)", r_full, rate(force={"clumps": True})),
     ]
-    out(f"\nCost of each effect ({n} spheres, {steps} steps, M sphere-steps/s; cost = extra time)\n")
+    out(f"\nCost of each effect ({n} spheres, {steps} steps, M sphere-steps/s; cost = extra time; "
+        "'idle': the effect's code compiled in with the physics unchanged)\n")
     out("| effect | off | on | cost |")
     out("|---|---:|---:|---:|")
-    for name, off, on in rows[1:]:
+    for name, off, on in rows:
         out(f"| {name} | {off / 1e6:.2f} | {on / 1e6:.2f} | {100 * (off / on - 1):+.0f} % |")
     return rows
 
