@@ -1,25 +1,11 @@
 """Writing figures and tables atomically into figures/ (nothing half-written is ever seen)."""
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
+from .io import atomic_write
+
 FIGURES = Path(__file__).resolve().parent.parent / "figures"
-
-
-def _atomic(path: Path, write):
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    try:
-        write(tmp)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def save_figure(fig, name: str, folder=FIGURES) -> list:
@@ -29,7 +15,7 @@ def save_figure(fig, name: str, folder=FIGURES) -> list:
     stamps = {"png": {"Software": None}, "pdf": {"CreationDate": None, "Producer": None}}
     for ext in ("png", "pdf"):
         path = Path(folder) / f"{name}.{ext}"
-        _atomic(path, lambda tmp, ext=ext: fig.savefig(tmp, format=ext, dpi=150, bbox_inches="tight",
+        atomic_write(path, lambda tmp, ext=ext: fig.savefig(tmp, format=ext, dpi=150, bbox_inches="tight",
                                                        metadata=stamps[ext]))
         out.append(path)
     return out
@@ -38,15 +24,15 @@ def save_figure(fig, name: str, folder=FIGURES) -> list:
 def save_table(df, name: str, folder=FIGURES, floatfmt: str = ".3f") -> list:
     """Write a pandas DataFrame as <folder>/<name>.csv and .md; returns the paths."""
     csv, md = Path(folder) / f"{name}.csv", Path(folder) / f"{name}.md"
-    _atomic(csv, lambda tmp: df.to_csv(tmp))
-    _atomic(md, lambda tmp: Path(tmp).write_text(markdown(df, floatfmt) + "\n"))
+    atomic_write(csv, lambda tmp: df.to_csv(tmp))
+    atomic_write(md, lambda tmp: Path(tmp).write_text(markdown(df, floatfmt) + "\n"))
     return [csv, md]
 
 
 def save_text(text: str, name: str, folder=FIGURES) -> Path:
     """Write ``text`` to <folder>/<name>; returns the path."""
     path = Path(folder) / name
-    _atomic(path, lambda tmp: Path(tmp).write_text(text + "\n"))
+    atomic_write(path, lambda tmp: Path(tmp).write_text(text + "\n"))
     return path
 
 

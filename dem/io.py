@@ -9,19 +9,15 @@ import numpy as np
 import xarray as xr
 
 
-def write_run(ds: xr.Dataset, path, compress: bool = True) -> Path:
-    """Write ``ds`` to netCDF at ``path`` atomically; a reader never sees a partial file."""
+def atomic_write(path, write) -> Path:
+    """Call ``write(tmp)`` on a hidden temporary file beside ``path`` (.<name>.*.tmp), then
+    rename it to ``path``: a reader never sees a partial file; a failed write leaves none."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    encoding = {}
-    if compress:
-        for name, var in ds.variables.items():
-            if var.dtype.kind in "fiub":
-                encoding[name] = {"zlib": True, "complevel": 4}
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
     try:
-        ds.to_netcdf(tmp, engine="netcdf4", encoding=encoding)
+        write(tmp)
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
     except BaseException:
@@ -29,6 +25,13 @@ def write_run(ds: xr.Dataset, path, compress: bool = True) -> Path:
             os.unlink(tmp)
         raise
     return path
+
+
+def write_run(ds: xr.Dataset, path, compress: bool = True) -> Path:
+    """Write ``ds`` to netCDF at ``path`` atomically (zlib-compressed numeric variables)."""
+    encoding = {name: {"zlib": True, "complevel": 4} for name, var in ds.variables.items()
+                if compress and var.dtype.kind in "fiub"}
+    return atomic_write(path, lambda tmp: ds.to_netcdf(tmp, engine="netcdf4", encoding=encoding))
 
 
 def read_run(path) -> xr.Dataset:
@@ -41,7 +44,6 @@ def write_vtk(path, position, radius, values: dict | None = None) -> Path:
     """Write spheres as a legacy-VTK point cloud (ParaView: Glyph by ``radius``), atomically.
 
     position (n, 3) m; radius (n,) m; values: extra point scalars, name → (n,)."""
-    path = Path(path)
     position = np.asarray(position, float)
     n = position.shape[0]
     lines = ["# vtk DataFile Version 3.0", "dem snapshot", "ASCII", "DATASET POLYDATA",
@@ -52,9 +54,4 @@ def write_vtk(path, position, radius, values: dict | None = None) -> Path:
     for name, arr in {"radius": radius, **(values or {})}.items():
         lines += [f"SCALARS {name} double 1", "LOOKUP_TABLE default"]
         lines += [f"{v:.9g}" for v in np.asarray(arr, float)]
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    with os.fdopen(fd, "w") as fh:
-        fh.write("\n".join(lines) + "\n")
-    os.chmod(tmp, 0o644)
-    os.replace(tmp, path)
-    return path
+    return atomic_write(path, lambda tmp: Path(tmp).write_text("\n".join(lines) + "\n"))
