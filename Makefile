@@ -29,5 +29,5 @@ reproduce: setup
 lab: setup
 	.venv/bin/jupyter lab notebooks
 
-clean:
+clean: setup
 	rm -rf build .pytest_cache
