@@ -29,7 +29,6 @@ class Engine:
         missing = [k for k, v in vars(scene.effects).items() if v and not getattr(self.effects, k)]
         if missing:
             raise ValueError(f"Engine effects: the scene needs {missing}, which are switched off")
-        t = time.perf_counter()
         self._advance = make_advance(self.effects)
         self.dt = scene.dt
         self.time = 0.0
@@ -38,7 +37,6 @@ class Engine:
         self.max_overlap_ratio = 0.0
         self._arrays()
         self._compiled = False
-        self.setup_seconds = time.perf_counter() - t
         self.compile_seconds = 0.0
 
     # ------------------------------------------------------------------ set-up
@@ -82,6 +80,8 @@ class Engine:
                 srad.append(r)
                 smat.append(m)
         self.sbody = np.array(sbody, np.int64)
+        # spheres of body b are sbody[bsph[b]:bsph[b + 1]] (appended body by body)
+        self.bsph = np.searchsorted(self.sbody, np.arange(nb + 1)).astype(np.int64)
         self.soff = np.array(soff, float).reshape(-1, 3)
         self.srad = np.array(srad, float)
         self.smat = np.array(smat, np.int64)
@@ -181,7 +181,7 @@ class Engine:
                 self.skin, self.scene.overlap_limit,
                 self.bx, self.bv, self.bw, self.bq, self.bmass, self.binertia, self.bstate,
                 self.brelease, self.bexit_t, self.bforce, self.btorque, self.broll,
-                self.sbody, self.soff, self.srad, self.smat, self.sx, self.sx0, self.sactive,
+                self.sbody, self.bsph, self.soff, self.srad, self.smat, self.sx, self.sx0, self.sactive,
                 self.pstart, self.pj, self.phist, self.nstart, self.nj, self.nhist,
                 self.wp0, self.wn, self.wmat, self.wamp, self.womega, self.whist,
                 self.estar, self.gstar, self.damp, self.mu, self.mur,

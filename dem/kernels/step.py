@@ -101,7 +101,7 @@ def make_advance(effects):
     @kernel
     def advance(nsteps, t0, dt, resume, gravity, skin, overlap_limit,
                 bx, bv, bw, bq, bmass, binertia, bstate, brelease, bexit_t, bforce, btorque, broll,
-                sbody, soff, srad, smat, sx, sx0, sactive,
+                sbody, bsph, soff, srad, smat, sx, sx0, sactive,
                 pstart, pj, phist, nstart, nj, nhist,
                 wp0, wn, wmat, wamp, womega, whist,
                 estar, gstar, damp, mu, mur,
@@ -176,9 +176,7 @@ def make_advance(effects):
                         if brelease[b] > t1 or (counters[4] > 0 and step % 16 != 0):
                             break
                         free = True
-                        for s in range(ns):
-                            if sbody[s] != b:
-                                continue
+                        for s in range(bsph[b], bsph[b + 1]):
                             if CLUMPS:
                                 ox, oy, oz = rotate(bq[b], soff[s, 0], soff[s, 1], soff[s, 2])
                                 sx[s, 0] = bx[b, 0] + ox
@@ -201,9 +199,8 @@ def make_advance(effects):
                             break
                         counters[4] = 0
                         bstate[b] = 1
-                        for s in range(ns):
-                            if sbody[s] == b:
-                                sactive[s] = True
+                        for s in range(bsph[b], bsph[b + 1]):
+                            sactive[s] = True
                         counters[1] += 1
                         counters[2] = 1
             # ---- neighbour list
