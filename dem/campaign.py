@@ -4,6 +4,10 @@ A run is cached as ``data/runs/<fidelity>/<key>.nc``; the key hashes the scene (
 call and every model parameter), the seed and the model version, never the git commit, so
 a cached run is recomputed only when its results would change. Only the calling process
 writes the cache, atomically, so an interrupted campaign leaves no partial file and resumes.
+A run in progress checkpoints itself every few minutes of wall time to the hidden
+``data/runs/<fidelity>/.<key>.ckpt.npz`` (``checkpoint_of``), so that a killed run (process,
+dask worker or whole campaign) resumes where it was; the checkpoint is removed once the
+run's .nc is written.
 """
 from __future__ import annotations
 
@@ -12,10 +16,11 @@ import json
 import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 
 from . import orthogonal as orthogonal_design
-from .io import read_run, write_run
+from .io import CHECKPOINT_SECONDS, read_run, write_run
 from .scenes import banana_screen
 from .version import MODEL_VERSION
 
@@ -109,10 +114,18 @@ def _check_factor(factor):
 
 
 # ----------------------------------------------------------------------------- execution
-def simulate(run: RunSpec):
-    """Compute one run's dataset (what a worker process or dask task does)."""
+def checkpoint_of(path: Path) -> Path:
+    """The hidden checkpoint beside a run's cache file ``path`` (.<key>.ckpt.npz)."""
+    return path.with_name(f".{path.stem}.ckpt.npz")
+
+
+def simulate(run: RunSpec, root: Path = RUNS, checkpoint_every: float = CHECKPOINT_SECONDS):
+    """Compute one run's dataset (what a worker process or dask task does), checkpointing
+    every ``checkpoint_every`` s of wall time under ``root`` and resuming from a checkpoint
+    found there."""
     from .products import run_screen
-    return run_screen(run.scene(), progress=False)
+    return run_screen(run.scene(), progress=False, checkpoint=checkpoint_of(run.path(root)),
+                      checkpoint_every=checkpoint_every)
 
 
 def _init_worker(threads: int):
@@ -120,25 +133,31 @@ def _init_worker(threads: int):
 
 
 def ensure(runs, root: Path = RUNS, workers: int | None = None, scheduler=None,
-           progress: bool | None = None) -> list:
+           progress: bool | None = None, checkpoint_every: float = CHECKPOINT_SECONDS) -> list:
     """Make sure every run is cached under ``root``; compute the missing ones.
 
     workers: local processes (default: the machine's cores); scheduler: None for local
     processes, "local" for a dask LocalCluster, or a dask scheduler address
-    ("tcp://host:8786"). Returns the cache paths, in the order of ``runs``. One campaign at
-    a time per cache folder: temporary files of killed writes are removed on entry."""
+    ("tcp://host:8786"). checkpoint_every: wall seconds between a run's checkpoints (a
+    remote cluster's workers must see ``root``). Returns the cache paths, in the order of
+    ``runs``. One campaign at a time per cache folder: temporary files of killed writes are
+    removed on entry, checkpoints are kept (a run resumes from its own)."""
     runs = list(dict.fromkeys(runs))
     paths = {r: r.path(root) for r in runs}
     for folder in {p.parent for p in paths.values()}:
         for stale in folder.glob(".*.tmp"):      # left by a write that was killed
             stale.unlink()
     todo = [r for r in runs if not paths[r].exists()]
+    for run in set(runs) - set(todo):            # killed between its .nc and the unlink below
+        checkpoint_of(paths[run]).unlink(missing_ok=True)
     if todo:
         cores = os.cpu_count() or 1
         workers = max(1, min(workers or cores, len(todo)))
         bar = _bar(len(todo), progress)
-        for run, ds in _execute(todo, workers, max(1, cores // workers), scheduler):
+        task = partial(simulate, root=Path(root), checkpoint_every=checkpoint_every)
+        for run, ds in _execute(task, todo, workers, max(1, cores // workers), scheduler):
             write_run(ds, paths[run])
+            checkpoint_of(paths[run]).unlink(missing_ok=True)
             if bar is not None:
                 bar.update(1)
         if bar is not None:
@@ -146,11 +165,12 @@ def ensure(runs, root: Path = RUNS, workers: int | None = None, scheduler=None,
     return [paths[r] for r in runs]
 
 
-def _execute(todo, workers, threads, scheduler):
-    """Yield (run, dataset) as runs finish."""
+def _execute(task, todo, workers, threads, scheduler):
+    """Yield (run, task(run)) as runs finish. On dask, a run whose worker dies is given to
+    another worker (or the restarted one), which resumes from the run's checkpoint."""
     if scheduler is None:
         with ProcessPoolExecutor(workers, initializer=_init_worker, initargs=(threads,)) as pool:
-            futures = {pool.submit(simulate, r): r for r in todo}
+            futures = {pool.submit(task, r): r for r in todo}
             for fut in as_completed(futures):
                 try:
                     yield futures[fut], fut.result()
@@ -164,7 +184,7 @@ def _execute(todo, workers, threads, scheduler):
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                env={"NUMBA_NUM_THREADS": str(threads)}, dashboard_address=None)
     with Client(cluster if cluster is not None else scheduler) as client:
-        futures = {client.submit(simulate, r, pure=False, retries=2): r for r in todo}
+        futures = {client.submit(task, r, pure=False, retries=2): r for r in todo}
         for fut in dask_completed(futures):
             yield futures[fut], fut.result()
     if cluster is not None:

@@ -14,6 +14,10 @@ from .shapes import unit_shape
 
 #: body states
 WAITING, ACTIVE, REMOVED = 0, 1, 2
+#: counters of an engine that ``Engine.state`` keeps beside its arrays
+STATE_SCALARS = ("steps", "sphere_steps", "compile_seconds", "compile_cpu_seconds")
+#: arrays whose capacity grows during a run (pair lists): restored by replacement
+GROWING = ("pj", "phist", "nj", "nhist")
 
 
 class Engine:
@@ -37,7 +41,8 @@ class Engine:
         self.max_overlap_ratio = 0.0
         self._arrays()
         self._compiled = False
-        self.compile_seconds = 0.0
+        self.compile_seconds = 0.0          # wall time (s) of the step's compilation
+        self.compile_cpu_seconds = 0.0      # its CPU time (s)
 
     # ------------------------------------------------------------------ set-up
     def _arrays(self):
@@ -171,7 +176,7 @@ class Engine:
         """Advance ``nsteps`` steps; raise InstabilityError naming particle, step and cause."""
         if nsteps <= 0:
             return
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         spheres_in = int(self.sactive.sum())
         resume = False
         done_total = 0
@@ -192,7 +197,8 @@ class Engine:
             self.max_overlap_ratio = max(self.max_overlap_ratio, ratio)
             if not self._compiled:
                 self._compiled = True
-                self.compile_seconds = time.perf_counter() - t0
+                self.compile_seconds += time.perf_counter() - t0
+                self.compile_cpu_seconds += time.process_time() - c0
             done_total += done
             if status == OVERFLOW:
                 self._grow(int(index))
@@ -226,6 +232,44 @@ class Engine:
             self.nhist = np.zeros((cap, 3))
 
     # ------------------------------------------------------------------ state
+    def state(self) -> dict:
+        """A copy of the engine's whole state as named numpy arrays: every array it holds
+        (positions, velocities, orientations, the last forces, states, pair lists at their
+        grown capacity, contact histories, feed and rebuild counters, product records, and the
+        constants of the scene) and the step counters. An engine of the same scene that
+        ``restore``s it continues bit for bit, given the same ``advance`` calls."""
+        out = {k: getattr(self, k).copy() for k in self._array_names()}
+        out.update({k: np.asarray(getattr(self, k)) for k in STATE_SCALARS})
+        return out
+
+    def restore(self, state: dict):
+        """Put back a ``state()`` of an engine of the same scene (ValueError if it does not fit)."""
+        names = self._array_names()
+        odd = set(state) ^ (names | set(STATE_SCALARS))
+        if odd:
+            raise ValueError(f"Engine.restore: the state's arrays {sorted(odd)} do not "
+                             "fit this engine (a state of another scene or model version?)")
+        for name in names:
+            self._put(name, np.asarray(state[name]))
+        for name in STATE_SCALARS:
+            setattr(self, name, np.asarray(state[name]).item())
+        self.time = self.steps * self.dt
+
+    def _array_names(self) -> set:
+        return {k for k, v in vars(self).items() if isinstance(v, np.ndarray)}
+
+    def _put(self, name: str, saved: np.ndarray):
+        """Copy ``saved`` into array ``name`` in place (arrays that alias stay aliases); a
+        growing pair list takes the saved capacity."""
+        current = getattr(self, name)
+        if name in GROWING:
+            setattr(self, name, saved.astype(current.dtype, copy=True))
+        elif saved.shape != current.shape or saved.dtype != current.dtype:
+            raise ValueError(f"Engine.restore: {name} is {saved.dtype}{saved.shape} in the state, "
+                             f"{current.dtype}{current.shape} in this engine (another scene?)")
+        else:
+            current[...] = saved
+
     @property
     def active(self) -> np.ndarray:
         """(N,) bool: particles currently in the run."""

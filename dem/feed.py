@@ -1,6 +1,7 @@
 """The feed: sizes (the two-population reading of Table 1), shapes, release times and spots."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,6 +19,16 @@ class SizeDistribution:
     sd: float = 0.1e-3
     cap_sd: float = 3.0
     minimum: float = 0.3e-3
+
+    def __post_init__(self):
+        check_range("SizeDistribution.minimum", self.minimum, 0.0, 0.1, "m")
+        check_range("SizeDistribution.sd", self.sd, 0.0, 0.1, "m", closed_low=True)
+        check_range("SizeDistribution.cap_sd", self.cap_sd, 0.0, math.inf, "")
+        object.__setattr__(self, "means", tuple(np.atleast_1d(self.means).ravel().tolist()))
+        if not self.means:
+            raise ValueError("SizeDistribution.means: expected at least one mean (m)")
+        for k, m in enumerate(self.means):     # a mean below the minimum would be redrawn forever
+            check_range(f"SizeDistribution.means[{k}]", m, self.minimum, 0.1, "m", closed_low=True)
 
     def sample(self, n: int, rng: np.random.Generator) -> np.ndarray:
         """n diameters (m), population k = i mod len(means), shuffled."""

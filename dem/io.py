@@ -1,4 +1,5 @@
-"""Reading and writing run datasets: netCDF written atomically (temporary file, then rename)."""
+"""Reading and writing run datasets: netCDF written atomically (temporary file, then rename);
+checkpoints of runs in progress (.npz, also atomic)."""
 from __future__ import annotations
 
 import os
@@ -7,6 +8,9 @@ from pathlib import Path
 
 import numpy as np
 import xarray as xr
+
+#: default wall time (s) between two checkpoints of a run
+CHECKPOINT_SECONDS = 300.0
 
 
 def atomic_write(path, write) -> Path:
@@ -38,6 +42,20 @@ def read_run(path) -> xr.Dataset:
     """Open a run dataset fully into memory (the file is closed on return)."""
     with xr.open_dataset(path, engine="netcdf4") as ds:
         return ds.load()
+
+
+def write_checkpoint(path, arrays: dict) -> Path:
+    """Write named numpy arrays as an uncompressed .npz at ``path``, atomically."""
+    def write(tmp):
+        with open(tmp, "wb") as f:        # a file object: np.savez would append .npz to a name
+            np.savez(f, **arrays)
+    return atomic_write(path, write)
+
+
+def read_checkpoint(path) -> dict:
+    """The arrays of a checkpoint written by ``write_checkpoint``, name → array."""
+    with np.load(path, allow_pickle=False) as z:
+        return {k: z[k] for k in z.files}
 
 
 def write_vtk(path, position, radius, values: dict | None = None) -> Path:

@@ -90,3 +90,47 @@ def shapes(fig=None):
         ax.set_axis_off()
         ax.set_title(f"{name}: {len(shp.offsets)} sphere(s)\nd_v = {shp.virtual_diameter:.3f} r", fontsize=9)
     return fig
+
+
+_ERRORS = {"restitution_error": "restitution e (phase mean)", "restitution_worst": "restitution e (worst phase)",
+           "duration_error": "contact duration", "overlap_error": "peak overlap", "energy_drift": "energy drift (gas)"}
+
+
+def accuracy_cost(verification, study, noise, fig=None):
+    """Figure A1: (a) errors against Hertz theory and compute time per step fraction; (b) compute
+    time against the error of η for every screen run of the study, with the Pareto front, the
+    presets and the seed noise (±2 sd of the η coefficient of variation) marked."""
+    from .accuracy import CONDITION, pareto
+    fig = fig or plt.figure(figsize=(12, 4.6))
+    ax, bx = fig.subplots(1, 2)
+    x = verification.index.values
+    for col, name in _ERRORS.items():
+        ax.loglog(x, 100 * verification[col].clip(lower=1e-6), "o-", label=name)
+    ax.set_xticks(x, [f"{v:g}" for v in x])
+    ax.minorticks_off()
+    ax.set(xlabel="time step dt / T_R", ylabel="relative error against theory (%)",
+           title="(a) verification scenes, sand, 0.5 m/s impacts")
+    tw = ax.twinx()
+    tw.loglog(x, verification["compute_seconds"], "k:", marker="x", label="compute time of the gas run")
+    tw.set_ylabel("compute time of the gas run (s, one core)")
+    ax.legend(fontsize=7, loc="upper left")
+    tw.legend(fontsize=7, loc="lower right")
+    err, cost = study["error_pct"].clip(lower=1e-2), study["seconds"]
+    front = pareto(cost, err)
+    kinds = {"reference": ("*", "k"), "reduction": ("o", "tab:blue"), "preset": ("D", "tab:red"), "seed": ("s", "0.6")}
+    for kind, (marker, color) in kinds.items():
+        sel = (study["kind"] == kind).values
+        bx.scatter(cost[sel], err[sel], marker=marker, color=color, s=50, label=kind, zorder=3)
+    order = np.argsort(cost.values[front])
+    bx.plot(cost.values[front][order], err.values[front][order], "g--", lw=1, label="Pareto front")
+    for name, c, e in zip(study.index, cost, err):
+        if study.loc[name, "kind"] != "seed":
+            bx.annotate(name, (c, e), fontsize=7, xytext=(4, 3), textcoords="offset points")
+    band = 2 * noise["cv_pct"].max()
+    bx.axhspan(1e-2, band, color="0.85", zorder=0, label=f"within seed noise (2 sd = {band:.1f} %)")
+    bx.set(xscale="log", yscale="log", xlabel="compute time of the run (s, one core)",
+           ylabel="largest |η error| against the reference (%)",
+           title="(b) screen at {:g} Hz, {:g} mm, {:g}°: cost against error".format(*CONDITION))
+    bx.legend(fontsize=7, loc="lower left")
+    fig.tight_layout()
+    return fig

@@ -1,16 +1,20 @@
 """The run loop and dataset of a screen scene: products over time, per-particle fates, Eq. 10."""
 from __future__ import annotations
 
+import hashlib
 import json
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
 from .engine import ACTIVE, REMOVED, Engine
+from .io import CHECKPOINT_SECONDS, read_checkpoint, write_checkpoint
 from .provenance import run_attrs
 from .screening import CUT_SIZES, LOST, OVERSIZE, UNDERSIZE, efficiency_parts
+from .version import MODEL_VERSION
 
 LEFT_FRACTION = 0.99   # the run ends when this share of the fed mass has left the screen
 
@@ -25,14 +29,22 @@ def _progress(total_s: float, show: bool | None):
     return tqdm(total=round(total_s, 3), unit="s sim", bar_format="{l_bar}{bar}| {n:.2f}/{total} s [{elapsed}] {postfix}")
 
 
-def run_screen(scene, progress: bool | None = None) -> xr.Dataset:
-    """Simulate a screen scene until 99 % of the fed mass has left it (or its time limit)."""
+def run_screen(scene, progress: bool | None = None, checkpoint=None,
+               checkpoint_every: float = CHECKPOINT_SECONDS) -> xr.Dataset:
+    """Simulate a screen scene until 99 % of the fed mass has left it (or its time limit).
+
+    checkpoint: a file (.npz) where the run saves its whole state, atomically, every
+    ``checkpoint_every`` s of wall time, at the end of an output interval; a run that finds
+    the file at its start resumes from it (the caller removes it once the dataset is stored).
+    A resumed run gives the same dataset as an uninterrupted one, every variable bit for bit:
+    the engine is deterministic and the run goes on in the same chunks of steps (the feed
+    retries a blocked release every 16 steps counted within a chunk). Only attrs that measure
+    the session may differ: wall_seconds, cpu_seconds, compile_seconds (summed over the
+    sessions), sphere_steps_per_second, git_commit, and resumed_at (s), the simulated time
+    of the checkpoint it last resumed from (0: never interrupted)."""
     e = Engine(scene)
     every = max(1, int(round(scene.output_interval / scene.dt)))
     limit = int(np.ceil(scene.duration / scene.dt))
-    n_panels = scene.screen.n_panels
-    mass = e.bmass
-    total_mass = mass.sum()
     first_release = float(e.brelease.min())
     n_snap = getattr(getattr(scene, "setup", None), "snapshots", 6)
     feed_end = float(e.brelease.max())
@@ -40,45 +52,97 @@ def run_screen(scene, progress: bool | None = None) -> xr.Dataset:
     series = {k: [] for k in ("time", "under", "over", "on", "fed", "ke", "ratio", "n_under", "n_over",
                               "on_mass", "fed_mass", "lost")}
     snaps = {"time": [], "position": []}
+    spent, resumed_at = np.zeros(2), 0.0
+    if checkpoint is not None and Path(checkpoint).exists():
+        spent = _resume(checkpoint, scene, e, series, snaps)
+        resumed_at = e.time
     bar = _progress(scene.duration, progress)
-    wall = time.perf_counter()
+    elapsed = _clock(spent)
+    saved = elapsed()[0]
     finished = False
     while e.steps < limit:
         e.max_overlap_ratio = 0.0
         e.advance(min(every, limit - e.steps))
-        under = np.array([mass[(e.bfate == UNDERSIZE) & (e.bpanel == k)].sum() for k in range(n_panels)])
-        over = mass[e.bfate == OVERSIZE].sum()
-        released = e.bstate != 0
-        series["time"].append(e.time)
-        series["under"].append(under)
-        series["over"].append(over)
-        on = e.bstate == ACTIVE
-        series["on"].append(int(on.sum()))
-        series["fed"].append(int(released.sum()))
-        series["n_under"].append(int((e.bfate == UNDERSIZE).sum()))
-        series["n_over"].append(int((e.bfate == OVERSIZE).sum()))
-        series["lost"].append(int((e.bfate == LOST).sum()))
-        series["on_mass"].append(mass[on].sum())
-        series["fed_mass"].append(mass[released].sum())
-        series["ke"].append(e.kinetic_energy())
-        series["ratio"].append(e.max_overlap_ratio)
+        _sample(e, series, scene.screen.n_panels)
         if len(series["time"]) % snap_every == 0 and len(snaps["time"]) < n_snap:
             snaps["time"].append(e.time)
             snaps["position"].append(np.where(e.active[:, None], e.bx, np.nan))
         if bar is not None:
             bar.update(e.time - bar.n)
-            bar.set_postfix_str(f"fed {series['fed'][-1]}, on {series['on'][-1]}, passed {int((e.bfate == UNDERSIZE).sum())}")
-        left = mass[e.bstate == REMOVED].sum()
-        if released.all() and left >= LEFT_FRACTION * total_mass:
-            finished = True
+            bar.set_postfix_str(f"fed {series['fed'][-1]}, on {series['on'][-1]}, passed {series['n_under'][-1]}")
+        finished = _finished(e)
+        if finished:
             break
+        if checkpoint is not None and elapsed()[0] - saved >= checkpoint_every:
+            _save(checkpoint, scene, e, series, snaps, elapsed())
+            saved = elapsed()[0]
     if bar is not None:
         bar.close()
-    wall = time.perf_counter() - wall
-    return _dataset(scene, e, series, snaps, n_panels, e.time - first_release, wall, finished)
+    wall, cpu = map(float, elapsed())
+    return _dataset(scene, e, series, snaps, scene.screen.n_panels, e.time - first_release, wall, cpu,
+                    finished, resumed_at)
 
 
-def _dataset(scene, e, series, snaps, n_panels, sieving, wall, finished):
+def _sample(e, series, n_panels):
+    """Append the products and the state of the screen now to the time series."""
+    mass = e.bmass
+    under = np.array([mass[(e.bfate == UNDERSIZE) & (e.bpanel == k)].sum() for k in range(n_panels)])
+    released = e.bstate != 0
+    on = e.bstate == ACTIVE
+    series["time"].append(e.time)
+    series["under"].append(under)
+    series["over"].append(mass[e.bfate == OVERSIZE].sum())
+    series["on"].append(int(on.sum()))
+    series["fed"].append(int(released.sum()))
+    series["n_under"].append(int((e.bfate == UNDERSIZE).sum()))
+    series["n_over"].append(int((e.bfate == OVERSIZE).sum()))
+    series["lost"].append(int((e.bfate == LOST).sum()))
+    series["on_mass"].append(mass[on].sum())
+    series["fed_mass"].append(mass[released].sum())
+    series["ke"].append(e.kinetic_energy())
+    series["ratio"].append(e.max_overlap_ratio)
+
+
+def _finished(e) -> bool:
+    """Every particle released and LEFT_FRACTION of the mass off the screen."""
+    released = e.bstate != 0
+    return bool(released.all() and e.bmass[e.bstate == REMOVED].sum() >= LEFT_FRACTION * e.bmass.sum())
+
+
+def _clock(spent):
+    """A function giving the run's wall and CPU seconds (2,) so far, ``spent`` included."""
+    wall, cpu = time.perf_counter(), time.process_time()
+    return lambda: spent + np.array([time.perf_counter() - wall, time.process_time() - cpu])
+
+
+def _fingerprint(scene) -> str:
+    """sha256 of the scene and the model version: which run a checkpoint belongs to."""
+    blob = json.dumps({"scene": scene.to_dict(), "model_version": MODEL_VERSION}, sort_keys=True, default=str)
+    return hashlib.sha256(blob.encode()).hexdigest()
+
+
+def _save(path, scene, e, series, snaps, spent):
+    """Checkpoint: the engine's state, the series and snapshots so far, the seconds spent."""
+    arrays = {f"engine.{k}": v for k, v in e.state().items()}
+    for group, record in (("series", series), ("snaps", snaps)):
+        arrays.update({f"{group}.{k}": np.array(v) for k, v in record.items()})
+    write_checkpoint(path, {**arrays, "fingerprint": np.array(_fingerprint(scene)), "spent": spent})
+
+
+def _resume(path, scene, e, series, snaps) -> np.ndarray:
+    """Load the checkpoint at ``path`` into ``e``, ``series`` and ``snaps``; returns the wall
+    and CPU seconds (2,) spent before it."""
+    saved = read_checkpoint(path)
+    if str(saved["fingerprint"]) != _fingerprint(scene):
+        raise ValueError(f"checkpoint {path}: made by another scene or model version; remove it")
+    e.restore({k.split(".", 1)[1]: v for k, v in saved.items() if k.startswith("engine.")})
+    for group, record in (("series", series), ("snaps", snaps)):
+        for k in record:
+            record[k] = list(saved[f"{group}.{k}"])
+    return saved["spent"]
+
+
+def _dataset(scene, e, series, snaps, n_panels, sieving, wall, cpu, finished, resumed_at):
     n = e.bmass.size
     shape = scene.all_particles("shape").astype(str)
     f32 = np.float32
@@ -127,8 +191,10 @@ def _dataset(scene, e, series, snaps, n_panels, sieving, wall, finished):
             "scene": json.dumps(scene.to_dict()),
             "seed": int(scene.origin["kwargs"]["seed"]) if scene.origin else -1,
             "dt": scene.dt, "steps": e.steps, "wall_seconds": wall, "compile_seconds": e.compile_seconds,
+            "cpu_seconds": cpu - e.compile_cpu_seconds,
             "sphere_steps_per_second": float(e.sphere_steps / max(wall - e.compile_seconds, 1e-9)),
             "sieving_time": sieving, "finished": int(finished), "time_limit": scene.duration,
+            "resumed_at": resumed_at,
             "end_rule": f"{LEFT_FRACTION:.0%} of the fed mass has left the screen",
             **run_attrs()})
     return ds

@@ -9,6 +9,9 @@ from pathlib import Path
 from .version import MODEL_VERSION
 
 PACKAGES = ("numpy", "numba", "scipy", "xarray", "netCDF4")
+#: attrs of a run dataset that describe the session that made it, not its results
+SESSION_ATTRS = frozenset({"wall_seconds", "cpu_seconds", "compile_seconds", "sphere_steps_per_second",
+                           "git_commit", "resumed_at"})
 
 
 @lru_cache(maxsize=None)
@@ -34,3 +37,8 @@ def git_commit() -> str:
 def run_attrs() -> dict:
     """attrs every run dataset carries about its software."""
     return {"model_version": MODEL_VERSION, "packages": package_versions(), "git_commit": git_commit()}
+
+
+def result_attrs(ds) -> dict:
+    """The attrs of run dataset ``ds`` that two runs of the same scene and seed must share."""
+    return {k: v for k, v in ds.attrs.items() if k not in SESSION_ATTRS}

@@ -12,6 +12,7 @@ import pandas as pd
 
 from . import campaign, paper, plot
 from .figures import FIGURES, markdown, save_figure
+from .io import atomic_write
 from .scenes import FIDELITY, PAPER_WIDTH, describe
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -50,6 +51,19 @@ def headline_block() -> str:
         f"{pub['orthogonal']['frequency_hz']:g} Hz, {pub['orthogonal']['amplitude_mm']:g} mm, {pub['orthogonal']['angle_deg']:g}° |"])
 
 
+def accuracy_block() -> str:
+    """The preset table of the accuracy study with its reference and seed noise."""
+    from . import accuracy
+    s = accuracy.study("standard")
+    noise = FIGURES / "tableA1_seed_noise.md"
+    return "\n\n".join([
+        file_block("tableA1_presets.md"),
+        f"Reference: the standard preset with {accuracy.label(s.reference)}, at "
+        "{:g} Hz, {:g} mm, {:g}°, seed 0. Seed noise of the standard preset there "
+        "({} seeds):".format(*accuracy.CONDITION, len(s.seeds)),
+        noise.read_text().strip() if noise.exists() else "(run `make reproduce`)"])
+
+
 def file_block(name: str) -> str:
     path = FIGURES / name
     return path.read_text().strip() if path.exists() else f"(run the make target that writes figures/{name})"
@@ -69,13 +83,13 @@ def update(path=README, with_pictures: bool = True):
     """Rewrite every generated block of the README in place."""
     if with_pictures:
         pictures()
-    blocks = {"presets": presets_block, "headline": headline_block,
+    blocks = {"presets": presets_block, "headline": headline_block, "accuracy": accuracy_block,
               "bench": lambda: file_block("bench.md")}
     text = Path(path).read_text()
     for name, make in blocks.items():
         text = re.sub(rf"(<!-- BEGIN {name} -->\n).*?(\n<!-- END {name} -->)",
                       lambda m: m.group(1) + make() + m.group(2), text, flags=re.S)
-    Path(path).write_text(text)
+    atomic_write(path, lambda tmp: Path(tmp).write_text(text))
 
 
 if __name__ == "__main__":

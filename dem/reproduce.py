@@ -8,7 +8,7 @@ import argparse
 import time
 from pathlib import Path
 
-from . import campaign, readme
+from . import accuracy, campaign, readme
 
 ROOT = Path(__file__).resolve().parent.parent
 NOTEBOOKS = ROOT / "notebooks"
@@ -17,7 +17,7 @@ KERNEL = "banana-dem"
 PLAN = [("single_factor", {"factor": "frequency"}), ("single_factor", {"factor": "amplitude"}),
         ("single_factor", {"factor": "angle"}), ("screen_snapshot", {}), ("sieve_analysis", {}),
         ("validation", {"factor": "frequency"}), ("validation", {"factor": "amplitude"}),
-        ("validation", {"factor": "angle"}), ("orthogonal", {})]
+        ("validation", {"factor": "angle"}), ("orthogonal", {}), ("accuracy_cost", {})]
 
 
 def execute(name: str, params: dict, build: Path) -> Path:
@@ -39,7 +39,7 @@ def main(argv=None):
     ap.add_argument("--workers", type=int, default=None)
     a = ap.parse_args(argv)
     t0 = time.perf_counter()
-    runs = campaign.paper_campaign(a.fidelity, a.seeds)
+    runs = list(dict.fromkeys(campaign.paper_campaign(a.fidelity, a.seeds) + accuracy.runs(a.fidelity)))
     campaign.ensure(runs, workers=a.workers, scheduler=a.scheduler)
     t1 = time.perf_counter()
     print(f"campaign: {len(runs)} runs cached in data/runs/{a.fidelity}/ ({t1 - t0:.0f} s)", flush=True)
@@ -48,6 +48,8 @@ def main(argv=None):
     common = {"fidelity": a.fidelity, "seeds": a.seeds, "figures_dir": str(ROOT / "figures"),
               "scheduler": a.scheduler}
     for name, extra in PLAN:
+        if name == "accuracy_cost" and a.fidelity not in accuracy.STUDIES:
+            continue
         out = execute(name, {**common, **extra}, build)
         print(f"executed {out.relative_to(ROOT)}", flush=True)
     if a.fidelity == "standard" and a.seeds == [0]:

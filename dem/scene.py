@@ -48,7 +48,9 @@ class Scene:
     skin: neighbour-list skin (m), default a quarter of the largest sphere diameter.
     screen: a woven-wire deck (``dem.screen.Screen``); origin: the builder call that made
     the scene (stored with the run instead of the particle arrays). impact_speed (m/s): the
-    fastest normal impact to expect, if the builder knows it better than the general bound."""
+    fastest normal impact to expect, if the builder knows it better than the general bound.
+    impact_step_fraction: the largest dt as a fraction of that impact's Hertz contact time;
+    raise it (up to 1) only to study what coarser steps cost (``dem.verification``)."""
 
     materials: list
     interactions: dict
@@ -65,6 +67,7 @@ class Scene:
     screen: Screen | None = None
     origin: dict | None = None
     impact_speed: float | None = None
+    impact_step_fraction: float = IMPACT_STEP_FRACTION
 
     def __post_init__(self):
         mats = list(self.materials)
@@ -122,6 +125,9 @@ class Scene:
                     closed_high=True)
         if self.domain is not None and not isinstance(self.domain, Box):
             raise ValueError("Scene.domain: expected None or dem.Box")
+        self._check_periodic_mesh()
+        check_range("Scene.impact_step_fraction", self.impact_step_fraction, 0.0, 1.0,
+                    "of the impact contact time", closed_high=True)
         if self.skin is not None:
             check_range("Scene.skin", self.skin, 0.0, math.inf, "m")
         self._check_start()
@@ -214,6 +220,21 @@ class Scene:
         e_star = max(effective_youngs(mat, o) for o in others)
         return hertz_contact_time(0.5 * mass, 0.5 * radius, e_star, max(self.fastest_impact(), 1e-3))
 
+    def _check_periodic_mesh(self):
+        """A periodic width across a screen must hold a whole number of wire pitches, or the
+        wires would jump under a particle that crosses the periodic boundary."""
+        box = self.domain
+        if self.screen is None or box is None or not box.periodic[1]:
+            return
+        width, pitch = box.upper[1] - box.lower[1], self.screen.pitch
+        n = width / pitch
+        if abs(n - round(n)) > 1e-6 or round(n) < 1:
+            lo, hi = max(1, math.floor(n)), max(1, math.floor(n)) + 1
+            raise ValueError(
+                f"Scene.domain: periodic width {width * 1e3:.4g} mm is not a whole number of wire "
+                f"pitches ({pitch * 1e3:.4g} mm); allowed: k × {pitch * 1e3:.4g} mm, e.g. "
+                f"{lo * pitch * 1e3:.4g} or {hi * pitch * 1e3:.4g} mm")
+
     def _checked_dt(self) -> float:
         t_r = self.rayleigh_step()
         if self.dt is None:
@@ -225,11 +246,12 @@ class Scene:
                 f"Scene.dt = {dt:.3e} s exceeds the stability limit, the Rayleigh time {t_r:.3e} s "
                 f"of the smallest sphere; allowed range (0, {t_r:.3e}] s")
         t_c = self.impact_contact_time()
-        if dt > IMPACT_STEP_FRACTION * t_c:
+        limit = self.impact_step_fraction * t_c
+        if dt > limit:
             raise StepTooLargeError(
                 f"Scene.dt = {dt:.3e} s is unsafe: the fastest expected impact "
                 f"({self.fastest_impact():.3g} m/s) lasts {t_c:.3e} s and needs dt <= "
-                f"{IMPACT_STEP_FRACTION * t_c:.3e} s; allowed range (0, {IMPACT_STEP_FRACTION * t_c:.3e}] s")
+                f"{limit:.3e} s; allowed range (0, {limit:.3e}] s, i.e. dt_fraction <= {limit / t_r:.3g}")
         return dt
 
     def _check_start(self):
@@ -287,6 +309,9 @@ class Scene:
             **{k: plain(getattr(self, k)) for k in ("gravity", "duration", "output_interval", "dt",
                                                     "dt_fraction", "overlap_limit", "skin",
                                                     "impact_speed")},
+            # written only when changed, so that the keys of runs made before it stay valid
+            **({"impact_step_fraction": self.impact_step_fraction}
+               if self.impact_step_fraction != IMPACT_STEP_FRACTION else {}),
         }
 
     @classmethod

@@ -6,13 +6,14 @@ from dataclasses import asdict, dataclass, fields, replace
 
 import numpy as np
 
-from .errors import check_range
+from .errors import StepTooLargeError, check_range
 from .feed import Feed, SizeDistribution
 from .geometry import Box, Plane, Vibration
 from .materials import Interaction, Material
 from .particles import Particles
 from .scene import Scene
 from .screen import PAPER_SLOPES_DEG, Screen, vibration_direction
+from .screening import CUT_SIZES, check_cut_size
 from .shapes import SHAPE_NAMES
 
 #: Table 1 of the paper
@@ -32,7 +33,8 @@ class ScreenSetup:
     feed per unit width and the same 6 s of feeding); shear_modulus_scale multiplies the
     particle's G; spheres_only replaces the clumps by spheres of the same d_v; rolling: keep
     rolling friction; time_limit (s); output_interval (s) of the time series;
-    reference_slope_deg: the deck the vibration angle is measured from."""
+    reference_slope_deg: the deck the vibration angle is measured from; size_means (m): the
+    means of the feed's equal-count size populations (one mean: a feed of that one only)."""
 
     width: float = PAPER_WIDTH
     periodic: bool = False
@@ -46,6 +48,7 @@ class ScreenSetup:
     output_interval: float = 0.01
     snapshots: int = 6
     reference_slope_deg: float = 14.0
+    size_means: tuple = SizeDistribution.means
 
     @property
     def feed_rate(self) -> float:
@@ -101,20 +104,22 @@ def banana_screen(frequency_hz: float, amplitude_mm: float, angle_deg: float,
     if not s.periodic:
         walls += [Plane((0.0, 0.0, 0.0), (0.0, 1.0, 0.0), "steel", motion=motion),
                   Plane((0.0, s.width, 0.0), (0.0, -1.0, 0.0), "steel", motion=motion)]
-    sizes = SizeDistribution()
+    sizes = SizeDistribution(means=s.size_means)
     r_max = 0.5 * sizes.range[1] * 1.3
     y_lo, y_hi = (0.0, s.width) if s.periodic else (r_max, s.width - r_max)
     x_lo = motion.amplitude * abs(motion.direction[0]) + r_max + 1e-3   # clear of the back wall's stroke
     feed = Feed(s.feed_count, s.feed_rate, lower=(x_lo, y_lo, top + 4e-3),
                 upper=(x_lo + 20e-3, y_hi, top + 14e-3), sizes=sizes,
                 shapes=("sphere",) if s.spheres_only else SHAPE_NAMES)
+    _check_feed_time(s)
     rng = np.random.default_rng(seed)
     drawn = feed.draw(rng)
+    _check_feed_sizes(drawn["diameter"], sizes, s, seed)
     margin = 5e-3
     domain = Box((-margin, 0.0 if s.periodic else -margin, -0.03),
                  (screen.discharge_x + 0.03, s.width if s.periodic else s.width + margin, top + 0.03),
                  periodic=(False, s.periodic, False))
-    scene = Scene(
+    parts = dict(
         materials=[sand, steel], interactions=interactions,
         particles=Particles("sand", drawn["diameter"], drawn["position"], shape=drawn["shape"],
                             orientation=drawn["orientation"], release_time=drawn["release_time"]),
@@ -126,8 +131,33 @@ def banana_screen(frequency_hz: float, amplitude_mm: float, angle_deg: float,
                                angle_deg=float(angle_deg), fidelity=fidelity, seed=int(seed),
                                **overrides)},
     )
+    try:
+        scene = Scene(**parts)
+    except StepTooLargeError as err:
+        raise StepTooLargeError(
+            f"banana_screen: dt_fraction = {s.dt_fraction:g} is too coarse for this scene (the screen "
+            f"moves at up to {motion.peak_speed:.3g} m/s at frequency_hz = {frequency_hz:g}, amplitude_mm = "
+            f"{amplitude_mm:g}): {err}") from None
     object.__setattr__(scene, "setup", s)
     return scene
+
+
+def _check_feed_sizes(diameter, sizes: SizeDistribution, s: ScreenSetup, seed: int):
+    """Refuse a drawn feed (diameters in m) without particles on both sides of a cut size."""
+    cuts = ", ".join(f"{c * 1e3:g}" for c in CUT_SIZES)
+    for cut in CUT_SIZES:
+        check_cut_size(cut, diameter, f"Eq. 10 needs particles finer and coarser than every cut size "
+                       f"({cuts} mm): change size_means = {sizes.means} m or count = {s.feed_count} "
+                       f"(seed = {seed})")
+
+
+def _check_feed_time(s: ScreenSetup):
+    """Refuse a feed whose first particle would come after the time limit (no sieving time)."""
+    first = 1.0 / s.feed_rate
+    if first >= s.time_limit:
+        raise ValueError(f"rate = {s.feed_rate:g} particles/s releases the first particle at {first:g} s, "
+                         f"not before time_limit = {s.time_limit:g} s; allowed: rate > "
+                         f"{1.0 / s.time_limit:g} particles/s (or a longer time_limit)")
 
 
 def describe(fidelity: str) -> dict:

@@ -10,10 +10,10 @@ import xarray as xr
 
 from dem import campaign
 from dem.io import read_run
+from dem.provenance import result_attrs
 from dem.version import MODEL_VERSION
 
 TINY = dict(fidelity="quick", count=12, time_limit=0.4)
-VOLATILE = {"wall_seconds", "compile_seconds", "sphere_steps_per_second"}
 
 
 def _tiny(freq, seed=0):
@@ -40,7 +40,7 @@ def test_key_depends_on_scene_seed_and_model_version_only():
 
 
 def _volatile_free(ds):
-    return ds.drop_attrs(), {k: v for k, v in ds.attrs.items() if k not in VOLATILE}
+    return ds.drop_attrs(), result_attrs(ds)
 
 
 def test_cached_runs_are_skipped_and_local_equals_dask(tmp_path):

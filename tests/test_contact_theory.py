@@ -21,6 +21,7 @@ import dem
 from dem.engine import Engine
 from dem.kernels.contact import normal_force
 from dem.shapes import unit_shape
+from dem.verification import gas_positions
 
 from _dem_theory import (G, SAND, STEEL, contact_time, crossing_duration, e_star, g_star,
                          hertz_energy, interactions, peak_overlap, random_rotation, sphere_mass,
@@ -269,17 +270,11 @@ def test_no_energy_drift_in_elastic_frictionless_gas():
     minimum image, computed here from positions) stays within 1e-3 of its start."""
     n, size = 40, 2.4e-3
     rng = np.random.default_rng(7)
-    pts = []
-    while len(pts) < n:
-        p = rng.uniform(0, size, 3)
-        d = np.array(pts) - p if pts else np.zeros((0, 3))
-        d -= size * np.round(d / size)
-        if np.all(np.linalg.norm(d, axis=1) > 2.1 * R):
-            pts.append(p)
+    pts = gas_positions(n, size, 2.1 * R, rng)
     vel = rng.normal(0, V_APPROACH / math.sqrt(3), (n, 3))
     vel -= vel.mean(axis=0)
     sc = dem.Scene(materials=[SAND], interactions=interactions(["sand"], 1.0),
-                   particles=dem.Particles("sand", np.full(n, D), np.array(pts), vel),
+                   particles=dem.Particles("sand", np.full(n, D), pts, vel),
                    domain=dem.Box((0, 0, 0), (size,) * 3, (True, True, True)),
                    gravity=(0, 0, 0), duration=0.05, output_interval=1e-5)
     ds = dem.run(sc)

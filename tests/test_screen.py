@@ -9,6 +9,7 @@ import dem
 from dem import plot, scenes
 from dem.engine import Engine
 from dem.io import read_run, write_run
+from dem.provenance import result_attrs
 from dem.screen import Screen, vibration_direction
 from dem.screening import LOST, OVERSIZE, UNDERSIZE, efficiency, efficiency_parts
 
@@ -120,14 +121,10 @@ def test_screen_motion_is_A_sin_wt_along_the_requested_direction(angle):
 
 
 # ----------------------------------------------------------------------------- determinism
-VOLATILE = {"wall_seconds", "compile_seconds", "sphere_steps_per_second"}
-
-
 def test_same_seed_same_dataset_other_seed_other_feed(run0):
     again = dem.run(scenes.banana_screen(22.0, 2.2, 39.0, seed=0, **SMALL))
     xr.testing.assert_identical(again.drop_attrs(), run0.drop_attrs())
-    assert {k: v for k, v in again.attrs.items() if k not in VOLATILE} == \
-        {k: v for k, v in run0.attrs.items() if k not in VOLATILE}
+    assert result_attrs(again) == result_attrs(run0)
     other = scenes.banana_screen(22.0, 2.2, 39.0, seed=1, **SMALL)
     assert not np.array_equal(other.all_particles("diameter"), run0.diameter.values.astype(float))
 

@@ -1,9 +1,11 @@
 """Bad input gets a clear error naming the field, the value and the allowed range."""
+import sys
+
 import numpy as np
 import pytest
 
 import dem
-from dem import campaign, scenes
+from dem import campaign, parameters, scenes
 from dem.screening import efficiency_parts
 
 SAND = dem.Material("sand", 2678, 23e6, 0.3)
@@ -70,6 +72,20 @@ def test_time_step_must_be_positive_and_stable():
         scene(dt=1e-3)
 
 
+def test_impact_step_guard_range_and_effect():
+    """impact_step_fraction must lie in (0, 1]; a step the default guard refuses (dt above 0.1
+    of the impact's contact time) is accepted once the guard is widened to 1, and the guard
+    stays out of the scene's description (and so out of run keys) at its default."""
+    for bad in (0.0, 1.5):
+        with pytest.raises(ValueError, match=rf"impact_step_fraction = {bad} is outside the allowed range \(0, 1\]"):
+            scene(impact_step_fraction=bad)
+    fast = dict(particles=dem.Particles("sand", [5e-4], [[0, 0, 1e-3]], [[0, 0, -0.5]]), dt_fraction=0.5)
+    with pytest.raises(dem.StepTooLargeError, match="is unsafe"):
+        scene(**fast)
+    assert scene(**fast, impact_step_fraction=1.0).to_dict()["impact_step_fraction"] == 1.0
+    assert "impact_step_fraction" not in scene().to_dict()
+
+
 def test_unknown_names():
     with pytest.raises(ValueError, match="unknown shape 'cube'; allowed: sphere, dimer"):
         dem.Particles("sand", [5e-4], [[0, 0, 0]], shape="cube")
@@ -93,3 +109,100 @@ def test_cut_size_outside_the_feed():
     d = np.array([0.4e-3, 0.9e-3])
     with pytest.raises(ValueError, match=r"cut_size = 0.3 mm is outside the feed's size range"):
         efficiency_parts(d, np.ones(2), np.ones(2, bool), 1.0, 0.3e-3)
+
+
+@pytest.mark.parametrize("args,pattern", [
+    ((-1.0, 2.0, 45.0), r"frequency_hz = -1.0 is outside the allowed range \[0, 100\] Hz"),
+    ((20.0, 10.5, 45.0), r"amplitude_mm = 10.5 is outside the allowed range \[0, 10\] mm"),
+    ((20.0, 2.0, -5.0), r"angle_deg = -5.0 is outside the allowed range \[0, 90\] °"),
+    ((float("nan"), 2.0, 45.0), r"frequency_hz = nan is outside"),
+])
+def test_vibration_ranges_other_ends(args, pattern):
+    with pytest.raises(ValueError, match=pattern):
+        scenes.banana_screen(*args)
+
+
+def test_periodic_screen_width_must_hold_whole_wire_pitches():
+    with pytest.raises(ValueError, match=r"periodic width 3 mm is not a whole number of wire pitches "
+                                         r"\(1.4 mm\); allowed: k × 1.4 mm, e.g. 2.8 or 4.2 mm"):
+        scenes.banana_screen(20, 2, 45, fidelity="quick", width=3.0e-3)
+    with pytest.raises(ValueError, match=r"largest particle \(0.00126 m\) must be smaller than half the "
+                                         r"periodic Box along axis 1 \(0.0014 m\)"):
+        scenes.banana_screen(20, 2, 45, fidelity="quick", width=1.4e-3)
+
+
+@pytest.mark.parametrize("overrides,pattern", [
+    (dict(size_means=(0.1e-3,)), r"SizeDistribution.means\[0\] = 0.0001 is outside the allowed range "
+                                 r"\[0.0003, 0.1\) m"),
+    (dict(size_means=()), r"SizeDistribution.means: expected at least one mean"),
+    (dict(rate=0.1), r"rate = 0.1 particles/s releases the first particle at 10 s, not before "
+                     r"time_limit = 4 s; allowed: rate > 0.25 particles/s"),
+    (dict(rate=1e7), r"Feed.rate = 10000000.0 is outside the allowed range \(0, 1e\+07\) particles/s"),
+    (dict(count=1), r"cut_size = 0.6 mm is outside the feed's size range \(0.513, 0.513\) mm; Eq. 10 needs"),
+    (dict(count=0), r"Feed.count = 0: expected a whole number >= 1"),
+    (dict(time_limit=0.008), r"Scene.output_interval = 0.01 is outside the allowed range \(0, 0.008\] s"),
+])
+def test_feed_and_run_overrides(overrides, pattern):
+    with pytest.raises(ValueError, match=pattern):
+        scenes.banana_screen(20, 2, 45, fidelity="quick", **overrides)
+
+
+# ----------------------------------------------------------------------------- notebook parameters
+GOOD = dict(fidelity="quick", seeds=[0, np.int64(2), 3.0], scheduler="tcp://10.0.0.1:8786",
+            factor="angle", cut_size_mm=0.6)
+
+
+def test_good_notebook_parameters_come_back_normalised(tmp_path):
+    out = parameters.check(figures_dir=tmp_path / "new" / "figures", **GOOD)
+    assert out["seeds"] == [0, 2, 3] and all(type(s) is int for s in out["seeds"])
+    assert out["figures_dir"] == tmp_path / "new" / "figures" and not out["figures_dir"].exists()
+    assert parameters.check(scheduler=None) == {"scheduler": None}
+    assert parameters.check(scheduler="local", cut_size_mm=0.7) == {"scheduler": "local", "cut_size_mm": 0.7}
+
+
+ALLOWED_SEEDS = r"allowed: a non-empty list of whole numbers >= 0"
+ALLOWED_SCHEDULER = r'allowed: None, "local" or "tcp://host:port" \(port 1–65535\)'
+
+
+@pytest.mark.parametrize("name,value,pattern", [
+    ("fidelity", "fast", r"fidelity = 'fast' is not a preset; allowed: paper, standard, quick"),
+    ("fidelity", None, r"fidelity = None is not a preset"),
+    ("seeds", [], r"seeds = \[\] is not a list of seeds; " + ALLOWED_SEEDS),
+    ("seeds", 0, r"seeds = 0 is not a list of seeds"),
+    ("seeds", "0", r"seeds = '0' is not a list of seeds"),
+    ("seeds", [0, -1], r"seeds = \[0, -1\]: -1 is not a whole number >= 0; " + ALLOWED_SEEDS),
+    ("seeds", [1.5], r"seeds = \[1.5\]: 1.5 is not a whole number"),
+    ("seeds", [True], r"seeds = \[True\]: True is not a whole number"),
+    ("seeds", [float("nan")], r"nan is not a whole number"),
+    ("scheduler", "remote", r"scheduler = 'remote' is not a scheduler address; " + ALLOWED_SCHEDULER),
+    ("scheduler", "tcp://host", r"scheduler = 'tcp://host' is not a scheduler address"),
+    ("scheduler", "tcp://host:0", r"scheduler = 'tcp://host:0' is not"),
+    ("scheduler", "tcp://host:99999", r"scheduler = 'tcp://host:99999' is not"),
+    ("scheduler", 8786, r"scheduler = 8786 is not"),
+    ("factor", "speed", r"factor = 'speed' is not one of frequency, amplitude, angle"),
+    ("factor", ["angle"], r"factor = \['angle'\] is not one of"),
+    ("cut_size_mm", 0.65, r"cut_size_mm = 0.65 is not a cut size of the paper; allowed: 0.6 or 0.7 mm"),
+    ("cut_size_mm", 0.7e-3, r"cut_size_mm = 0.0007 is not a cut size"),
+    ("cut_size_mm", -1, r"cut_size_mm = -1 is outside the allowed range \(0, inf\) mm"),
+    ("cut_size_mm", "0.7mm", r"cut_size_mm: expected a number, got '0.7mm'"),
+    ("figures_dir", "", r"figures_dir = '': expected a folder path"),
+    ("figures_dir", 3, r"figures_dir = 3: expected a folder path"),
+    ("fidelty", "quick", r"unknown notebook parameter 'fidelty'; allowed: fidelity, seeds"),
+])
+def test_bad_notebook_parameters(name, value, pattern):
+    with pytest.raises(ValueError, match=pattern):
+        parameters.check(**{name: value})
+
+
+def test_figures_dir_must_be_a_writable_folder(tmp_path):
+    a_file = tmp_path / "figures.png"
+    a_file.write_text("")
+    with pytest.raises(ValueError, match=r"figures_dir = '.*figures.png' is a file, not a folder"):
+        parameters.check(figures_dir=str(a_file))
+    with pytest.raises(ValueError, match=r"is not writable \(.*figures.png: Not a directory\); "
+                                         r"allowed: a writable folder"):
+        parameters.check(figures_dir=str(a_file / "sub"))
+    if sys.platform.startswith("linux"):          # procfs refuses new files, even to root
+        with pytest.raises(ValueError, match=r"figures_dir = '/proc/figures' is not writable"):
+            parameters.check(figures_dir="/proc/figures")
+    assert list(tmp_path.iterdir()) == [a_file]   # the check leaves nothing behind

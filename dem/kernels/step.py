@@ -151,6 +151,7 @@ def make_advance(effects):
                                 bstate[b] = 2
                                 bexit_t[b] = t1
                                 bfate[b] = 3
+                                bexit_x[b, 0], bexit_x[b, 1], bexit_x[b, 2] = bx[b, 0], bx[b, 1], bx[b, 2]
                     if MESH and bstate[b] == 1:
                         fate, panel = classify(bx[b, 0] - mux, bx[b, 1] - muy, bx[b, 2] - muz, bbound[b],
                                                mesh_org, mesh_tan, mesh_nrm, mesh_len,

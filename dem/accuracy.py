@@ -1,0 +1,227 @@
+"""What accuracy costs: the screen scene under each reduction against a fine reference, and seed noise.
+
+A study belongs to the fidelity whose campaign it backs. Its reference is that preset refined
+as far as this machine affords; each reduction changes one ScreenSetup knob of the reference
+(its cost and its error are then those of that knob alone); the presets are placed as they
+are, combinations of reductions. All runs are at one vibration setting, the paper's optimum,
+and are cached like every campaign run (``dem.campaign``).
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import pandas as pd
+
+from .campaign import RUNS, load, paper_campaign, spec
+from .screening import CUT_SIZES
+from .scenes import FIDELITY, setup_for
+
+#: the vibration of every study run: the paper's optimum A3B3C4 (Hz, mm, °)
+CONDITION = (22.0, 2.2, 39.0)
+
+
+@dataclass(frozen=True)
+class Study:
+    """fidelity: the preset the study backs (its runs are cached with it); reference: overrides
+    of that preset giving the finest affordable run; reductions: overrides applied one at a
+    time on top of the reference; presets: presets placed on the cost–error plot; seeds: the
+    seeds of the preset run that measure seed noise."""
+
+    fidelity: str
+    reference: dict
+    reductions: tuple
+    presets: tuple
+    seeds: tuple
+
+    def reference_setup(self):
+        return setup_for(self.fidelity, **self.reference)
+
+
+def _count_of(fidelity, reference, share):
+    return max(1, round(setup_for(fidelity, **reference).feed_count * share))
+
+
+_STD_REF = dict(dt_fraction=0.1, shear_modulus_scale=1.0, width=5.6e-3)
+_QUICK_REF = dict(dt_fraction=0.1, shear_modulus_scale=0.3)
+STUDIES = {
+    "standard": Study(
+        "standard", _STD_REF,
+        reductions=(dict(dt_fraction=0.2), dict(dt_fraction=0.3),
+                    dict(shear_modulus_scale=0.1), dict(shear_modulus_scale=0.01),
+                    dict(width=4.2e-3), dict(width=2.8e-3),
+                    dict(count=_count_of("standard", _STD_REF, 0.25)),
+                    dict(spheres_only=True), dict(rolling=False)),
+        presets=("standard", "quick"), seeds=(0, 1, 2, 3, 4)),
+    "quick": Study(
+        "quick", _QUICK_REF,
+        reductions=(dict(dt_fraction=0.2), dict(shear_modulus_scale=0.1),
+                    dict(spheres_only=True), dict(rolling=False)),
+        presets=("quick",), seeds=(0, 1, 2)),
+}
+
+
+def study(fidelity: str) -> Study:
+    if fidelity not in STUDIES:
+        raise ValueError(f"fidelity = {fidelity!r} has no accuracy study; allowed: {', '.join(STUDIES)}")
+    return STUDIES[fidelity]
+
+
+def preset_overrides(preset: str, base: str) -> dict:
+    """The ScreenSetup knobs (name → value) that turn preset ``base`` into ``preset``."""
+    a, b = asdict(FIDELITY[preset]), asdict(FIDELITY[base])
+    return {k: v for k, v in a.items() if v != b[k]}
+
+
+def variants(fidelity: str) -> list:
+    """(kind, label, RunSpec) of every run of the study: the reference, each reduction, each
+    preset and the preset's extra seeds. kind is reference | reduction | preset | seed."""
+    s = study(fidelity)
+    out = [("reference", "reference", spec(*CONDITION, s.fidelity, 0, **s.reference))]
+    for red in s.reductions:
+        out.append(("reduction", label(red), spec(*CONDITION, s.fidelity, 0, **{**s.reference, **red})))
+    for p in s.presets:
+        out.append(("preset", f"{p} preset", spec(*CONDITION, s.fidelity, 0, **preset_overrides(p, s.fidelity))))
+    base = spec(*CONDITION, s.fidelity, 0)
+    out += [("seed", f"seed {k}", spec(*CONDITION, s.fidelity, k)) for k in s.seeds if spec(*CONDITION, s.fidelity, k) != base]
+    return out
+
+
+def runs(fidelity: str) -> list:
+    """The RunSpecs of the study (none for a fidelity without one)."""
+    return [r for _, _, r in variants(fidelity)] if fidelity in STUDIES else []
+
+
+def seed_runs(fidelity: str) -> list:
+    """The runs that measure seed noise: the preset at CONDITION, one per study seed."""
+    return [spec(*CONDITION, fidelity, k) for k in study(fidelity).seeds] if fidelity in STUDIES else []
+
+
+_NAMES = {"dt_fraction": "dt = {} T_R", "shear_modulus_scale": "G × {}", "width": "width {:.1f} mm",
+          "periodic": "periodic slice",
+          "count": "{} particles", "spheres_only": "spheres for clumps", "rolling": "no rolling friction",
+          "time_limit": "time limit {} s"}
+
+
+def label(overrides: dict) -> str:
+    """A reader's name for a set of ScreenSetup overrides."""
+    parts = []
+    for k, v in overrides.items():
+        fmt = _NAMES.get(k, k + " {}")
+        parts.append(fmt.format(v * 1e3 if k == "width" else v) if "{" in fmt else fmt)
+    return ", ".join(parts) or "as the preset"
+
+
+# ----------------------------------------------------------------------------- analysis
+ETA = [f"eta_{c * 1e3:.1f}mm" for c in CUT_SIZES]
+
+
+def run_seconds(ds) -> float:
+    """Compute time (s) of one run without compilation: CPU time where recorded, else wall."""
+    if "cpu_seconds" in ds.attrs:
+        return float(ds.attrs["cpu_seconds"])
+    return float(ds.attrs["wall_seconds"] - ds.attrs["compile_seconds"])
+
+
+def metrics(ds) -> dict:
+    """η (%/s) at both cut sizes, the undersize share of the fed mass (%) and of each panel
+    in the undersize (%), and the run's compute time and wall time without compilation (s;
+    they differ when other work shares the core)."""
+    fed = float(ds.fed_mass.values[-1])
+    under = ds.undersize_mass.values[-1]
+    out = {col: float(v) for col, v in zip(ETA, ds.efficiency.values)}
+    out["undersize_pct"] = 100.0 * under.sum() / fed
+    out.update({f"panel{k + 1}_pct": 100.0 * u / under.sum() for k, u in enumerate(under)})
+    out["seconds"] = run_seconds(ds)
+    out["wall_seconds"] = float(ds.attrs["wall_seconds"] - ds.attrs["compile_seconds"])
+    out["sphere_steps_per_second"] = float(ds.attrs["sphere_steps_per_second"])
+    return out
+
+
+def table(fidelity: str, root=RUNS) -> pd.DataFrame:
+    """One row per study run (cached): its metrics, the relative error of η at each cut size
+    against the reference (%), the change of the undersize share (percentage points) and of
+    the panel split (largest change, points), the speed-up, and the error used for the
+    cost–error plot: the larger |η error|."""
+    vs = variants(fidelity)
+    rows = [{"kind": k, "label": lab, **metrics(ds)} for (k, lab, _), ds in zip(vs, load([r for *_, r in vs], root))]
+    df = pd.DataFrame(rows).set_index("label")
+    ref = df.loc["reference"]
+    panels = [c for c in df.columns if c.startswith("panel")]
+    for col in ETA:
+        df[f"{col}_error_pct"] = 100.0 * (df[col] / ref[col] - 1.0)
+    df["undersize_change_pp"] = df["undersize_pct"] - ref["undersize_pct"]
+    df["panel_split_change_pp"] = (df[panels] - ref[panels]).abs().max(axis=1)
+    df["speedup"] = ref["seconds"] / df["seconds"]
+    df["error_pct"] = df[[f"{c}_error_pct" for c in ETA]].abs().max(axis=1)
+    return df
+
+
+def seed_noise(fidelity: str, root=RUNS) -> pd.DataFrame:
+    """η over the study's seeds of the preset run at CONDITION, per cut size: number of
+    seeds, mean and standard deviation (%/s) and coefficient of variation (%)."""
+    runs_ = seed_runs(fidelity)
+    eta = np.array([ds.efficiency.values for ds in load(runs_, root)])
+    sd = eta.std(axis=0, ddof=1)
+    return pd.DataFrame({"seeds": len(runs_), "mean": eta.mean(axis=0), "sd": sd,
+                         "cv_pct": 100.0 * sd / eta.mean(axis=0)},
+                        index=pd.Index([round(c * 1e3, 3) for c in CUT_SIZES], name="cut_size_mm"))
+
+
+def relative_noise(fidelity: str, cut_size: float, root=RUNS) -> float:
+    """Seed noise of η at ``cut_size`` (m) as a fraction of η (the study's coefficient of
+    variation), used as the error bar of every run of that fidelity."""
+    return float(seed_noise(fidelity, root).loc[round(cut_size * 1e3, 3), "cv_pct"]) / 100.0
+
+
+def noise_threshold(sd: float, runs_per_mean: int, z: float = 2.0) -> float:
+    """Smallest difference between two means of ``runs_per_mean`` runs each that stands
+    above seed noise of standard deviation ``sd``: z · sd · √(2 / n)."""
+    return z * sd * np.sqrt(2.0 / runs_per_mean)
+
+
+def pareto(cost, error) -> np.ndarray:
+    """Mask of the points no other point beats in both cost and error (the Pareto front)."""
+    c, e = np.asarray(cost, float), np.asarray(error, float)
+    dominated = [bool(np.any((c <= c[i]) & (e <= e[i]) & ((c < c[i]) | (e < e[i])))) for i in range(c.size)]
+    return ~np.array(dominated, bool)
+
+
+def campaign_seconds(preset: str, root=RUNS) -> tuple:
+    """(sum of run compute times (s), runs cached, runs in all) of the paper campaign at
+    ``preset``; the sum covers the cached runs only."""
+    runs_ = paper_campaign(preset)
+    cached = [r for r in runs_ if r.path(root).exists()]
+    return sum(run_seconds(ds) for ds in load(cached, root)), len(cached), len(runs_)
+
+
+def presets_table(fidelity: str, root=RUNS) -> pd.DataFrame:
+    """The README's preset table: what each preset of the study reduces against the paper's
+    setup, the compute time of one run at CONDITION and of its campaign, and its error
+    against the study's reference."""
+    df = table(fidelity, root)
+    rows = {}
+    for p in study(fidelity).presets:
+        r = df.loc[f"{p} preset"]
+        total, cached, n = campaign_seconds(p, root)
+        rows[p] = {"reduces (against the paper's setup)": label(preset_overrides(p, "paper")),
+                   "one run (s)": f"{r.seconds:.0f}",
+                   "campaign (s)": f"{total:.0f}" if cached == n else f"{cached}/{n} runs cached",
+                   **{f"η {c * 1e3:.1f} mm error (%)": f"{r[f'{col}_error_pct']:+.1f}"
+                      for c, col in zip(CUT_SIZES, ETA)},
+                   "undersize share change (pp)": f"{r.undersize_change_pp:+.1f}"}
+    out = pd.DataFrame(rows).T
+    out.index.name = "preset"
+    return out
+
+
+def error_bars(table: pd.DataFrame, fidelity: str, cut_size: float, root=RUNS):
+    """Error bars (%/s) for the η column of a ``dem.analysis.sweep_table`` at ``cut_size``
+    (m): the sd over seeds where every level has several, else the study's seed noise as a
+    fraction of each η, else None (a fidelity without a study)."""
+    col = ETA[CUT_SIZES.index(cut_size)]
+    if table["seeds"].min() > 1:
+        return table[f"{col}_sd"].values
+    if fidelity not in STUDIES:
+        return None
+    return relative_noise(fidelity, cut_size, root) * table[col].values

@@ -1,0 +1,92 @@
+"""The notebooks' parameters, checked before any work: ``check(fidelity=..., seeds=..., ...)``."""
+from __future__ import annotations
+
+import math
+import numbers
+import os
+import re
+import tempfile
+from pathlib import Path
+
+from .campaign import SWEEPS
+from .errors import check_range
+from .scenes import FIDELITY
+from .screening import CUT_SIZES
+
+_TCP = re.compile(r"tcp://[^\s:/]+:(\d+)")
+
+
+def fidelity(value) -> str:
+    """One of the presets (quick | standard | paper)."""
+    if not isinstance(value, str) or value not in FIDELITY:
+        raise ValueError(f"fidelity = {value!r} is not a preset; allowed: {', '.join(FIDELITY)}")
+    return value
+
+
+def seeds(value) -> list:
+    """A non-empty list of whole numbers >= 0."""
+    allowed = "allowed: a non-empty list of whole numbers >= 0, e.g. [0, 1, 2]"
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) == 0:
+        raise ValueError(f"seeds = {value!r} is not a list of seeds; {allowed}")
+    for s in value:
+        if isinstance(s, bool) or not isinstance(s, numbers.Real) or not math.isfinite(s) \
+                or s != int(s) or s < 0:
+            raise ValueError(f"seeds = {value!r}: {s!r} is not a whole number >= 0; {allowed}")
+    return [int(s) for s in value]
+
+
+def figures_dir(value) -> Path:
+    """A folder that exists and is writable, or that can be made in a writable folder."""
+    if not isinstance(value, (str, os.PathLike)) or str(value) == "":
+        raise ValueError(f"figures_dir = {value!r}: expected a folder path")
+    path = Path(value)
+    if path.exists() and not path.is_dir():
+        raise ValueError(f"figures_dir = {value!r} is a file, not a folder; allowed: a writable folder")
+    parent = next(p for p in [path, *path.absolute().parents] if p.exists())
+    try:
+        tempfile.NamedTemporaryFile(dir=parent).close()
+    except OSError as err:
+        raise ValueError(f"figures_dir = {value!r} is not writable ({parent}: {err.strerror}); "
+                         "allowed: a writable folder") from None
+    return path
+
+
+def scheduler(value):
+    """None (local processes), "local" (a dask LocalCluster) or "tcp://host:port"."""
+    allowed = 'allowed: None, "local" or "tcp://host:port" (port 1–65535)'
+    if value is None or value == "local":
+        return value
+    match = _TCP.fullmatch(value) if isinstance(value, str) else None
+    if match is None or not 1 <= int(match.group(1)) <= 65535:
+        raise ValueError(f"scheduler = {value!r} is not a scheduler address; {allowed}")
+    return value
+
+
+def factor(value) -> str:
+    """A swept factor: frequency | amplitude | angle."""
+    if not isinstance(value, str) or value not in SWEEPS:
+        raise ValueError(f"factor = {value!r} is not one of {', '.join(SWEEPS)}")
+    return value
+
+
+def cut_size_mm(value) -> float:
+    """One of the paper's cut sizes (mm): 0.6 or 0.7."""
+    allowed = [round(c * 1e3, 6) for c in CUT_SIZES]
+    v = check_range("cut_size_mm", value, 0.0, math.inf, "mm")
+    if round(v, 6) not in allowed:
+        raise ValueError(f"cut_size_mm = {value!r} is not a cut size of the paper; allowed: "
+                         f"{' or '.join(f'{c:g}' for c in allowed)} mm")
+    return v
+
+
+CHECKS = {f.__name__: f for f in (fidelity, seeds, figures_dir, scheduler, factor, cut_size_mm)}
+
+
+def check(**params) -> dict:
+    """Check each notebook parameter given (name=value); return them normalised (seeds as ints,
+    figures_dir as a Path, cut_size_mm as a float) or raise ValueError naming the parameter,
+    its value and what is allowed."""
+    unknown = sorted(set(params) - set(CHECKS))
+    if unknown:
+        raise ValueError(f"unknown notebook parameter {unknown[0]!r}; allowed: {', '.join(CHECKS)}")
+    return {name: CHECKS[name](value) for name, value in params.items()}
