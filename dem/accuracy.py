@@ -48,7 +48,7 @@ STUDIES = {
     "standard": Study(
         "standard", _STD_REF,
         reductions=(dict(dt_fraction=0.2), dict(dt_fraction=0.3),
-                    dict(shear_modulus_scale=0.1), dict(shear_modulus_scale=0.01),
+                    dict(shear_modulus_scale=0.1),
                     dict(width=4.2e-3), dict(width=2.8e-3),
                     dict(count=_count_of("standard", _STD_REF, 0.25)),
                     dict(spheres_only=True), dict(rolling=False)),
@@ -132,7 +132,7 @@ def metrics(ds) -> dict:
     out = {col: float(v) for col, v in zip(ETA, ds.efficiency.values)}
     out["undersize_pct"] = 100.0 * under.sum() / fed
     out.update({f"panel{k + 1}_pct": 100.0 * u / under.sum() for k, u in enumerate(under)})
-    out["seconds"] = run_seconds(ds)
+    out["compute_seconds"] = run_seconds(ds)
     out["wall_seconds"] = float(ds.attrs["wall_seconds"] - ds.attrs["compile_seconds"])
     out["sphere_steps_per_second"] = float(ds.attrs["sphere_steps_per_second"])
     return out
@@ -152,7 +152,7 @@ def table(fidelity: str, root=RUNS) -> pd.DataFrame:
         df[f"{col}_error_pct"] = 100.0 * (df[col] / ref[col] - 1.0)
     df["undersize_change_pp"] = df["undersize_pct"] - ref["undersize_pct"]
     df["panel_split_change_pp"] = (df[panels] - ref[panels]).abs().max(axis=1)
-    df["speedup"] = ref["seconds"] / df["seconds"]
+    df["speedup"] = ref["compute_seconds"] / df["compute_seconds"]
     df["error_pct"] = df[[f"{c}_error_pct" for c in ETA]].abs().max(axis=1)
     return df
 
@@ -174,10 +174,25 @@ def relative_noise(fidelity: str, cut_size: float, root=RUNS) -> float:
     return float(seed_noise(fidelity, root).loc[round(cut_size * 1e3, 3), "cv_pct"]) / 100.0
 
 
-def noise_threshold(sd: float, runs_per_mean: int, z: float = 2.0) -> float:
-    """Smallest difference between two means of ``runs_per_mean`` runs each that stands
-    above seed noise of standard deviation ``sd``: z · sd · √(2 / n)."""
-    return z * sd * np.sqrt(2.0 / runs_per_mean)
+def noise_band(noise: pd.DataFrame, z: float = 2.0) -> float:
+    """|η error| (%) that two single runs reach from seed noise alone (z sd of a difference
+    of two runs, √2 · the larger coefficient of variation of ``seed_noise``)."""
+    return z * np.sqrt(2.0) * float(noise["cv_pct"].max())
+
+
+def within_noise(study_table: pd.DataFrame, noise: pd.DataFrame) -> pd.Series:
+    """For each reduction and preset of a ``table``: is its |η error| against the reference
+    within ``noise_band``?"""
+    setups = study_table["kind"].isin(("reduction", "preset"))
+    return study_table.loc[setups, "error_pct"] <= noise_band(noise)
+
+
+def range_threshold(sd: float, runs_per_mean: int, levels: int = 4, alpha: float = 0.05) -> float:
+    """Largest range (max − min) of ``levels`` means of ``runs_per_mean`` runs each that seed
+    noise of standard deviation ``sd`` alone exceeds with probability ``alpha``: the
+    studentized range quantile q(1 − α; levels, ∞) · sd / √n (Table 4's ranges, sd known)."""
+    from scipy.stats import studentized_range
+    return float(studentized_range.ppf(1.0 - alpha, levels, np.inf)) * sd / np.sqrt(runs_per_mean)
 
 
 def pareto(cost, error) -> np.ndarray:
@@ -197,16 +212,19 @@ def campaign_seconds(preset: str, root=RUNS) -> tuple:
 
 def presets_table(fidelity: str, root=RUNS) -> pd.DataFrame:
     """The README's preset table: what each preset of the study reduces against the paper's
-    setup, the compute time of one run at CONDITION and of its campaign, and its error
-    against the study's reference."""
+    setup, the compute time of one run at CONDITION and of the whole campaign (only for the
+    study's own preset, whose campaign is cached with it), the speed-up against the reference
+    and the error against it."""
     df = table(fidelity, root)
+    n = len(paper_campaign(fidelity))
     rows = {}
     for p in study(fidelity).presets:
         r = df.loc[f"{p} preset"]
-        total, cached, n = campaign_seconds(p, root)
+        total, cached, _ = campaign_seconds(p, root) if p == fidelity else (0.0, 0, n)
         rows[p] = {"reduces (against the paper's setup)": label(preset_overrides(p, "paper")),
-                   "one run (s)": f"{r.seconds:.0f}",
-                   "campaign (s)": f"{total:.0f}" if cached == n else f"{cached}/{n} runs cached",
+                   "one run (s)": f"{r.compute_seconds:.0f}",
+                   f"campaign of {n} runs (s)": f"{total:.0f}" if cached == n else "not cached here",
+                   "speed-up against the reference": f"{r.speedup:.1f}×",
                    **{f"η {c * 1e3:.1f} mm error (%)": f"{r[f'{col}_error_pct']:+.1f}"
                       for c, col in zip(CUT_SIZES, ETA)},
                    "undersize share change (pp)": f"{r.undersize_change_pp:+.1f}"}

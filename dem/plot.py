@@ -98,25 +98,28 @@ _ERRORS = {"restitution_error": "restitution e (phase mean)", "restitution_worst
 
 def accuracy_cost(verification, study, noise, fig=None):
     """Figure A1: (a) errors against Hertz theory and compute time per step fraction; (b) compute
-    time against the error of η for every screen run of the study, with the Pareto front, the
-    presets and the seed noise (±2 sd of the η coefficient of variation) marked."""
-    from .accuracy import CONDITION, pareto
+    time against the error of η for every screen run of the study, with the Pareto front of
+    the setups (the seed runs left out), the presets and the seed noise (``noise_band``)
+    marked; an error of 0 (the reference) is drawn at 0.01 %."""
+    from .accuracy import CONDITION, noise_band, pareto
     fig = fig or plt.figure(figsize=(12, 4.6))
     ax, bx = fig.subplots(1, 2)
     x = verification.index.values
     for col, name in _ERRORS.items():
         ax.loglog(x, 100 * verification[col].clip(lower=1e-6), "o-", label=name)
-    ax.set_xticks(x, [f"{v:g}" for v in x])
-    ax.minorticks_off()
     ax.set(xlabel="time step dt / T_R", ylabel="relative error against theory (%)",
            title="(a) verification scenes, sand, 0.5 m/s impacts")
     tw = ax.twinx()
     tw.loglog(x, verification["compute_seconds"], "k:", marker="x", label="compute time of the gas run")
     tw.set_ylabel("compute time of the gas run (s, one core)")
+    ax.set_xticks(x, [f"{v:g}" for v in x])
+    ax.xaxis.set_minor_formatter(plt.NullFormatter())
     ax.legend(fontsize=7, loc="upper left")
     tw.legend(fontsize=7, loc="lower right")
-    err, cost = study["error_pct"].clip(lower=1e-2), study["seconds"]
-    front = pareto(cost, err)
+    err, cost = study["error_pct"].clip(lower=1e-2), study["compute_seconds"]
+    setups = (study["kind"] != "seed").values        # the seeds repeat the standard preset
+    front = np.zeros(len(study), bool)
+    front[setups] = pareto(cost[setups], err[setups])
     kinds = {"reference": ("*", "k"), "reduction": ("o", "tab:blue"), "preset": ("D", "tab:red"), "seed": ("s", "0.6")}
     for kind, (marker, color) in kinds.items():
         sel = (study["kind"] == kind).values
@@ -126,8 +129,8 @@ def accuracy_cost(verification, study, noise, fig=None):
     for name, c, e in zip(study.index, cost, err):
         if study.loc[name, "kind"] != "seed":
             bx.annotate(name, (c, e), fontsize=7, xytext=(4, 3), textcoords="offset points")
-    band = 2 * noise["cv_pct"].max()
-    bx.axhspan(1e-2, band, color="0.85", zorder=0, label=f"within seed noise (2 sd = {band:.1f} %)")
+    band = noise_band(noise)
+    bx.axhspan(1e-2, band, color="0.85", zorder=0, label=f"within seed noise (2 sd of a difference: {band:.1f} %)")
     bx.set(xscale="log", yscale="log", xlabel="compute time of the run (s, one core)",
            ylabel="largest |η error| against the reference (%)",
            title="(b) screen at {:g} Hz, {:g} mm, {:g}°: cost against error".format(*CONDITION))

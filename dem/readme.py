@@ -55,13 +55,17 @@ def accuracy_block() -> str:
     """The preset table of the accuracy study with its reference and seed noise."""
     from . import accuracy
     s = accuracy.study("standard")
-    noise = FIGURES / "tableA1_seed_noise.md"
+    noise = accuracy.seed_noise("standard")
+    within = accuracy.within_noise(accuracy.table("standard"), noise)
     return "\n\n".join([
         file_block("tableA1_presets.md"),
         f"Reference: the standard preset with {accuracy.label(s.reference)}, at "
         "{:g} Hz, {:g} mm, {:g}°, seed 0. Seed noise of the standard preset there "
         "({} seeds):".format(*accuracy.CONDITION, len(s.seeds)),
-        noise.read_text().strip() if noise.exists() else "(run `make reproduce`)"])
+        markdown(noise),
+        f"Seed noise alone makes two runs differ by up to {accuracy.noise_band(noise):.1f} % (2 sd). "
+        f"Within that of the reference: {', '.join(within[within].index)}; beyond it: "
+        f"{', '.join(within[~within].index)}."])
 
 
 def file_block(name: str) -> str:

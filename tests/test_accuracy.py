@@ -37,13 +37,13 @@ def test_pareto_front():
     assert accuracy.pareto(cost, error).tolist() == [True, True, False, True, True, False]
 
 
-def test_noise_threshold_is_two_sd_of_a_difference_of_means():
-    """Two means of n draws of N(0, sd²) differ by sd √(2/n) (1 sd): checked by sampling."""
+def test_range_threshold_is_exceeded_by_noise_alone_five_percent_of_the_time():
+    """The range of 4 means of n draws of N(0, sd²) exceeds range_threshold with probability
+    α = 0.05 (sampled, 200 000 designs)."""
     rng = np.random.default_rng(3)
     sd, n = 0.7, 4
-    diffs = rng.normal(0, sd, (200_000, n)).mean(axis=1) - rng.normal(0, sd, (200_000, n)).mean(axis=1)
-    assert accuracy.noise_threshold(sd, n, z=1.0) == pytest.approx(diffs.std(), rel=0.01)
-    assert np.mean(np.abs(diffs) > accuracy.noise_threshold(sd, n)) == pytest.approx(0.0455, abs=0.003)
+    ranges = np.ptp(rng.normal(0, sd, (200_000, 4, n)).mean(axis=2), axis=1)
+    assert np.mean(ranges > accuracy.range_threshold(sd, n)) == pytest.approx(0.05, abs=0.003)
 
 
 def test_verification_sweep_converges_to_hertz_theory():

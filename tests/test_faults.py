@@ -107,7 +107,8 @@ def test_engine_state_restores_a_run_bit_for_bit(reference):
             e.advance(chunk)
     sa, sb = a.state(), b.state()
     assert sa.keys() == sb.keys()
-    assert [k for k in sa if sa[k].tobytes() != sb[k].tobytes() and k != "compile_seconds"] == []
+    timings = {"compile_seconds", "compile_cpu_seconds"}
+    assert [k for k in sa if sa[k].tobytes() != sb[k].tobytes() and k not in timings] == []
     with pytest.raises(ValueError, match="another scene"):
         Engine(campaign.spec(22.0, 2.2, 39.0, "quick", 0, **{**TINY, "count": 21}).scene()).restore(sa)
 
