@@ -52,7 +52,7 @@ STUDIES = {
                     dict(width=4.2e-3), dict(width=2.8e-3),
                     dict(count=_count_of("standard", _STD_REF, 0.25)),
                     dict(spheres_only=True), dict(rolling=False)),
-        presets=("standard", "quick"), seeds=(0, 1, 2, 3, 4)),
+        presets=("paper", "standard", "quick"), seeds=(0, 1, 2, 3, 4)),
     "quick": Study(
         "quick", _QUICK_REF,
         reductions=(dict(dt_fraction=0.2), dict(shear_modulus_scale=0.1),
@@ -109,7 +109,7 @@ def label(overrides: dict) -> str:
     for k, v in overrides.items():
         fmt = _NAMES.get(k, k + " {}")
         parts.append(fmt.format(v * 1e3 if k == "width" else v) if "{" in fmt else fmt)
-    return ", ".join(parts) or "as the preset"
+    return ", ".join(parts) or "nothing"
 
 
 # ----------------------------------------------------------------------------- analysis
