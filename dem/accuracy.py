@@ -82,8 +82,7 @@ def variants(fidelity: str) -> list:
         out.append(("reduction", label(red), spec(*CONDITION, s.fidelity, 0, **{**s.reference, **red})))
     for p in s.presets:
         out.append(("preset", f"{p} preset", spec(*CONDITION, s.fidelity, 0, **preset_overrides(p, s.fidelity))))
-    base = spec(*CONDITION, s.fidelity, 0)
-    out += [("seed", f"seed {k}", spec(*CONDITION, s.fidelity, k)) for k in s.seeds if spec(*CONDITION, s.fidelity, k) != base]
+    out += [("seed", f"seed {r.seed}", r) for r in seed_runs(fidelity) if r.seed != 0]   # seed 0: the preset
     return out
 
 
@@ -116,11 +115,14 @@ def label(overrides: dict) -> str:
 ETA = [f"eta_{c * 1e3:.1f}mm" for c in CUT_SIZES]
 
 
+def wall_seconds(ds) -> float:
+    """Wall time (s) of one run without compilation."""
+    return float(ds.attrs["wall_seconds"] - ds.attrs["compile_seconds"])
+
+
 def run_seconds(ds) -> float:
     """Compute time (s) of one run without compilation: CPU time where recorded, else wall."""
-    if "cpu_seconds" in ds.attrs:
-        return float(ds.attrs["cpu_seconds"])
-    return float(ds.attrs["wall_seconds"] - ds.attrs["compile_seconds"])
+    return float(ds.attrs["cpu_seconds"]) if "cpu_seconds" in ds.attrs else wall_seconds(ds)
 
 
 def metrics(ds) -> dict:
@@ -133,7 +135,7 @@ def metrics(ds) -> dict:
     out["undersize_pct"] = 100.0 * under.sum() / fed
     out.update({f"panel{k + 1}_pct": 100.0 * u / under.sum() for k, u in enumerate(under)})
     out["compute_seconds"] = run_seconds(ds)
-    out["wall_seconds"] = float(ds.attrs["wall_seconds"] - ds.attrs["compile_seconds"])
+    out["wall_seconds"] = wall_seconds(ds)
     out["sphere_steps_per_second"] = float(ds.attrs["sphere_steps_per_second"])
     return out
 
@@ -202,12 +204,13 @@ def pareto(cost, error) -> np.ndarray:
     return ~np.array(dominated, bool)
 
 
-def campaign_seconds(preset: str, root=RUNS) -> tuple:
-    """(sum of run compute times (s), runs cached, runs in all) of the paper campaign at
-    ``preset``; the sum covers the cached runs only."""
+def campaign_seconds(preset: str, root=RUNS) -> float | None:
+    """Sum of the run compute times (s) of the paper campaign at ``preset``; None unless every
+    run of it is cached."""
     runs_ = paper_campaign(preset)
-    cached = [r for r in runs_ if r.path(root).exists()]
-    return sum(run_seconds(ds) for ds in load(cached, root)), len(cached), len(runs_)
+    if not all(r.path(root).exists() for r in runs_):
+        return None
+    return sum(run_seconds(ds) for ds in load(runs_, root))
 
 
 def presets_table(fidelity: str, root=RUNS) -> pd.DataFrame:
@@ -220,10 +223,10 @@ def presets_table(fidelity: str, root=RUNS) -> pd.DataFrame:
     rows = {}
     for p in study(fidelity).presets:
         r = df.loc[f"{p} preset"]
-        total, cached, _ = campaign_seconds(p, root) if p == fidelity else (0.0, 0, n)
+        total = campaign_seconds(p, root) if p == fidelity else None
         rows[p] = {"reduces (against the paper's setup)": label(preset_overrides(p, "paper")),
                    "one run (s)": f"{r.compute_seconds:.0f}",
-                   f"campaign of {n} runs (s)": f"{total:.0f}" if cached == n else "not cached here",
+                   f"campaign of {n} runs (s)": "not cached here" if total is None else f"{total:.0f}",
                    "speed-up against the reference": f"{r.speedup:.1f}×",
                    **{f"η {c * 1e3:.1f} mm error (%)": f"{r[f'{col}_error_pct']:+.1f}"
                       for c, col in zip(CUT_SIZES, ETA)},

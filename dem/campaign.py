@@ -11,8 +11,6 @@ run's .nc is written.
 """
 from __future__ import annotations
 
-import hashlib
-import json
 import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
@@ -21,6 +19,7 @@ from pathlib import Path
 
 from . import orthogonal as orthogonal_design
 from .io import CHECKPOINT_SECONDS, read_run, write_run
+from .provenance import digest
 from .scenes import banana_screen
 from .version import MODEL_VERSION
 
@@ -58,9 +57,8 @@ class RunSpec:
     @property
     def key(self) -> str:
         """sha256 over the scene description, the seed and MODEL_VERSION (first 16 hex)."""
-        blob = json.dumps({"scene": self.scene().to_dict(), "seed": self.seed,
-                           "model_version": MODEL_VERSION}, sort_keys=True, default=str)
-        return hashlib.sha256(blob.encode()).hexdigest()[:16]
+        return digest({"scene": self.scene().to_dict(), "seed": self.seed,
+                       "model_version": MODEL_VERSION})[:16]
 
     def path(self, root: Path = RUNS) -> Path:
         return Path(root) / self.fidelity / f"{self.key}.nc"

@@ -16,8 +16,8 @@ def save_figure(fig, name: str, folder=FIGURES) -> list:
     stamps = {"png": {"Software": None}, "pdf": {"CreationDate": None, "Producer": None}}
     for ext in ("png", "pdf"):
         path = Path(folder) / f"{name}.{ext}"
-        _write(path, lambda tmp, ext=ext: fig.savefig(tmp, format=ext, dpi=150, bbox_inches="tight",
-                                                 metadata=stamps[ext]))
+        atomic_write(path, lambda tmp, ext=ext: fig.savefig(tmp, format=ext, dpi=150, bbox_inches="tight",
+                                                       metadata=stamps[ext]))
         out.append(path)
     return out
 
@@ -25,24 +25,16 @@ def save_figure(fig, name: str, folder=FIGURES) -> list:
 def save_table(df, name: str, folder=FIGURES, floatfmt: str = ".3f") -> list:
     """Write a pandas DataFrame as <folder>/<name>.csv and .md; returns the paths."""
     csv, md = Path(folder) / f"{name}.csv", Path(folder) / f"{name}.md"
-    _write(csv, lambda tmp: df.to_csv(tmp))
-    _write(md, lambda tmp: Path(tmp).write_text(markdown(df, floatfmt) + "\n"))
+    atomic_write(csv, lambda tmp: df.to_csv(tmp))
+    atomic_write(md, lambda tmp: Path(tmp).write_text(markdown(df, floatfmt) + "\n"))
     return [csv, md]
 
 
 def save_text(text: str, name: str, folder=FIGURES) -> Path:
     """Write ``text`` to <folder>/<name>; returns the path."""
     path = Path(folder) / name
-    _write(path, lambda tmp: Path(tmp).write_text(text + "\n"))
+    atomic_write(path, lambda tmp: Path(tmp).write_text(text + "\n"))
     return path
-
-
-def _write(path: Path, write):
-    """``atomic_write``, after removing the temporary files (.<name>.*.tmp) that a killed
-    earlier write of ``path`` left (one writer per figure at a time, as in make reproduce)."""
-    for stale in path.parent.glob(f".{path.name}.*.tmp"):
-        stale.unlink(missing_ok=True)
-    atomic_write(path, write)
 
 
 def markdown(df, floatfmt: str = ".3f") -> str:

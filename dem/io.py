@@ -15,9 +15,13 @@ CHECKPOINT_SECONDS = 300.0
 
 def atomic_write(path, write) -> Path:
     """Call ``write(tmp)`` on a hidden temporary file beside ``path`` (.<name>.*.tmp), then
-    rename it to ``path``: a reader never sees a partial file; a failed write leaves none."""
+    rename it to ``path``: a reader never sees a partial file; a failed write leaves none,
+    and the temporaries a killed earlier write of ``path`` left are removed first (one writer
+    per path at a time)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    for stale in path.parent.glob(f".{path.name}.*.tmp"):
+        stale.unlink(missing_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
     try:

@@ -1,7 +1,6 @@
 """The run loop and dataset of a screen scene: products over time, per-particle fates, Eq. 10."""
 from __future__ import annotations
 
-import hashlib
 import json
 import sys
 import time
@@ -12,7 +11,7 @@ import xarray as xr
 
 from .engine import ACTIVE, REMOVED, Engine
 from .io import CHECKPOINT_SECONDS, read_checkpoint, write_checkpoint
-from .provenance import run_attrs
+from .provenance import digest, run_attrs
 from .screening import CUT_SIZES, LOST, OVERSIZE, UNDERSIZE, efficiency_parts
 from .version import MODEL_VERSION
 
@@ -117,8 +116,7 @@ def _clock(spent):
 
 def _fingerprint(scene) -> str:
     """sha256 of the scene and the model version: which run a checkpoint belongs to."""
-    blob = json.dumps({"scene": scene.to_dict(), "model_version": MODEL_VERSION}, sort_keys=True, default=str)
-    return hashlib.sha256(blob.encode()).hexdigest()
+    return digest({"scene": scene.to_dict(), "model_version": MODEL_VERSION})
 
 
 def _save(path, scene, e, series, snaps, spent):

@@ -1,6 +1,8 @@
 """Facts about the software that made a run: package versions and the git commit."""
 from __future__ import annotations
 
+import hashlib
+import json
 import subprocess
 from functools import lru_cache
 from importlib import metadata
@@ -32,6 +34,11 @@ def git_commit() -> str:
         return rev + ("+dirty" if dirty else "")
     except (OSError, subprocess.CalledProcessError):
         return "unknown"
+
+
+def digest(obj) -> str:
+    """sha256 (hex) of ``obj`` as canonical JSON: the identity of a run's description."""
+    return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()
 
 
 def run_attrs() -> dict:

@@ -229,11 +229,11 @@ class Scene:
         width, pitch = box.upper[1] - box.lower[1], self.screen.pitch
         n = width / pitch
         if abs(n - round(n)) > 1e-6 or round(n) < 1:
-            lo, hi = max(1, math.floor(n)), max(1, math.floor(n)) + 1
+            lo = max(1, math.floor(n))
             raise ValueError(
                 f"Scene.domain: periodic width {width * 1e3:.4g} mm is not a whole number of wire "
                 f"pitches ({pitch * 1e3:.4g} mm); allowed: k × {pitch * 1e3:.4g} mm, e.g. "
-                f"{lo * pitch * 1e3:.4g} or {hi * pitch * 1e3:.4g} mm")
+                f"{lo * pitch * 1e3:.4g} or {(lo + 1) * pitch * 1e3:.4g} mm")
 
     def _checked_dt(self) -> float:
         t_r = self.rayleigh_step()

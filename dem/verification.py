@@ -8,13 +8,11 @@ Three scenes of the paper's sand (Table 1), each run with dt = fraction × T_R:
 - an elastic frictionless gas in a periodic box: the drift of KE + Hertz elastic energy,
   and the compute time of its run (0.05 s of 100 spheres), the cost of the step.
 The sweep is cached like a run (``data/runs/verification/<key>.nc``, the key hashing its
-settings and MODEL_VERSION). The step guard of ``Scene`` is widened (``impact_step_fraction`` 1) so that steps coarser
-than a production run would accept can be measured. SI units; errors are relative.
+settings and MODEL_VERSION). The step guard of ``Scene`` is widened (``impact_step_fraction``
+1) so that steps coarser than a production run would accept can be measured. SI units; errors are relative.
 """
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 import time
 from dataclasses import asdict
@@ -26,14 +24,14 @@ import xarray as xr
 
 from .campaign import RUNS
 from .errors import InstabilityError
-from .io import read_run, write_run
 from .geometry import Box
+from .io import read_run, write_run
 from .materials import (Interaction, Material, effective_youngs, hertz_contact_time,
                         hertz_peak_overlap, rayleigh_time)
 from .particles import Particles
+from .provenance import digest, run_attrs
 from .runner import run
 from .scene import Scene
-from .provenance import run_attrs
 from .scenes import PARTICLE, PARTICLE_PARTICLE
 from .version import MODEL_VERSION
 
@@ -68,7 +66,7 @@ def _contact_time() -> float:
 
 def restitution(fraction: float, e: float = PARTICLE_PARTICLE["restitution"]) -> dict:
     """Rebound / approach speed ratio against e over PHASES phases of the first contact step:
-    mean and largest relative error, and the run time (s)."""
+    the relative error of its mean and the largest of a single phase."""
     dt = fraction * rayleigh()
     ratios = []
     for k in range(PHASES):
@@ -159,10 +157,10 @@ def sweep(fractions=FRACTIONS) -> pd.DataFrame:
 
 def sweep_path(fractions=FRACTIONS, root=RUNS) -> Path:
     """Cache file of the sweep: a sha256 over its settings and MODEL_VERSION (16 hex)."""
-    blob = json.dumps({"fractions": list(fractions), "material": asdict(SAND), "diameter": DIAMETER,
-                       "speed": SPEED, "phases": PHASES, "restitution": PARTICLE_PARTICLE["restitution"],
-                       "model_version": MODEL_VERSION}, sort_keys=True)
-    return Path(root) / "verification" / f"{hashlib.sha256(blob.encode()).hexdigest()[:16]}.nc"
+    key = digest({"fractions": list(fractions), "material": asdict(SAND), "diameter": DIAMETER,
+                  "speed": SPEED, "phases": PHASES, "restitution": PARTICLE_PARTICLE["restitution"],
+                  "model_version": MODEL_VERSION})[:16]
+    return Path(root) / "verification" / f"{key}.nc"
 
 
 def cached_sweep(fractions=FRACTIONS, root=RUNS) -> pd.DataFrame:
