@@ -7,7 +7,7 @@ import sys
 from .io import write_run
 from .products import run_screen
 from .scenes import FIDELITY, banana_screen
-from .screening import CUT_SIZES
+from .screening import CUT_SIZES, READINGS
 
 
 def main(argv=None) -> int:
@@ -31,8 +31,9 @@ def main(argv=None) -> int:
         ap.error(str(err))
     ds = run_screen(scene, progress=a.progress)
     write_run(ds, a.output)
-    eta = ", ".join(f"η({c * 1e3:.1f} mm) = {v:.2f} %/s" for c, v in zip(CUT_SIZES, ds["efficiency"].values))
-    print(f"{a.output}: {eta}; sieving time {ds.attrs['sieving_time']:.2f} s; "
+    eta = ds["efficiency"].sel(reading=READINGS[0]).values
+    eta = ", ".join(f"η({c * 1e3:.1f} mm) = {v:.2f} %/s" for c, v in zip(CUT_SIZES, eta))
+    print(f"{a.output}: {eta}; mean residence time {float(ds.sieving_time.sel(reading=READINGS[0])):.2f} s; "
           f"wall {ds.attrs['wall_seconds']:.1f} s", file=sys.stderr)
     return 0
 

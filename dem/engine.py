@@ -141,6 +141,7 @@ class Engine:
         self.bfate = np.zeros(nb, np.int8)
         self.bpanel = np.full(nb, -1, np.int8)
         self.bexit_x = np.full((nb, 3), np.nan)
+        self.bland = np.full(nb, np.nan)        # first contact with the deck (s)
         reach = np.linalg.norm(self.soff, axis=1) + self.srad
         self.bbound = np.zeros(nb)
         np.maximum.at(self.bbound, self.sbody, reach)
@@ -193,7 +194,7 @@ class Engine:
                 self.lo, self.hi, self.periodic, self.feed_order, self.counters, self.scratch,
                 self.mesh_org, self.mesh_tan, self.mesh_nrm, self.mesh_len, self.mesh_par,
                 self.mesh_motion, self.mesh_mat, self.mids, self.mhist, self.cid, self.cgeo,
-                self.bfate, self.bpanel, self.bexit_x, self.bbound)
+                self.bfate, self.bpanel, self.bexit_x, self.bbound, self.bland)
             self.max_overlap_ratio = max(self.max_overlap_ratio, ratio)
             if not self._compiled:
                 self._compiled = True

@@ -12,7 +12,7 @@ import xarray as xr
 from .engine import ACTIVE, REMOVED, Engine
 from .io import CHECKPOINT_SECONDS, read_checkpoint, write_checkpoint
 from .provenance import digest, run_attrs
-from .screening import CUT_SIZES, LOST, OVERSIZE, UNDERSIZE, efficiency_parts
+from .screening import CUT_SIZES, LOST, OVERSIZE, READINGS, UNDERSIZE, efficiency_parts, sieving_times
 from .version import MODEL_VERSION
 
 LEFT_FRACTION = 0.99   # the run ends when this share of the fed mass has left the screen
@@ -44,7 +44,6 @@ def run_screen(scene, progress: bool | None = None, checkpoint=None,
     e = Engine(scene)
     every = max(1, int(round(scene.output_interval / scene.dt)))
     limit = int(np.ceil(scene.duration / scene.dt))
-    first_release = float(e.brelease.min())
     n_snap = getattr(getattr(scene, "setup", None), "snapshots", 6)
     feed_end = float(e.brelease.max())
     snap_every = max(1, int(np.ceil(feed_end / max(n_snap - 1, 1) / scene.output_interval)))
@@ -78,8 +77,7 @@ def run_screen(scene, progress: bool | None = None, checkpoint=None,
     if bar is not None:
         bar.close()
     wall, cpu = map(float, elapsed())
-    return _dataset(scene, e, series, snaps, scene.screen.n_panels, e.time - first_release, wall, cpu,
-                    finished, resumed_at)
+    return _dataset(scene, e, series, snaps, scene.screen.n_panels, wall, cpu, finished, resumed_at)
 
 
 def _sample(e, series, n_panels):
@@ -140,22 +138,26 @@ def _resume(path, scene, e, series, snaps) -> np.ndarray:
     return saved["spent"]
 
 
-def _dataset(scene, e, series, snaps, n_panels, sieving, wall, cpu, finished, resumed_at):
+def _dataset(scene, e, series, snaps, n_panels, wall, cpu, finished, resumed_at):
     n = e.bmass.size
     shape = scene.all_particles("shape").astype(str)
     f32 = np.float32
     under = e.bfate == UNDERSIZE
-    eff = [efficiency_parts(scene.all_particles("diameter"), e.bmass, under, sieving, c) for c in CUT_SIZES]
+    times = sieving_times(e.bmass, e.brelease, e.bland, e.bexit_t, e.time, finished)
+    eff = {r: [efficiency_parts(scene.all_particles("diameter"), e.bmass, under, times[r], c) for c in CUT_SIZES]
+           for r in READINGS}
     vars_ = {
         "diameter": ("particle", scene.all_particles("diameter").astype(f32),
                      {"units": "m", "long_name": "virtual diameter (Eq. 9)"}),
         "shape": ("particle", shape, {"long_name": "clump shape"}),
         "mass": ("particle", e.bmass, {"units": "kg", "long_name": "particle mass"}),
-        "release_time": ("particle", e.brelease.astype(f32), {"units": "s", "long_name": "release time"}),
+        "release_time": ("particle", e.brelease, {"units": "s", "long_name": "release time"}),
+        "landing_time": ("particle", e.bland, {"units": "s", "long_name": "time of the first contact with the deck "
+                                                "(or of falling through it untouched); NaN: never reached it"}),
         "fate": ("particle", e.bfate.astype(np.int8),
                  {"long_name": "fate", "flag_values": "0 1 2 3",
                   "flag_meanings": "on_screen undersize oversize lost"}),
-        "exit_time": ("particle", e.bexit_t.astype(f32), {"units": "s", "long_name": "time of leaving the screen"}),
+        "exit_time": ("particle", e.bexit_t, {"units": "s", "long_name": "time of leaving the screen"}),
         "exit_panel": ("particle", e.bpanel.astype(np.int8), {"long_name": "panel passed (0 = feed end), -1 none"}),
         "exit_position": (("particle", "xyz"), e.bexit_x.astype(f32), {"units": "m", "long_name": "centre when leaving"}),
         "undersize_mass": (("time", "panel"), np.array(series["under"]),
@@ -174,24 +176,27 @@ def _dataset(scene, e, series, snaps, n_panels, sieving, wall, cpu, finished, re
                               {"units": "1", "long_name": "largest overlap / radius in the interval"}),
         "snapshot_position": (("snapshot", "particle", "xyz"), np.array(snaps["position"], f32).reshape(-1, n, 3),
                               {"units": "m", "long_name": "centre of mass at the snapshot times (NaN: not on the screen)"}),
-        "efficiency": ("cut_size", [p["eta"] for p in eff], {"units": "% s-1", "long_name": "screening efficiency per unit time (Eq. 10)"}),
-        "m_s1": ("cut_size", [p["m_s1"] for p in eff], {"units": "kg", "long_name": "fine mass in the undersize"}),
-        "m_s2": ("cut_size", [p["m_s2"] for p in eff], {"units": "kg", "long_name": "fine mass fed"}),
-        "m_l1": ("cut_size", [p["m_l1"] for p in eff], {"units": "kg", "long_name": "coarse mass in the undersize"}),
-        "m_l2": ("cut_size", [p["m_l2"] for p in eff], {"units": "kg", "long_name": "coarse mass fed"}),
+        "sieving_time": ("reading", [times[r] for r in READINGS],
+                         {"units": "s", "long_name": "t of Eq. 10 under each reading (NaN: unfinished run)"}),
+        "efficiency": (("reading", "cut_size"), [[p["eta"] for p in eff[r]] for r in READINGS],
+                       {"units": "% s-1", "long_name": "screening efficiency per unit time (Eq. 10)"}),
+        **{k: ("cut_size", [p[k] for p in eff[READINGS[0]]], {"units": "kg", "long_name": name})
+           for k, name in (("m_s1", "fine mass in the undersize"), ("m_s2", "fine mass fed"),
+                           ("m_l1", "coarse mass in the undersize"), ("m_l2", "coarse mass fed"))},
     }
     ds = xr.Dataset(vars_, coords={
         "particle": np.arange(n), "xyz": ["x", "y", "z"], "panel": np.arange(n_panels),
         "time": ("time", np.array(series["time"]), {"units": "s", "long_name": "simulated time"}),
         "snapshot": ("snapshot", np.array(snaps["time"]), {"units": "s", "long_name": "snapshot time"}),
-        "cut_size": ("cut_size", np.array(CUT_SIZES), {"units": "m", "long_name": "target (cut) size"})},
+        "cut_size": ("cut_size", np.array(CUT_SIZES), {"units": "m", "long_name": "target (cut) size"}),
+        "reading": ("reading", list(READINGS), {"long_name": "reading of Eq. 10's t (dem.screening.sieving_times)"})},
         attrs={
             "scene": json.dumps(scene.to_dict()),
             "seed": int(scene.origin["kwargs"]["seed"]) if scene.origin else -1,
             "dt": scene.dt, "steps": e.steps, "wall_seconds": wall, "compile_seconds": e.compile_seconds,
             "cpu_seconds": cpu - e.compile_cpu_seconds,
             "sphere_steps_per_second": float(e.sphere_steps / max(wall - e.compile_seconds, 1e-9)),
-            "sieving_time": sieving, "finished": int(finished), "time_limit": scene.duration,
+            "finished": int(finished), "time_limit": scene.duration,
             "resumed_at": resumed_at,
             "end_rule": f"{LEFT_FRACTION:.0%} of the fed mass has left the screen",
             **run_attrs()})

@@ -107,12 +107,13 @@ def make_advance(effects):
                 estar, gstar, damp, mu, mur,
                 lo, hi, periodic, feed_order, counters, scratch,
                 mesh_org, mesh_tan, mesh_nrm, mesh_len, mesh_par, mesh_motion, mesh_mat, mids, mhist,
-                cid, cgeo, bfate, bpanel, bexit_x, bbound):
+                cid, cgeo, bfate, bpanel, bexit_x, bbound, bland):
         """Advance ``nsteps`` steps of ``dt`` (s) from time ``t0`` (s).
 
         counters: [pair count, feed pointer, rebuild flag, rebuilds, feed blocked].
         mesh_motion: [A ê_x, A ê_y, A ê_z (m), ω (rad/s)] of the screen; bfate: 1 undersize
-        (bpanel: which panel), 2 oversize, 3 left a closed side of the domain. Returns
+        (bpanel: which panel), 2 oversize, 3 left a closed side of the domain; bland: time (s) of
+        a body's first contact with the deck (or of its fall through it untouched). Returns
         (status, index, steps done, largest overlap ratio); on OVERFLOW ``index`` is the pair
         capacity needed and the call must be repeated with ``resume=True``."""
         gx, gy, gz = gravity[0], gravity[1], gravity[2]
@@ -157,6 +158,8 @@ def make_advance(effects):
                                                mesh_org, mesh_tan, mesh_nrm, mesh_len,
                                                mesh_par[6], mesh_par[WIRE_R])
                         if fate != 0:
+                            if math.isnan(bland[b]):
+                                bland[b] = t1
                             bstate[b] = 2
                             bfate[b] = fate
                             bpanel[b] = panel
@@ -389,6 +392,8 @@ def make_advance(effects):
                         continue
                     nc = wire_contacts(sx[i, 0] - mux, sx[i, 1] - muy, sx[i, 2] - muz, srad[i],
                                        mesh_org, mesh_tan, mesh_nrm, mesh_len, mesh_par, cid, cgeo)
+                    if nc > 0 and math.isnan(bland[sbody[i]]):
+                        bland[sbody[i]] = t1
                     if FRICTION:    # free the history slots of wires no longer touched
                         for sl in range(MAX_WIRE_CONTACTS):
                             if mids[i, sl] >= 0:
