@@ -1,0 +1,25 @@
+"""Golden runs recomputed bit for bit: a change of results without a raised MODEL_VERSION fails."""
+import numpy as np
+import pytest
+
+import dem
+from dem.io import read_run
+from dem.provenance import SESSION_ATTRS
+
+from _golden import GOLDEN, path_of
+
+
+@pytest.mark.parametrize("name", sorted(GOLDEN))
+def test_golden_run_is_recomputed_bit_for_bit(name):
+    golden = read_run(path_of(name))
+    assert golden.attrs["model_version"] == dem.MODEL_VERSION, (
+        f"dem.MODEL_VERSION is {dem.MODEL_VERSION}, the golden {name} run was made by "
+        f"{golden.attrs['model_version']}: regenerate it with `python tests/_golden.py`")
+    ds = dem.run(GOLDEN[name]())
+    assert set(ds.variables) == set(golden.variables)
+    for var in golden.variables:
+        a, b = ds[var].values, golden[var].values
+        same = np.array_equal(a, b, equal_nan=a.dtype.kind == "f")
+        assert same, f"{name}: {var} differs from the golden run (results changed: raise MODEL_VERSION)"
+    kept = {k for k in golden.attrs if k not in SESSION_ATTRS}
+    assert {k: ds.attrs[k] for k in kept} == {k: golden.attrs[k] for k in kept}
