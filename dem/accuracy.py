@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 
 from .campaign import RUNS, load, paper_campaign, spec
-from .screening import CUT_SIZES
+from .screening import CUT_SIZES, READINGS
 from .scenes import FIDELITY, setup_for
 
 #: the vibration of every study run: the paper's optimum A3B3C4 (Hz, mm, °)
@@ -125,13 +125,13 @@ def run_seconds(ds) -> float:
     return float(ds.attrs["cpu_seconds"]) if "cpu_seconds" in ds.attrs else wall_seconds(ds)
 
 
-def metrics(ds) -> dict:
-    """η (%/s) at both cut sizes, the undersize share of the fed mass (%) and of each panel
+def metrics(ds, reading: str = READINGS[0]) -> dict:
+    """η (%/s) at both cut sizes with t under ``reading``, the undersize share of the fed mass (%) and of each panel
     in the undersize (%), and the run's compute time and wall time without compilation (s;
     they differ when other work shares the core)."""
     fed = float(ds.fed_mass.values[-1])
     under = ds.undersize_mass.values[-1]
-    out = {col: float(v) for col, v in zip(ETA, ds.efficiency.values)}
+    out = {col: float(ds.efficiency.sel(reading=reading, cut_size=c)) for col, c in zip(ETA, CUT_SIZES)}
     out["undersize_pct"] = 100.0 * under.sum() / fed
     out.update({f"panel{k + 1}_pct": 100.0 * u / under.sum() for k, u in enumerate(under)})
     out["compute_seconds"] = run_seconds(ds)
@@ -160,20 +160,14 @@ def table(fidelity: str, root=RUNS) -> pd.DataFrame:
 
 
 def seed_noise(fidelity: str, root=RUNS) -> pd.DataFrame:
-    """η over the study's seeds of the preset run at CONDITION, per cut size: number of
-    seeds, mean and standard deviation (%/s) and coefficient of variation (%)."""
+    """η (t: the default reading) over the study's seeds of the preset run at CONDITION, per
+    cut size: number of seeds, mean and standard deviation (%/s) and coefficient of variation (%)."""
     runs_ = seed_runs(fidelity)
-    eta = np.array([ds.efficiency.values for ds in load(runs_, root)])
+    eta = np.array([[metrics(ds)[col] for col in ETA] for ds in load(runs_, root)])
     sd = eta.std(axis=0, ddof=1)
     return pd.DataFrame({"seeds": len(runs_), "mean": eta.mean(axis=0), "sd": sd,
                          "cv_pct": 100.0 * sd / eta.mean(axis=0)},
                         index=pd.Index([round(c * 1e3, 3) for c in CUT_SIZES], name="cut_size_mm"))
-
-
-def relative_noise(fidelity: str, cut_size: float, root=RUNS) -> float:
-    """Seed noise of η at ``cut_size`` (m) as a fraction of η (the study's coefficient of
-    variation), used as the error bar of every run of that fidelity."""
-    return float(seed_noise(fidelity, root).loc[round(cut_size * 1e3, 3), "cv_pct"]) / 100.0
 
 
 def noise_band(noise: pd.DataFrame, z: float = 2.0) -> float:
@@ -234,15 +228,3 @@ def presets_table(fidelity: str, root=RUNS) -> pd.DataFrame:
     out = pd.DataFrame(rows).T
     out.index.name = "preset"
     return out
-
-
-def error_bars(table: pd.DataFrame, fidelity: str, cut_size: float, root=RUNS):
-    """Error bars (%/s) for the η column of a ``dem.analysis.sweep_table`` at ``cut_size``
-    (m): the sd over seeds where every level has several, else the study's seed noise as a
-    fraction of each η, else None (a fidelity without a study)."""
-    col = ETA[CUT_SIZES.index(cut_size)]
-    if table["seeds"].min() > 1:
-        return table[f"{col}_sd"].values
-    if fidelity not in STUDIES:
-        return None
-    return relative_noise(fidelity, cut_size, root) * table[col].values

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from .screening import CUT_SIZES, OVERSIZE, UNDERSIZE
+from .screening import CUT_SIZES, OVERSIZE, READINGS, UNDERSIZE, check_reading, sieving_time
 
 FACTOR_COLUMNS = {"frequency": "frequency_hz", "amplitude": "amplitude_mm", "angle": "angle_deg"}
 FACTOR_LABELS = {"frequency": "frequency (Hz)", "amplitude": "amplitude (mm)",
@@ -19,26 +19,64 @@ FIGURE_NAMES = {
 SIEVES = np.array([0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3]) * 1e-3
 
 
-def efficiencies(runs, datasets) -> pd.DataFrame:
-    """One row per run: its vibration setting, seed and η (%/s) at both cut sizes."""
+def eta_column(cut_size: float) -> str:
+    """The column of η (%/s) at ``cut_size`` (m) in ``efficiencies``, e.g. "eta_0.7mm"."""
+    return f"eta_{cut_size * 1e3:.1f}mm"
+
+
+def efficiencies(runs, datasets, reading: str = READINGS[0]) -> pd.DataFrame:
+    """One row per run: its vibration setting (Hz, mm, °), seed, η (%/s) at both cut sizes and
+    Eq. 10's t (s) under ``reading`` (see ``dem.screening.sieving_times``), and whether it
+    finished (an unfinished run has NaN and ``sieving_time`` warns, naming it)."""
+    check_reading(reading)
     rows = []
     for r, ds in zip(runs, datasets):
-        eta = ds["efficiency"].values
+        eta = ds["efficiency"].sel(reading=reading)
         rows.append({"frequency_hz": r.frequency_hz, "amplitude_mm": r.amplitude_mm,
                      "angle_deg": r.angle_deg, "seed": r.seed,
-                     **{f"eta_{c * 1e3:.1f}mm": float(v) for c, v in zip(CUT_SIZES, eta)},
-                     "sieving_time_s": float(ds.attrs["sieving_time"]),
+                     **{eta_column(c): float(eta.sel(cut_size=c)) for c in CUT_SIZES},
+                     "sieving_time_s": sieving_time(ds, reading),
                      "finished": bool(ds.attrs["finished"])})
     return pd.DataFrame(rows)
 
 
-def sweep_table(runs, datasets, factor: str) -> pd.DataFrame:
-    """η (%/s) per level of ``factor``: mean and standard deviation over seeds, both cut sizes."""
+def sweep_table(eff: pd.DataFrame, factor: str) -> pd.DataFrame:
+    """η (%/s) per level of ``factor`` from an ``efficiencies`` frame: mean and standard
+    deviation over seeds (NaN with one seed) at both cut sizes, and the number of seeds."""
     col = FACTOR_COLUMNS[factor]
-    eta_cols = [f"eta_{c * 1e3:.1f}mm" for c in CUT_SIZES]
-    g = efficiencies(runs, datasets).groupby(col)[eta_cols]
-    table = g.mean().join(g.std(ddof=1).fillna(0.0), rsuffix="_sd").join(g.size().rename("seeds"))
-    return table
+    eta_cols = [eta_column(c) for c in CUT_SIZES]
+    g = eff.groupby(col)[eta_cols]
+    return g.mean().join(g.std(ddof=1).add_suffix("_sd")).join(g.size().rename("seeds"))
+
+
+def level_samples(eff: pd.DataFrame, factor: str, cut_size: float) -> dict:
+    """η (%/s) at ``cut_size`` (m) of every seed, per level of ``factor`` (level → array),
+    from an ``efficiencies`` frame; runs without η (unfinished) are left out."""
+    col = eta_column(cut_size)
+    finite = eff[np.isfinite(eff[col])]
+    return {float(x): g[col].to_numpy() for x, g in finite.groupby(FACTOR_COLUMNS[factor])}
+
+
+def figure_data(eff: pd.DataFrame, factor: str, curves=None, points: int = 200) -> pd.DataFrame:
+    """A sweep figure's data in long form, to re-plot it without the notebook: one row per
+    point, with columns series ("seed k": one run; "mean": over seeds, with ``sd`` and
+    ``seeds``; "fit": the fitted curve), cut_size_mm, the factor's column (Hz, mm or °) and
+    eta (%/s). ``curves``: cut size (m) → fitted y(x), drawn at ``points`` x over the sweep."""
+    col = FACTOR_COLUMNS[factor]
+    table = sweep_table(eff, factor)
+    parts = []
+    for c in CUT_SIZES:
+        e = eta_column(c)
+        parts.append(pd.DataFrame({"series": [f"seed {s}" for s in eff.seed], "cut_size_mm": round(c * 1e3, 3),
+                                   col: eff[col].to_numpy(), "eta": eff[e].to_numpy()}))
+        parts.append(pd.DataFrame({"series": "mean", "cut_size_mm": round(c * 1e3, 3), col: table.index.values,
+                                   "eta": table[e].to_numpy(), "sd": table[f"{e}_sd"].to_numpy(),
+                                   "seeds": table["seeds"].to_numpy()}))
+        if curves is not None:
+            xs = np.linspace(table.index.min(), table.index.max(), points)
+            parts.append(pd.DataFrame({"series": "fit", "cut_size_mm": round(c * 1e3, 3), col: xs,
+                                       "eta": curves[c](xs)}))
+    return pd.concat(parts, ignore_index=True)
 
 
 def sieve_analysis(ds, sieves=SIEVES) -> pd.DataFrame:

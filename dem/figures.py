@@ -22,10 +22,17 @@ def save_figure(fig, name: str, folder=FIGURES) -> list:
     return out
 
 
+def save_csv(df, name: str, folder=FIGURES, index: bool = True) -> Path:
+    """Write a pandas DataFrame as <folder>/<name>.csv (a figure's data beside it); returns the path."""
+    csv = Path(folder) / f"{name}.csv"
+    atomic_write(csv, lambda tmp: df.to_csv(tmp, index=index))
+    return csv
+
+
 def save_table(df, name: str, folder=FIGURES, floatfmt: str = ".3f") -> list:
     """Write a pandas DataFrame as <folder>/<name>.csv and .md; returns the paths."""
-    csv, md = Path(folder) / f"{name}.csv", Path(folder) / f"{name}.md"
-    atomic_write(csv, lambda tmp: df.to_csv(tmp))
+    md = Path(folder) / f"{name}.md"
+    csv = save_csv(df, name, folder)
     atomic_write(md, lambda tmp: Path(tmp).write_text(markdown(df, floatfmt) + "\n"))
     return [csv, md]
 

@@ -22,7 +22,8 @@ class Equation:
     names: tuple[str, ...]                               # coefficients in the paper's order
     nonlinear: str                                       # the name of q
     exponent: Callable[[np.ndarray], np.ndarray]         # u(x)
-    basis: Callable[[np.ndarray, float], np.ndarray]     # (n, len(linear)) columns
+    basis: Callable[[np.ndarray, float], np.ndarray]     # (n, len(linear)) columns; q of shape
+                                                         # (m, 1) gives a stack (m, n, len(linear))
 
     @property
     def linear(self) -> tuple[str, ...]:
@@ -40,17 +41,17 @@ EQUATIONS = {
     # Eq. 11: y = (a + b x + c x^2 + d x^3) exp(-p x)
     "frequency": Equation(11, "frequency (Hz)", ("a", "b", "c", "d", "p"), "p",
                           lambda x: x,
-                          lambda x, p: np.vander(x, 4, increasing=True) * np.exp(-p * x)[:, None]),
+                          lambda x, p: np.vander(x, 4, increasing=True) * np.exp(-p * x)[..., None]),
     # Eq. 12: y = a / x^3 exp(-b / x^3) + c
     "amplitude": Equation(12, "amplitude (mm)", ("a", "b", "c"), "b",
                           lambda x: x ** -3.0,
-                          lambda x, b: np.column_stack([x ** -3.0 * np.exp(-b / x ** 3),
-                                                        np.ones_like(x)])),
+                          lambda x, b: np.stack(np.broadcast_arrays(x ** -3.0 * np.exp(-b / x ** 3), 1.0),
+                                                axis=-1)),
     # Eq. 13: y = (a + b / x^2) exp(-c / x)
     "angle": Equation(13, "vibration direction angle (deg)", ("a", "b", "c"), "c",
                       lambda x: 1.0 / x,
-                      lambda x, c: np.exp(-c / x)[:, None] * np.column_stack([np.ones_like(x),
-                                                                              x ** -2.0])),
+                      lambda x, c: np.exp(-c / x)[..., None] * np.stack([np.ones_like(x), x ** -2.0],
+                                                                        axis=-1)),
 }
 
 
@@ -81,6 +82,16 @@ def _linear_solve(equation: Equation, x, y, q) -> tuple[np.ndarray, float]:
     return theta, float(np.sum((basis @ theta - y) ** 2))
 
 
+def _grid_rss(equation: Equation, x, y, qs) -> np.ndarray:
+    """Residual sum of squares of the linear least-squares fit at each q of ``qs``, all at
+    once (one QR factorisation per q of the stacked, column-scaled bases)."""
+    basis = equation.basis(x, np.asarray(qs, dtype=float)[:, None])
+    norms = np.linalg.norm(basis, axis=1, keepdims=True)
+    q_factor, _ = np.linalg.qr(basis / np.where(norms == 0, 1.0, norms))
+    residual = y - np.einsum("mnk,mk->mn", q_factor, np.einsum("mnk,n->mk", q_factor, y))
+    return np.sum(residual ** 2, axis=1)
+
+
 def _check(factor: str, x, y) -> tuple[Equation, np.ndarray, np.ndarray]:
     """Validated (equation, x, y)."""
     if factor not in EQUATIONS:
@@ -109,7 +120,7 @@ def fit(factor: str, x, y) -> FitResult:
     ``rel_error`` is RelE = mean over the data points of |y_fit - y| / |y| x 100 %."""
     equation, x, y = _check(factor, x, y)
     scale = np.max(np.abs(equation.exponent(x)))
-    rss = [_linear_solve(equation, x, y, s / scale)[1] for s in _SEARCH]
+    rss = _grid_rss(equation, x, y, _SEARCH / scale)
     i = int(np.argmin(rss))
     best = scipy.optimize.minimize_scalar(
         lambda s: _linear_solve(equation, x, y, s / scale)[1], method="bounded",
@@ -140,3 +151,34 @@ def _polish(equation: Equation, x, y, start: dict, start_rss: float) -> dict:
     if np.sum((model(x, *values) - y) ** 2) >= start_rss:
         return start
     return {n: float(v) for n, v in zip(equation.names, values)}
+
+
+@dataclass(frozen=True)
+class Peak:
+    """The maximum of a fitted curve over a range: location ``x`` (unit of the factor: Hz, mm
+    or °), value ``y`` (%/s) and whether it lies inside the range (``interior``: False when the
+    curve is highest at an end, i.e. it rises or falls over the whole range)."""
+    x: float
+    y: float
+    interior: bool
+
+
+def peak(curve: Callable[[np.ndarray], np.ndarray], lo: float, hi: float, points: int = 1001) -> Peak:
+    """Location and value of the maximum of ``curve`` (y in %/s of x) over [lo, hi]: the best
+    of ``points`` evenly spaced x, refined by a bounded 1-D search between its neighbours."""
+    if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+        raise ValueError(f"range [lo, hi] = [{lo!r}, {hi!r}]: allowed: finite lo < hi")
+    if points < 3:
+        raise ValueError(f"points = {points!r}: allowed: 3 or more")
+    xs = np.linspace(lo, hi, points)
+    ys = curve(xs)
+    if not np.all(np.isfinite(ys)):
+        raise ValueError(f"the curve is not finite everywhere on [{lo:g}, {hi:g}]")
+    i = int(np.argmax(ys))
+    if i in (0, points - 1):
+        return Peak(float(xs[i]), float(ys[i]), False)
+    best = scipy.optimize.minimize_scalar(lambda v: -float(curve(np.array([v]))[0]), method="bounded",
+                                          bounds=(xs[i - 1], xs[i + 1]), options={"xatol": 1e-9 * (hi - lo)})
+    if -best.fun < ys[i]:
+        return Peak(float(xs[i]), float(ys[i]), True)
+    return Peak(float(best.x), float(-best.fun), True)

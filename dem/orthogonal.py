@@ -60,12 +60,18 @@ def settings(design) -> pd.DataFrame:
                          for j, (f, p) in enumerate(zip(FACTORS, PARAMETERS))})
 
 
+def _k(design: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """k_i of every column of ``design``: the mean of y over the runs at level i, for y of
+    shape (..., runs); shape (..., columns, levels)."""
+    return np.stack([np.stack([y[..., design[:, j] == level].mean(axis=-1) for level in range(1, N_LEVELS + 1)],
+                              axis=-1) for j in range(design.shape[1])], axis=-2)
+
+
 def range_analysis(design, y) -> pd.DataFrame:
     """Table 4's direct analysis: k_i, the mean of y over the runs at level i of a column, for
     rows k1..k4, and range = max k - min k, for every column of ``design`` (units of y)."""
     d, y = _check(design, y)
-    table = pd.DataFrame({c: [y[d[:, j] == level].mean() for level in range(1, N_LEVELS + 1)]
-                          for j, c in enumerate(COLUMNS[:d.shape[1]])},
+    table = pd.DataFrame(_k(d, y).T, columns=list(COLUMNS[:d.shape[1]]),
                          index=[f"k{level}" for level in range(1, N_LEVELS + 1)])
     table.loc["range"] = table.max() - table.min()
     return table
@@ -88,30 +94,116 @@ def optimum(table: pd.DataFrame) -> str:
     return "".join(f"{f}{level}" for f, level in optimal_levels(table).items())
 
 
+def _check_alpha(alpha: float):
+    if not 0.0 < alpha < 1.0:
+        raise ValueError(f"alpha = {alpha!r} is outside the allowed range 0 < alpha < 1")
+
+
+def _levels_frame(design) -> pd.DataFrame:
+    """The design's columns as <name>_level (a column named C would shadow the formula's C()
+    for categoricals)."""
+    return pd.DataFrame({f"{c}_level": design[:, j] for j, c in enumerate(COLUMNS[:design.shape[1]])})
+
+
+def _f_table(table: pd.DataFrame, tested: list, error: str, alpha: float) -> pd.DataFrame:
+    """Columns ss, df, ms, f = ms / ms(``error``), f_critical = F_alpha(df, df_error), p (the
+    upper tail of F) and significant (f > f_critical) for the rows ``tested``; other rows keep
+    ss, df and ms only."""
+    df_error = int(table.loc[error, "df"])
+    if df_error < 1:
+        raise ValueError(f"the design leaves no degrees of freedom for the error ({error}); "
+                         "allowed: more runs than model coefficients")
+    ms = table["ss"] / table["df"]
+    test = table.index.isin(tested)
+    f = np.where(test, ms / ms[error], np.nan)
+    f_critical = np.where(test, scipy.stats.f.ppf(1.0 - alpha, table["df"], df_error), np.nan)
+    p = np.where(test, scipy.stats.f.sf(f, table["df"], df_error), np.nan)
+    significant = pd.array([bool(a > b) if t else pd.NA for a, b, t in zip(f, f_critical, test)],
+                           dtype="boolean")
+    return pd.DataFrame({"ss": table["ss"], "df": table["df"].astype(int), "ms": ms, "f": f,
+                         "f_critical": f_critical, "p": p, "significant": significant}, index=table.index)
+
+
 def anova(design, y, alpha: float = 0.05) -> pd.DataFrame:
-    """Table 5: rows A, B, C, Error; columns ss (Eq. 14), df (Eq. 15), ms (Eq. 16), f (Eq. 17),
-    f_critical = F_alpha(df, df_error) and significant (f > f_critical).
+    """Table 5 as the paper does it: rows A, B, C, Error; columns ss (Eq. 14), df (Eq. 15),
+    ms (Eq. 16), f (Eq. 17), f_critical = F_alpha(df, df_error), p (P(F > f)) and significant
+    (f > f_critical).
 
     OLS of y ~ C(A) + C(B) + C(C) with anova_lm; columns beyond A, B, C (the blanks) are not in
     the model, so they pool into the error (df 6 for L16)."""
-    if not 0.0 < alpha < 1.0:
-        raise ValueError(f"alpha = {alpha!r} is outside the allowed range 0 < alpha < 1")
+    _check_alpha(alpha)
     d, y = _check(design, y)
-    # Columns are renamed: a column named C would shadow the formula's C() for categoricals.
-    frame = pd.DataFrame({f"{f}_level": d[:, j] for j, f in enumerate(FACTORS)}).assign(y=y)
+    frame = _levels_frame(d[:, :len(FACTORS)]).assign(y=y)
     fitted = smf.ols("y ~ " + " + ".join(f"C({f}_level)" for f in FACTORS), data=frame).fit()
-    table = anova_lm(fitted).set_axis(list(FACTORS) + ["Error"])
-    df_error = int(table.loc["Error", "df"])
-    if df_error < 1:
+    table = anova_lm(fitted).set_axis(list(FACTORS) + ["Error"]).rename(columns={"sum_sq": "ss"})
+    if int(table.loc["Error", "df"]) < 1:
         raise ValueError(f"design has {len(y)} runs, which leave no degrees of freedom for the "
-                         f"error; allowed: more than {len(y) - df_error} runs")
-    factor_df = table.loc[list(FACTORS), "df"].to_numpy()
-    f_critical = np.append(scipy.stats.f.ppf(1.0 - alpha, factor_df, df_error), np.nan)
-    return pd.DataFrame({
-        "ss": table["sum_sq"], "df": table["df"].astype(int), "ms": table["mean_sq"],
-        "f": table["F"], "f_critical": f_critical,
-        "significant": pd.array(list(table["F"][:-1] > f_critical[:-1]) + [pd.NA],
-                                dtype="boolean")})
+                         f"error; allowed: more than {len(y) - int(table.loc['Error', 'df'])} runs")
+    return _f_table(table, list(FACTORS), "Error", alpha)
+
+
+def anova_pure_error(design, replicates, alpha: float = 0.05) -> pd.DataFrame:
+    """Table 5 with the pure error of replicated runs: ``replicates`` has one row per run of
+    ``design`` (all five L16 columns) and one column per seed (units of y, e.g. %/s).
+
+    OLS of every replicate on all five columns as categorical factors (saturated for L16, so
+    its residual is the variation between the seeds of a run alone: the pure error, df
+    runs x (seeds - 1)); rows A, B, C (each tested against the pure error), "Lack of fit"
+    (the blank columns' sum, tested against it too: does the three-factor model miss an
+    interaction?) and "Pure error"; columns as ``anova``."""
+    _check_alpha(alpha)
+    d = np.asarray(design)
+    r = np.asarray(replicates, dtype=float)
+    if d.ndim != 2 or d.shape[1] != len(COLUMNS):
+        raise ValueError(f"design has shape {d.shape}; allowed: (runs, {len(COLUMNS)}) with columns {COLUMNS}")
+    if r.ndim != 2 or r.shape[0] != d.shape[0] or r.shape[1] < 2:
+        raise ValueError(f"replicates has shape {r.shape}; allowed: ({d.shape[0]}, seeds) with seeds >= 2")
+    d, y = _check(np.repeat(d, r.shape[1], axis=0), r.ravel())
+    frame = _levels_frame(d).assign(y=y)
+    fitted = smf.ols("y ~ " + " + ".join(f"C({c}_level)" for c in COLUMNS), data=frame).fit()
+    table = anova_lm(fitted).set_axis(list(COLUMNS) + ["Pure error"]).rename(columns={"sum_sq": "ss"})
+    blanks = list(COLUMNS[len(FACTORS):])
+    lack = pd.DataFrame({"ss": [table.loc[blanks, "ss"].sum()], "df": [table.loc[blanks, "df"].sum()]},
+                        index=["Lack of fit"])
+    table = pd.concat([table.loc[list(FACTORS), ["ss", "df"]], lack, table.loc[["Pure error"], ["ss", "df"]]])
+    return _f_table(table, list(FACTORS) + ["Lack of fit"], "Pure error", alpha)
+
+
+def replicate_matrix(frame: pd.DataFrame, column: str, design=L16) -> np.ndarray:
+    """The values of ``column`` of ``frame`` (one row per run and seed, with the vibration
+    settings in PARAMETERS' columns, Hz, mm, °) as an array (runs of ``design``, seeds), rows in
+    the design's order; every run needs the same number of values."""
+    wanted = settings(design)
+    groups = frame.groupby(list(PARAMETERS))[column]
+    rows = []
+    for setting in wanted.itertuples(index=False):
+        if tuple(setting) not in groups.groups:
+            raise ValueError(f"{column}: no value at the design's setting {tuple(setting)} (Hz, mm, °)")
+        rows.append(groups.get_group(tuple(setting)).to_numpy())
+    if len({len(v) for v in rows}) != 1:
+        raise ValueError(f"{column}: the design's runs have unequal numbers of seeds "
+                         f"{sorted({len(v) for v in rows})}; allowed: the same number at every run")
+    return np.array(rows, dtype=float)
+
+
+def bootstrap_optimum(design, replicates, resamples: int = 1000, seed: int = 0) -> pd.DataFrame:
+    """The range analysis of ``design`` on seed means of ``replicates`` (runs x seeds),
+    resampled: each run's seeds drawn with replacement, ``resamples`` times (numpy generator
+    ``seed``). One row per resample: optimum (e.g. "A3B3C4", as ``optimum``) and order (e.g.
+    "A > B > C", as ``order_of_importance``)."""
+    r = np.asarray(replicates, dtype=float)
+    if resamples < 1:
+        raise ValueError(f"resamples = {resamples!r}: allowed: 1 or more")
+    d, _ = _check(design, r.mean(axis=1))
+    rng = np.random.default_rng(seed)
+    pick = rng.integers(0, r.shape[1], size=(resamples, *r.shape))
+    means = np.take_along_axis(np.broadcast_to(r, pick.shape), pick, axis=2).mean(axis=2)
+    k = _k(d[:, :len(FACTORS)], means)                      # (resamples, factors, levels)
+    best = np.argmax(k, axis=2) + 1                         # the first of equal k, as idxmax
+    ranks = np.argsort(-np.ptp(k, axis=2), axis=1, kind="stable")
+    names = np.array(FACTORS)
+    return pd.DataFrame({"optimum": ["".join(f"{f}{level}" for f, level in zip(FACTORS, row)) for row in best],
+                         "order": [" > ".join(names[row]) for row in ranks]})
 
 
 def _comparison(source: str, row: str, column: str, printed: str, recomputed) -> dict:

@@ -11,7 +11,7 @@ from pathlib import Path
 from .campaign import SWEEPS
 from .errors import check_range
 from .scenes import FIDELITY
-from .screening import CUT_SIZES
+from .screening import CUT_SIZES, READINGS
 
 _TCP = re.compile(r"tcp://[^\s:/]+:(\d+)")
 
@@ -79,7 +79,14 @@ def cut_size_mm(value) -> float:
     return v
 
 
-CHECKS = {f.__name__: f for f in (fidelity, seeds, figures_dir, scheduler, factor, cut_size_mm)}
+def reading(value) -> str:
+    """A reading of Eq. 10's t (dem.screening.READINGS: residence | process)."""
+    if not isinstance(value, str) or value not in READINGS:
+        raise ValueError(f"reading = {value!r} is not a reading of Eq. 10's t; allowed: {', '.join(READINGS)}")
+    return value
+
+
+CHECKS = {f.__name__: f for f in (fidelity, seeds, figures_dir, scheduler, factor, cut_size_mm, reading)}
 
 
 def check(**params) -> dict:

@@ -55,6 +55,17 @@ def snapshot(run, index: int = -1, fig=None):
     return fig
 
 
+def snapshot_data(run, index: int = -1):
+    """The data of ``snapshot``: one row per particle on the screen at snapshot ``index``, its
+    centre x, y, z (mm) and virtual diameter d_v (mm), with the snapshot's time (s)."""
+    import pandas as pd
+    pos = run["snapshot_position"].isel(snapshot=index).values * 1e3
+    on = np.isfinite(pos[:, 0])
+    return pd.DataFrame({"time_s": float(run["snapshot"][index]), "particle": np.flatnonzero(on),
+                         "x_mm": pos[on, 0], "y_mm": pos[on, 1], "z_mm": pos[on, 2],
+                         "diameter_mm": run["diameter"].values[on] * 1e3})
+
+
 def products(run, ax=None):
     """Cumulative undersize mass per panel and oversize mass (g) over time. Returns the axes."""
     ax = ax or plt.figure(figsize=(7, 4)).gca()
@@ -69,6 +80,63 @@ def products(run, ax=None):
     return ax
 
 
+_CUT_STYLE = {0.6e-3: ("o", "tab:red"), 0.7e-3: ("s", "k")}
+
+
+def sweep(eff, factor: str, results=None, peaks=None, ax=None, label: str = "DEM"):
+    """η (%/s) against the swept ``factor`` from an ``efficiencies`` frame: every seed's run
+    (small dots), the mean over seeds with ±1 sd of the seeds (bars, with several seeds), the
+    fitted curves of ``results`` (cut size m → ``fits.FitResult``) and the peaks of
+    ``peaks`` (cut size m → a row of ``study.peak_table``: the fitted peak and its
+    bootstrap interval, drawn at the top). Returns the axes."""
+    from .analysis import FACTOR_COLUMNS, FACTOR_LABELS, eta_column, sweep_table
+    from .screening import CUT_SIZES
+    ax = ax or plt.figure(figsize=(6, 4.2)).gca()
+    table, col = sweep_table(eff, factor), FACTOR_COLUMNS[factor]
+    x = table.index.values
+    for c in CUT_SIZES:
+        marker, color = _CUT_STYLE[c]
+        e = eta_column(c)
+        ax.plot(eff[col], eff[e], ".", color=color, alpha=0.35, ms=4)
+        sd = table[f"{e}_sd"].values if table["seeds"].min() > 1 else None
+        ax.errorbar(x, table[e], yerr=sd, fmt=marker, color=color, capsize=3,
+                    label=f"{label}, {c * 1e3:.1f} mm" + (" (mean ± 1 sd)" if sd is not None else ""))
+        if results is not None:
+            xs = np.linspace(x.min(), x.max(), 200)
+            ax.plot(xs, results[c].curve(xs), color=color, lw=1.2,
+                    label=f"fit, RelE {results[c].rel_error:.1f} %")
+        if peaks is not None:
+            p = peaks[c]
+            ax.axvline(p["peak"], color=color, ls=":", lw=1)
+            if np.isfinite(p["lo"]):
+                ax.axvspan(p["lo"], p["hi"], color=color, alpha=0.08)
+    ax.set(xlabel=FACTOR_LABELS[factor], ylabel="η (%/s)")
+    return ax
+
+
+def readings(sweeps: dict, results: dict, peaks, fig=None):
+    """Figure A2: Figures 4-6 under every reading of Eq. 10's t as small multiples (a row per
+    reading, a column per factor), each panel a ``sweep`` with its fits (``results``: (reading,
+    factor) → cut size → FitResult) and peaks (``peaks``: a ``study.peak_table``, whose
+    dotted lines and shaded 95 % intervals mark the fitted peaks), the paper's single-factor
+    optimum as a grey line. Returns the figure."""
+    from .screening import CUT_SIZES
+    rows = list(dict.fromkeys(r for r, _ in sweeps))
+    cols = list(dict.fromkeys(f for _, f in sweeps))
+    fig = fig or plt.figure(figsize=(4.2 * len(cols), 3.4 * len(rows)))
+    axes = np.atleast_2d(fig.subplots(len(rows), len(cols), squeeze=False))
+    for i, reading in enumerate(rows):
+        for j, factor in enumerate(cols):
+            ax = axes[i, j]
+            pk = {c: peaks.loc[(reading, factor, round(c * 1e3, 3))] for c in CUT_SIZES}
+            sweep(sweeps[reading, factor], factor, results[reading, factor], pk, ax=ax)
+            ax.axvline(next(iter(pk.values()))["paper"], color="0.5", lw=2, alpha=0.5, label="paper's optimum")
+            ax.set_title(f"t = {reading}: {factor}", fontsize=10)
+            if j:
+                ax.set_ylabel("")
+    axes[0, 0].legend(fontsize=7)
+    fig.tight_layout()
+    return fig
 
 
 def shapes(fig=None):
@@ -94,6 +162,16 @@ def shapes(fig=None):
 
 _ERRORS = {"restitution_error": "restitution e (phase mean)", "restitution_worst": "restitution e (worst phase)",
            "duration_error": "contact duration", "overlap_error": "peak overlap", "energy_drift": "energy drift (gas)"}
+
+
+def accuracy_cost_data(verification, study):
+    """The data of ``accuracy_cost`` in long form: panel "a" (one row per time step dt / T_R:
+    each relative error against theory and the compute time, s) and panel "b" (one row per
+    screen run of the study: kind, compute time s, largest |η error| %)."""
+    import pandas as pd
+    a = verification[list(_ERRORS) + ["compute_seconds"]].rename_axis("dt_fraction").reset_index()
+    b = study[["kind", "compute_seconds", "error_pct"]].rename_axis("label").reset_index()
+    return pd.concat([a.assign(panel="a"), b.assign(panel="b")], ignore_index=True)
 
 
 def accuracy_cost(verification, study, noise, fig=None):

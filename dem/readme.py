@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from . import campaign, paper, plot
+from . import campaign, plot
 from .figures import FIGURES, markdown, save_figure
 from .io import atomic_write
 from .scenes import FIDELITY, PAPER_WIDTH, describe
@@ -33,22 +33,6 @@ def presets_block() -> str:
     df = pd.DataFrame(rows).T
     df.index.name = "preset"
     return markdown(df) + f"\n\n(The paper's screen is {PAPER_WIDTH * 1e3:g} mm wide.)"
-
-
-def headline_block() -> str:
-    path = FIGURES / "table4_range_analysis.csv"
-    if not path.exists():
-        return "(run `make reproduce` to fill this block)"
-    ours = pd.read_csv(path, index_col=0)
-    from . import orthogonal
-    pub = paper.optima()
-    settings = orthogonal.settings([[orthogonal.optimal_levels(ours)[f] for f in orthogonal.FACTORS]]).iloc[0]
-    return "\n".join([
-        "| | this project | paper |", "|---|---|---|",
-        f"| factor order (by range) | {orthogonal.order_of_importance(ours)} | {pub['order_of_importance']} |",
-        f"| optimum levels | {orthogonal.optimum(ours)} | {pub['optimum']} |",
-        f"| optimum setting | {settings.frequency_hz:g} Hz, {settings.amplitude_mm:g} mm, {settings.angle_deg:g}° | "
-        f"{pub['orthogonal']['frequency_hz']:g} Hz, {pub['orthogonal']['amplitude_mm']:g} mm, {pub['orthogonal']['angle_deg']:g}° |"])
 
 
 def accuracy_block() -> str:
@@ -87,7 +71,7 @@ def update(path=README, with_pictures: bool = True):
     """Rewrite every generated block of the README in place."""
     if with_pictures:
         pictures()
-    blocks = {"presets": presets_block, "headline": headline_block, "accuracy": accuracy_block,
+    blocks = {"presets": presets_block, "headline": lambda: file_block("headline.md"), "accuracy": accuracy_block,
               "bench": lambda: file_block("bench.md")}
     text = Path(path).read_text()
     for name, make in blocks.items():

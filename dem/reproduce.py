@@ -17,7 +17,9 @@ KERNEL = "banana-dem"
 PLAN = [("single_factor", {"factor": "frequency"}), ("single_factor", {"factor": "amplitude"}),
         ("single_factor", {"factor": "angle"}), ("screen_snapshot", {}), ("sieve_analysis", {}),
         ("validation", {"factor": "frequency"}), ("validation", {"factor": "amplitude"}),
-        ("validation", {"factor": "angle"}), ("orthogonal", {}), ("accuracy_cost", {})]
+        ("validation", {"factor": "angle"}), ("orthogonal", {}), ("sieving_time", {}), ("accuracy_cost", {})]
+#: the seeds of every vibration setting by default (the replicates of Figures 4-6, 9-11, Tables 4, 5)
+DEFAULT_SEEDS = [0, 1, 2]
 
 
 def execute(name: str, params: dict, build: Path) -> Path:
@@ -33,7 +35,7 @@ def execute(name: str, params: dict, build: Path) -> Path:
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m dem.reproduce", description=__doc__)
     ap.add_argument("--fidelity", default="standard", choices=("quick", "standard", "paper"))
-    ap.add_argument("--seeds", type=int, nargs="+", default=[0])
+    ap.add_argument("--seeds", type=int, nargs="+", default=DEFAULT_SEEDS)
     ap.add_argument("--scheduler", default=None,
                     help='dask scheduler address ("tcp://host:8786") or "local"; default: local processes')
     ap.add_argument("--workers", type=int, default=None)
@@ -52,7 +54,7 @@ def main(argv=None):
             continue
         out = execute(name, {**common, **extra}, build)
         print(f"executed {out.relative_to(ROOT)}", flush=True)
-    if a.fidelity == "standard" and a.seeds == [0]:
+    if a.fidelity == "standard" and a.seeds == DEFAULT_SEEDS:
         readme.update()                  # the README's numbers are the standard campaign's
     print(f"make reproduce: {time.perf_counter() - t0:.0f} s in all "
           f"({time.perf_counter() - t1:.0f} s for the notebooks and the README)")
