@@ -15,7 +15,6 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from scipy.integrate import quad
 
 import dem
 from dem.engine import Engine
@@ -26,6 +25,7 @@ from dem.verification import gas_positions
 from _dem_theory import (G, SAND, STEEL, contact_time, crossing_duration, e_star, g_star,
                          hertz_energy, interactions, peak_overlap, random_rotation, sphere_mass,
                          static_overlap, wall_scene)
+from _dem_theory import linear_clump_integrals as _linear_clump_integrals
 
 D = 5e-4            # m, sphere diameter (Table 1 fine fraction)
 R = 0.5 * D
@@ -292,25 +292,6 @@ def test_no_energy_drift_in_elastic_frictionless_gas():
 
 
 # ------------------------------------------------------------------ clump mass properties
-def _linear_clump_integrals(centres):
-    """Volume and principal moments (unit spheres, ρ = 1) of a union of unit spheres with
-    centres on the x axis, from the circular cross-sections ρ(x) (1-D quadrature)."""
-    c = np.asarray(centres, float)
-
-    def rho2(x):
-        return max([1.0 - (x - ck) ** 2 for ck in c] + [0.0])
-
-    lo, hi = c.min() - 1.0, c.max() + 1.0
-    cuts = [0.5 * (a + b) for a, b in zip(c[:-1], c[1:])]
-    opts = dict(points=cuts or None, epsabs=1e-13, epsrel=1e-12, limit=200)
-    vol = quad(lambda x: math.pi * rho2(x), lo, hi, **opts)[0]
-    xc = quad(lambda x: math.pi * rho2(x) * x, lo, hi, **opts)[0] / vol
-    i_axis = quad(lambda x: math.pi / 2 * rho2(x) ** 2, lo, hi, **opts)[0]
-    i_perp = quad(lambda x: math.pi * rho2(x) * (x - xc) ** 2 + math.pi / 4 * rho2(x) ** 2,
-                  lo, hi, **opts)[0]
-    return vol, i_axis, i_perp
-
-
 @pytest.mark.parametrize("name,centres", [("dimer", [-0.5, 0.5]), ("trimer", [-1.0, 0.0, 1.0])])
 def test_linear_clump_mass_properties(name, centres):
     """Unit-sphere clumps in a line, centres one radius apart: the volume of the union

@@ -8,7 +8,8 @@ none of them compiles it again (dask's workers too: multiprocessing-method ``for
 ``make reproduce`` itself (about 4 min even at quick fidelity) is not run: its kill is checked
 on the two layers it writes through, each killed in its own process group at a random moment
 — ``campaign.ensure`` (the runs' .nc and their checkpoints) and ``dem.figures`` (figures and
-tables; the notebooks write through nothing else).
+tables; the notebooks write through nothing else). The random moments come from seeded
+generators (one fixed seed per test), so every run of the suite draws the same delays.
 """
 import multiprocessing
 import os
@@ -121,7 +122,7 @@ def test_a_run_killed_with_sigkill_resumes_from_its_checkpoint_bit_for_bit(tmp_p
     chunk = round(RUN.scene().output_interval / reference.attrs["dt"])
     proc = _fork(partial(_ensure, [RUN], tmp_path, checkpoint_every=0.0))
     _wait_for(lambda: ckpt.exists() and read_checkpoint(ckpt)["engine.steps"] >= SETTLED * chunk)
-    time.sleep(random.uniform(0.0, 0.2))
+    time.sleep(random.Random(1).uniform(0.0, 0.2))
     _kill(proc)
     assert not nc.exists()                        # killed mid-run
     state = read_checkpoint(ckpt)
@@ -141,7 +142,7 @@ def test_a_campaign_killed_at_a_random_moment_leaves_no_partial_run_and_a_rerun_
     folder = RUN.path(tmp_path).parent
     proc = _fork(partial(_ensure, runs, tmp_path, checkpoint_every=0.0))
     work = reference.attrs["wall_seconds"] - reference.attrs["compile_seconds"]
-    time.sleep(random.uniform(0.0, 3.0 * work))    # the three runs take about 3 × work
+    time.sleep(random.Random(2).uniform(0.0, 3.0 * work))    # the three runs take about 3 × work
     _kill(proc)
     visible = [p for p in folder.iterdir() if not p.name.startswith(".")] if folder.exists() else []
     assert all(p.suffix == ".nc" for p in visible)
@@ -167,7 +168,7 @@ def test_figures_and_tables_killed_mid_write_stay_whole(tmp_path):
     folder = tmp_path / "killed"
     proc = _fork(partial(_write_forever, fig, df, folder))
     _wait_for(lambda: all((folder / p.name).exists() for p in whole))
-    time.sleep(random.uniform(0.0, 0.3))
+    time.sleep(random.Random(3).uniform(0.0, 0.3))
     _kill(proc)
     for p in whole:                               # every file is whole, byte for byte...
         assert (folder / p.name).read_bytes() == p.read_bytes(), p.name

@@ -30,14 +30,22 @@ def test_design_interface_runs_as_written():
     assert v[-1, 0, 0] < 0 < v[-1, 1, 0]
     screen_scene = dem.scenes.banana_screen(frequency_hz=22.0, amplitude_mm=2.2, angle_deg=39.0,
                                             fidelity="quick", seed=0)
-    run = dem.run(screen_scene)    # per-particle fate, product masses, efficiency by cut size
+    # The run itself on the same scene a few particles large: the same call with an override
+    # of dem.scenes.ScreenSetup (the 150-particle quick feed would add about 40 s of stepping
+    # to the compile); everything but the feed (and the step, which follows the smallest
+    # particle drawn) is the quick scene's.
+    screen_scene_small = dem.scenes.banana_screen(frequency_hz=22.0, amplitude_mm=2.2, angle_deg=39.0,
+                                                  fidelity="quick", seed=0, count=12)
+    assert screen_scene_small.n_particles == 12 < screen_scene.n_particles
+    assert screen_scene_small.effects == screen_scene.effects   # the same compiled step
+    run = dem.run(screen_scene_small)    # per-particle fate, product masses, efficiency by cut size
     eta = dem.screening.efficiency(run, cut_size=0.7e-3)   # %/s
-    assert eta == float(run.efficiency.sel(cut_size=0.7e-3))
-    assert 0 < eta < 100 / run.attrs["sieving_time"]
+    assert eta == float(run.efficiency.sel(reading="residence", cut_size=0.7e-3))
+    assert 0 < eta < 100 / dem.screening.sieving_time(run)
     for key in ("scene", "seed", "dt", "steps", "wall_seconds", "sphere_steps_per_second", "packages", "git_commit"):
         assert key in run.attrs
     rebuilt = dem.Scene.from_dict(__import__("json").loads(run.attrs["scene"]))
-    np.testing.assert_array_equal(rebuilt.all_particles("diameter"), screen_scene.all_particles("diameter"))
+    np.testing.assert_array_equal(rebuilt.all_particles("diameter"), screen_scene_small.all_particles("diameter"))
 
 
 def test_vtk_snapshot_lists_every_sphere(tmp_path):
