@@ -4,6 +4,7 @@ from __future__ import annotations
 import json
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -29,7 +30,7 @@ def _progress(total_s: float, show: bool | None):
 
 
 def run_screen(scene, progress: bool | None = None, checkpoint=None,
-               checkpoint_every: float = CHECKPOINT_SECONDS) -> xr.Dataset:
+               checkpoint_every: float = CHECKPOINT_SECONDS, threads: int | None = None) -> xr.Dataset:
     """Simulate a screen scene until 99 % of the fed mass has left it (or its time limit).
 
     checkpoint: a file (.npz) where the run saves its whole state, atomically, every
@@ -40,8 +41,9 @@ def run_screen(scene, progress: bool | None = None, checkpoint=None,
     retries a blocked release every 16 steps counted within a chunk). Only attrs that measure
     the session may differ: wall_seconds, cpu_seconds, compile_seconds (summed over the
     sessions), sphere_steps_per_second, git_commit, and resumed_at (s), the simulated time
-    of the checkpoint it last resumed from (0: never interrupted)."""
-    e = Engine(scene)
+    of the checkpoint it last resumed from (0: never interrupted). threads: of the step
+    (default every core); the dataset is the same, bit for bit, for any number."""
+    e = Engine(scene, threads=threads)
     every = max(1, int(round(scene.output_interval / scene.dt)))
     limit = int(np.ceil(scene.duration / scene.dt))
     n_snap = getattr(getattr(scene, "setup", None), "snapshots", 6)
@@ -53,7 +55,8 @@ def run_screen(scene, progress: bool | None = None, checkpoint=None,
     spent, resumed_at = np.zeros(2), 0.0
     if checkpoint is not None and Path(checkpoint).exists():
         spent = _resume(checkpoint, scene, e, series, snaps)
-        resumed_at = e.time
+        resumed_at = e.time if spent is not None else 0.0
+        spent = np.zeros(2) if spent is None else spent
     bar = _progress(scene.duration, progress)
     elapsed = _clock(spent)
     saved = elapsed()[0]
@@ -127,11 +130,16 @@ def _save(path, scene, e, series, snaps, spent):
 
 def _resume(path, scene, e, series, snaps) -> np.ndarray:
     """Load the checkpoint at ``path`` into ``e``, ``series`` and ``snaps``; returns the wall
-    and CPU seconds (2,) spent before it."""
+    and CPU seconds (2,) spent before it, or None (with a warning; nothing loaded) when the
+    checkpoint holds another layout of the engine's state (an engine of other code)."""
     saved = read_checkpoint(path)
     if str(saved["fingerprint"]) != _fingerprint(scene):
         raise ValueError(f"checkpoint {path}: made by another scene or model version; remove it")
-    e.restore({k.split(".", 1)[1]: v for k, v in saved.items() if k.startswith("engine.")})
+    try:
+        e.restore({k.split(".", 1)[1]: v for k, v in saved.items() if k.startswith("engine.")})
+    except ValueError as err:
+        warnings.warn(f"checkpoint {path} does not fit this engine ({err}); the run starts afresh")
+        return None
     for group, record in (("series", series), ("snaps", snaps)):
         for k in record:
             record[k] = list(saved[f"{group}.{k}"])
