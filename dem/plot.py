@@ -90,6 +90,7 @@ def sweep(eff, factor: str, results=None, peaks=None, ax=None, label: str = "DEM
     ``peaks`` (cut size m → a row of ``study.peak_table``: the fitted peak and its
     bootstrap interval, drawn at the top). Returns the axes."""
     from .analysis import FACTOR_COLUMNS, FACTOR_LABELS, eta_column, sweep_table
+    from .fits import EQUATIONS
     from .screening import CUT_SIZES
     ax = ax or plt.figure(figsize=(6, 4.2)).gca()
     table, col = sweep_table(eff, factor), FACTOR_COLUMNS[factor]
@@ -104,7 +105,7 @@ def sweep(eff, factor: str, results=None, peaks=None, ax=None, label: str = "DEM
         if results is not None:
             xs = np.linspace(x.min(), x.max(), 200)
             ax.plot(xs, results[c].curve(xs), color=color, lw=1.2,
-                    label=f"fit, RelE {results[c].rel_error:.1f} %")
+                    label=f"Eq. {EQUATIONS[factor].number} fit, RelE {results[c].rel_error:.2f} %")
         if peaks is not None:
             p = peaks[c]
             ax.axvline(p["peak"], color=color, ls=":", lw=1)

@@ -69,19 +69,21 @@ def peak_row(factor: str, eff: pd.DataFrame, cut_size: float, resamples: int = R
     """One row of the peak table for the sweep of ``factor`` (an ``efficiencies`` frame) at
     ``cut_size`` (m): the peak of the fit to the seed means (x in the factor's unit, y %/s),
     the 2.5-97.5 % bootstrap interval of x (NaN with one seed), the share of resamples with an
-    interior peak (%), the best swept level, the swept range and the paper's optimum."""
+    interior peak (%), the best swept level, the swept range, the paper's optimum and whether it
+    lies inside the interval."""
     samples = level_samples(eff, factor, cut_size)
     p = curve_peak(factor, samples)
     seeds = min(v.size for v in samples.values())
     boot = bootstrap_peaks(factor, samples, resamples, seed) if seeds > 1 else None
     means = {x: np.mean(v) for x, v in samples.items()}
+    published = float(paper.optima()["single_factor"][FACTOR_COLUMNS[factor]])
+    lo, hi = (np.nan, np.nan) if boot is None else (float(np.percentile(boot.x, 2.5)), float(np.percentile(boot.x, 97.5)))
     return {"factor": factor, "cut_size_mm": round(cut_size * 1e3, 3), "unit": UNITS[factor],
             "seeds": seeds, "peak": p.x, "peak_eta": p.y, "interior": p.interior,
-            "lo": np.nan if boot is None else float(np.percentile(boot.x, 2.5)),
-            "hi": np.nan if boot is None else float(np.percentile(boot.x, 97.5)),
+            "lo": lo, "hi": hi,
             "interior_share_pct": np.nan if boot is None else 100.0 * float(boot.interior.mean()),
             "best_level": max(means, key=means.get), "swept_from": min(samples), "swept_to": max(samples),
-            "paper": float(paper.optima()["single_factor"][FACTOR_COLUMNS[factor]])}
+            "paper": published, "paper_inside": bool(lo <= published <= hi)}
 
 
 def peak_table(sweeps: dict, resamples: int = RESAMPLES, seed: int = BOOTSTRAP_SEED) -> pd.DataFrame:
@@ -164,7 +166,7 @@ def _anova_text(table: pd.DataFrame) -> str:
 def headline(peaks: pd.DataFrame, designs: pd.DataFrame, tables5: dict, cut_size: float = ORTHOGONAL_CUT_SIZE,
              alpha: float = 0.05) -> pd.DataFrame:
     """The paper's claims against this project's, one column per reading (the default first):
-    the three single-factor optima (peak of the fitted curve at 0.6 | 0.7 mm with its 95 %
+    the three single-factor optima (peak of the fitted curve at each cut size with its 95 %
     bootstrap interval), the factor order and the optimum of the L16 design at ``cut_size``
     (m) with the share of bootstrap resamples that agree, A, B, C's significance at ``alpha``
     both ways, the optimum setting and η's range over the L16 seed means (%/s).
@@ -172,22 +174,24 @@ def headline(peaks: pd.DataFrame, designs: pd.DataFrame, tables5: dict, cut_size
     ``peaks``: a ``peak_table``; ``designs``: an ``orthogonal_table``; ``tables5``: reading →
     ``anovas``."""
     pub = paper.optima()
-    eta = paper.load("table4_design")["efficiency"]
-    paper_col = {f"{f} optimum ({UNITS[f]}), 0.6 | 0.7 mm": f"{pub['single_factor'][FACTOR_COLUMNS[f]]:g}"
-                 for f in UNITS}
+    design = paper.load("table4_design")
+    eta = design["efficiency"]
+    recomputed = orthogonal.anova(design[list(orthogonal.COLUMNS)].to_numpy(), design["efficiency"].to_numpy(), alpha)
+    paper_col = {f"{f} optimum ({UNITS[f]})": f"{pub['single_factor'][FACTOR_COLUMNS[f]]:g}" for f in UNITS}
     paper_col.update({
         "factor order (by range)": pub["order_of_importance"],
         "optimum levels": pub["optimum"],
         "optimum setting": "{frequency_hz:g} Hz, {amplitude_mm:g} mm, {angle_deg:g}°".format(**pub["orthogonal"]),
-        f"A, B, C significant at α = {alpha:g}, blank columns as error": "A yes, B yes, C yes (as printed)",
+        f"A, B, C significant at α = {alpha:g}, blank columns as error":
+            f"printed: A, B, C yes; recomputed: {_anova_text(recomputed)}",
         f"A, B, C significant at α = {alpha:g}, pure error of the seeds": "(no replicates)",
         "η range of the L16 runs (%/s)": f"{eta.min():.1f}–{eta.max():.1f}"})
     columns = {"paper": paper_col}
     c = round(cut_size * 1e3, 3)
     for reading in [r for r in READINGS if r in designs.index.get_level_values("reading")]:
-        col = {f"{f} optimum ({UNITS[f]}), 0.6 | 0.7 mm":
-               " | ".join(_peak_text(peaks.loc[(reading, f, round(k * 1e3, 3))]) for k in CUT_SIZES)
-               for f in UNITS}
+        col = {f"{f} optimum ({UNITS[f]})":
+               "; ".join(f"{k * 1e3:.1f} mm: " + _peak_text(peaks.loc[(reading, f, round(k * 1e3, 3))])
+                         for k in CUT_SIZES) for f in UNITS}
         d = designs.loc[(reading, c)]
         share = lambda key: "" if np.isnan(d[key]) else f" ({d[key]:.0f} % of resamples)"  # noqa: E731
         col.update({

@@ -52,6 +52,7 @@ def test_identical_seeds_give_a_zero_width_interval_at_the_peak():
     assert row["seeds"] == 3 and row["interior"] and row["interior_share_pct"] == 100.0
     assert row["lo"] == pytest.approx(row["peak"], abs=1e-6) and row["hi"] == pytest.approx(row["peak"], abs=1e-6)
     assert row["paper"] == 35.0 and (row["swept_from"], row["swept_to"]) == (25.0, 55.0)
+    assert row["paper_inside"] == (abs(row["peak"] - 35.0) < 1e-6)
 
 
 def test_noisy_seeds_give_an_interval_around_the_peak_that_widens_with_noise():
@@ -178,7 +179,9 @@ def test_headline_has_the_papers_claims_and_one_column_per_reading():
     assert list(head.columns) == ["paper", "this project, t = residence (default)",
                                   "this project, t = process (former)"]
     assert head.loc["optimum levels", "paper"] == "A3B3C4"
-    assert head.loc["frequency optimum (Hz), 0.6 | 0.7 mm", "paper"] == "20"
+    assert head.loc["frequency optimum (Hz)", "paper"] == "20"
+    assert head.loc["angle optimum (°)", "this project, t = process (former)"].startswith("0.6 mm: 3")
+    assert "C no" in head.loc[head.index.str.contains("blank columns"), "paper"].item()
     assert head.loc["η range of the L16 runs (%/s)", "paper"] == "42.2–69.0"
     assert "A yes" in head.iloc[:, 1].loc[head.index.str.contains("pure error")].item()
 
