@@ -3,6 +3,7 @@ PY        := .venv/bin/python
 KERNEL    := banana-dem
 FIDELITY  ?= standard
 SCHEDULER ?=
+SEEDS     ?=
 export PYTHONHASHSEED := 0
 
 .PHONY: setup test bench reproduce lab clean
@@ -24,7 +25,7 @@ bench: setup
 	$(PY) -m dem.bench
 
 reproduce: setup
-	$(PY) -m dem.reproduce --fidelity $(FIDELITY) $(if $(SCHEDULER),--scheduler $(SCHEDULER))
+	$(PY) -m dem.reproduce --fidelity $(FIDELITY) $(if $(SCHEDULER),--scheduler $(SCHEDULER)) $(if $(SEEDS),--seeds $(SEEDS))
 
 lab: setup
 	.venv/bin/jupyter lab notebooks

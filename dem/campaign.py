@@ -117,14 +117,17 @@ def checkpoint_of(path: Path) -> Path:
     return path.with_name(f".{path.stem}.ckpt.npz")
 
 
-def simulate(run: RunSpec, root: Path = RUNS, checkpoint_every: float = CHECKPOINT_SECONDS,
-             threads: int = 1):
-    """Compute one run's dataset (what a worker process or dask task does) on ``threads``
-    threads, checkpointing every ``checkpoint_every`` s of wall time under ``root`` and
-    resuming from a checkpoint found there."""
+def simulate(run: RunSpec, root: Path = RUNS, checkpoint_every: float = CHECKPOINT_SECONDS):
+    """Compute one run's dataset (what a worker process or dask task does), checkpointing
+    every ``checkpoint_every`` s of wall time under ``root`` and resuming from a checkpoint
+    found there."""
     from .products import run_screen
     return run_screen(run.scene(), progress=False, checkpoint=checkpoint_of(run.path(root)),
-                      checkpoint_every=checkpoint_every, threads=threads)
+                      checkpoint_every=checkpoint_every)
+
+
+def _init_worker(threads: int):
+    os.environ["NUMBA_NUM_THREADS"] = str(threads)
 
 
 def ensure(runs, root: Path = RUNS, workers: int | None = None, scheduler=None,
@@ -149,9 +152,8 @@ def ensure(runs, root: Path = RUNS, workers: int | None = None, scheduler=None,
         cores = os.cpu_count() or 1
         workers = max(1, min(workers or cores, len(todo)))
         bar = _bar(len(todo), progress)
-        threads = max(1, cores // workers)
-        task = partial(simulate, root=Path(root), checkpoint_every=checkpoint_every, threads=threads)
-        for run, ds in _execute(task, todo, workers, threads, scheduler):
+        task = partial(simulate, root=Path(root), checkpoint_every=checkpoint_every)
+        for run, ds in _execute(task, todo, workers, max(1, cores // workers), scheduler):
             write_run(ds, paths[run])
             checkpoint_of(paths[run]).unlink(missing_ok=True)
             if bar is not None:
@@ -165,7 +167,7 @@ def _execute(task, todo, workers, threads, scheduler):
     """Yield (run, task(run)) as runs finish. On dask, a run whose worker dies is given to
     another worker (or the restarted one), which resumes from the run's checkpoint."""
     if scheduler is None:
-        with ProcessPoolExecutor(workers) as pool:
+        with ProcessPoolExecutor(workers, initializer=_init_worker, initargs=(threads,)) as pool:
             futures = {pool.submit(task, r): r for r in todo}
             for fut in as_completed(futures):
                 try:

@@ -3,24 +3,21 @@ from __future__ import annotations
 
 import time
 
-import numba
 import numpy as np
 
 from .errors import InstabilityError
-from .kernels import records as rec
-from .kernels.assemble import compile_lock, step_module
 from .kernels.mesh import MAX_WIRE_CONTACTS
-from .kernels.records import ACTIVE, NAN, OK, OVERFLOW, REBUILD, REMOVED, SLOT, WAITING
+from .kernels.step import NAN, OK, OVERFLOW, make_advance
 from .materials import effective_shear, effective_youngs
 from .scene import Scene
 from .shapes import unit_shape
 
-#: the default thread count is at most one per this many spheres
-SPHERES_PER_THREAD = 1000
+#: body states
+WAITING, ACTIVE, REMOVED = 0, 1, 2
 #: counters of an engine that ``Engine.state`` keeps beside its arrays
 STATE_SCALARS = ("steps", "sphere_steps", "compile_seconds", "compile_cpu_seconds")
 #: arrays whose capacity grows during a run (pair lists): restored by replacement
-GROWING = ("pj", "phist", "pshift", "nj", "nhist", "nshift", "pslot", "ptouch", "pbody")
+GROWING = ("pj", "phist", "nj", "nhist")
 
 
 class Engine:
@@ -29,28 +26,20 @@ class Engine:
     Bodies (particles) carry centre of mass, velocity, angular velocity, orientation, mass and
     principal inertia; spheres carry their body, body-frame offset, radius and material."""
 
-    def __init__(self, scene: Scene, effects=None, threads: int | None = None):
-        """``effects``: compile more effects than the scene needs (benchmarks of idle code);
-        ``threads``: threads of the step (default: every thread numba has — every core unless
-        NUMBA_NUM_THREADS says fewer — but one per SPHERES_PER_THREAD spheres at most, since a
-        thread's start costs more than a small share of a step). Results are bit-identical for
-        any number."""
+    def __init__(self, scene: Scene, effects=None):
+        """``effects``: compile more effects than the scene needs (benchmarks of idle code)."""
         self.scene = scene
         self.effects = scene.effects if effects is None else effects
         missing = [k for k, v in vars(scene.effects).items() if v and not getattr(self.effects, k)]
         if missing:
             raise ValueError(f"Engine effects: the scene needs {missing}, which are switched off")
-        self._step = step_module(self.effects)
-        most = numba.config.NUMBA_NUM_THREADS
-        if threads is not None and not 1 <= threads <= most:
-            raise ValueError(f"threads = {threads}: allowed 1 to {most} (NUMBA_NUM_THREADS)")
+        self._advance = make_advance(self.effects)
         self.dt = scene.dt
         self.time = 0.0
         self.steps = 0
         self.sphere_steps = 0
         self.max_overlap_ratio = 0.0
         self._arrays()
-        self.threads = int(threads) if threads is not None else max(1, min(most, self.srad.size // SPHERES_PER_THREAD))
         self._compiled = False
         self.compile_seconds = 0.0          # wall time (s) of the step's compilation
         self.compile_cpu_seconds = 0.0      # its CPU time (s)
@@ -109,7 +98,6 @@ class Engine:
         self.brelease = sc.all_particles("release_time").copy()
         self.bstate = np.where(self.brelease > 0, WAITING, ACTIVE).astype(np.int8)
         self.bexit_t = np.full(nb, np.nan)
-        self.bfail = np.full(nb, -1, np.int64)
         self.bforce = np.zeros((nb, 3))
         self.btorque = np.zeros((nb, 3))
         self.broll = np.zeros(nb)
@@ -120,9 +108,11 @@ class Engine:
         cap = 12 * ns + 64 if self.effects.pairs else 1
         hist = cap if self.effects.friction else 1
         self.pstart = np.zeros(ns + 1, np.int64)
+        self.pj = np.zeros(cap, np.int64)
+        self.phist = np.zeros((hist, 3))
         self.nstart = np.zeros(ns + 1, np.int64)
-        self.pbody_start = np.zeros(nb + 1, np.int64)
-        self._pair_arrays(cap, hist)
+        self.nj = np.zeros(cap, np.int64)
+        self.nhist = np.zeros((hist, 3))
         walls = sc.walls
         nw = len(walls)
         self.wp0 = np.array([w.point for w in walls], float).reshape(nw, 3)
@@ -139,7 +129,8 @@ class Engine:
         waiting = np.flatnonzero(self.bstate == WAITING)
         self.feed_order = waiting[np.argsort(self.brelease[waiting], kind="stable")].astype(np.int64)
         self.counters = np.zeros(5, np.int64)
-        self.counters[REBUILD] = 1                 # build the pair list on the first step
+        self.counters[2] = 1                       # build the pair list on the first step
+        self.scratch = np.zeros(4)
         self.gravity = np.array(sc.gravity, float)
         self._mesh_arrays(index, nb, ns)
         self.skin = sc.skin if sc.skin is not None else 0.5 * float(diam.max()) * 0.5
@@ -154,6 +145,8 @@ class Engine:
         reach = np.linalg.norm(self.soff, axis=1) + self.srad
         self.bbound = np.zeros(nb)
         np.maximum.at(self.bbound, self.sbody, reach)
+        self.cid = np.zeros(MAX_WIRE_CONTACTS, np.int64)
+        self.cgeo = np.zeros((MAX_WIRE_CONTACTS, 5))
         if scr is None:
             self.mesh_org = self.mesh_tan = self.mesh_nrm = np.zeros((0, 3))
             self.mesh_len = np.zeros(0)
@@ -162,8 +155,6 @@ class Engine:
             self.mesh_mat = 0
             self.mids = np.zeros((0, MAX_WIRE_CONTACTS), np.int64)
             self.mhist = np.zeros((0, MAX_WIRE_CONTACTS, 3))
-            self.cid = np.zeros((0, MAX_WIRE_CONTACTS), np.int64)
-            self.cgeo = np.zeros((0, MAX_WIRE_CONTACTS, 5))
             return
         self.mesh_org, self.mesh_tan, self.mesh_nrm, self.mesh_len = scr.panels()
         box = self.scene.domain
@@ -176,71 +167,39 @@ class Engine:
         self.mesh_mat = index[scr.material]
         self.mids = np.full((ns, MAX_WIRE_CONTACTS), -1, np.int64)
         self.mhist = np.zeros((ns if self.effects.friction else 0, MAX_WIRE_CONTACTS, 3))
-        self.cid = np.zeros((ns, MAX_WIRE_CONTACTS), np.int64)
-        self.cgeo = np.zeros((ns, MAX_WIRE_CONTACTS, 5))
 
     def _sphere_positions(self):
         if self.effects.clumps:
             self.sx[:] = self.bx[self.sbody] + rotate_vectors(self.bq[self.sbody], self.soff)
 
-    def _pair_arrays(self, cap: int, hist: int):
-        """Pair arrays of capacity ``cap`` (springs: ``hist`` rows, 1 without friction)."""
-        self.pj = np.zeros(cap, np.int64)
-        self.phist = np.zeros((hist, 3))
-        self.pshift = np.zeros((cap, 3))
-        self.nj = np.zeros(cap, np.int64)
-        self.nhist = np.zeros((hist, 3))
-        self.nshift = np.zeros((cap, 3))
-        self.pslot = np.zeros((cap, SLOT))
-        self.ptouch = np.zeros(cap, np.int8)
-        self.pbody = np.zeros(2 * cap, np.int64)
-
-    def _records(self) -> tuple:
-        """The arrays as the step's named records (``dem.kernels.records``), in its order."""
-        return (
-            rec.Bodies(self.bx, self.bv, self.bw, self.bq, self.bmass, self.binertia, self.bstate,
-                       self.brelease, self.bsph, self.bforce, self.btorque, self.broll, self.bbound,
-                       self.bfate, self.bpanel, self.bexit_t, self.bexit_x, self.bland, self.bfail),
-            rec.Spheres(self.sbody, self.soff, self.srad, self.smat, self.sx, self.sx0, self.sactive),
-            rec.Pairs(self.pstart, self.pj, self.phist, self.pshift, self.nstart, self.nj, self.nhist,
-                      self.nshift, self.pslot, self.ptouch, self.pbody_start, self.pbody),
-            rec.Walls(self.wp0, self.wn, self.wmat, self.wamp, self.womega, self.whist),
-            rec.Mesh(self.mesh_org, self.mesh_tan, self.mesh_nrm, self.mesh_len, self.mesh_par,
-                     self.mesh_motion, self.mesh_mat, self.mids, self.mhist, self.cid, self.cgeo),
-            rec.Materials(self.estar, self.gstar, self.damp, self.mu, self.mur),
-            rec.Domain(self.lo, self.hi, self.periodic))
-
     # ------------------------------------------------------------------ stepping
-    def _call(self, nsteps: int, t0: float, resume: bool):
-        numba.set_num_threads(self.threads)
-        return self._step.advance(nsteps, t0, self.dt, resume, self.gravity, self.skin,
-                                  self.scene.overlap_limit, *self._records(), self.feed_order,
-                                  self.counters)
-
-    def compile(self):
-        """Compile the step for this scene's effects, or load it from the disk cache (one
-        process at a time per effect set); the seconds go to ``compile_seconds``."""
-        if self._compiled:
-            return
-        t0, c0 = time.perf_counter(), time.process_time()
-        with compile_lock(self._step):
-            self._call(0, self.time, False)
-        self._compiled = True
-        self.compile_seconds += time.perf_counter() - t0
-        self.compile_cpu_seconds += time.process_time() - c0
-
     def advance(self, nsteps: int):
         """Advance ``nsteps`` steps; raise InstabilityError naming particle, step and cause."""
         if nsteps <= 0:
             return
-        self.compile()
+        t0, c0 = time.perf_counter(), time.process_time()
         spheres_in = int(self.sactive.sum())
         resume = False
         done_total = 0
         while True:
-            status, index, done, ratio = self._call(nsteps - done_total, self.time + done_total * self.dt,
-                                                    resume)
+            status, index, done, ratio = self._advance(
+                nsteps - done_total, self.time + done_total * self.dt, self.dt, resume, self.gravity,
+                self.skin, self.scene.overlap_limit,
+                self.bx, self.bv, self.bw, self.bq, self.bmass, self.binertia, self.bstate,
+                self.brelease, self.bexit_t, self.bforce, self.btorque, self.broll,
+                self.sbody, self.bsph, self.soff, self.srad, self.smat, self.sx, self.sx0, self.sactive,
+                self.pstart, self.pj, self.phist, self.nstart, self.nj, self.nhist,
+                self.wp0, self.wn, self.wmat, self.wamp, self.womega, self.whist,
+                self.estar, self.gstar, self.damp, self.mu, self.mur,
+                self.lo, self.hi, self.periodic, self.feed_order, self.counters, self.scratch,
+                self.mesh_org, self.mesh_tan, self.mesh_nrm, self.mesh_len, self.mesh_par,
+                self.mesh_motion, self.mesh_mat, self.mids, self.mhist, self.cid, self.cgeo,
+                self.bfate, self.bpanel, self.bexit_x, self.bbound, self.bland)
             self.max_overlap_ratio = max(self.max_overlap_ratio, ratio)
+            if not self._compiled:
+                self._compiled = True
+                self.compile_seconds += time.perf_counter() - t0
+                self.compile_cpu_seconds += time.process_time() - c0
             done_total += done
             if status == OVERFLOW:
                 self._grow(int(index))
@@ -263,12 +222,15 @@ class Engine:
         raise InstabilityError(f"unstable run: {who} at step {step} (t = {step * self.dt:.6e} s): {cause}")
 
     def _grow(self, needed: int):
-        """Pair arrays of a larger capacity, the current list and springs kept."""
-        old = {k: getattr(self, k) for k in ("pj", "phist", "pshift")}
         cap = int(needed * 1.5) + 64
-        self._pair_arrays(cap, cap if self.effects.friction else 1)
-        for k, a in old.items():
-            getattr(self, k)[: a.shape[0]] = a
+        old_j, old_hist = self.pj, self.phist
+        self.pj = np.zeros(cap, np.int64)
+        self.pj[: old_j.size] = old_j
+        self.nj = np.zeros(cap, np.int64)
+        if self.effects.friction:
+            self.phist = np.zeros((cap, 3))
+            self.phist[: old_hist.shape[0]] = old_hist
+            self.nhist = np.zeros((cap, 3))
 
     # ------------------------------------------------------------------ state
     def state(self) -> dict:

@@ -49,10 +49,15 @@ def assert_valid(ds):
     scale = float(ds.fed_mass[-1])
     assert np.all(np.diff(lost) >= -1e-12 * scale) and lost.min() >= -1e-12 * scale
     assert lost[-1] == pytest.approx(lost_end, abs=1e-12 * scale)
-    t = ds.attrs["sieving_time"]
-    assert 0 < t <= ds.attrs["time_limit"]
-    assert (np.abs(ds.efficiency.values) <= 100.0 / t + 1e-9).all()
     assert ds.attrs["finished"] in (0, 1)
+    for reading in ds.reading.values:
+        t = float(ds.sieving_time.sel(reading=reading))
+        eta = ds.efficiency.sel(reading=reading).values
+        if ds.attrs["finished"]:
+            assert 0 < t <= ds.attrs["time_limit"]
+            assert (np.abs(eta) <= 100.0 / t + 1e-9).all()
+        else:                                    # no sieving time, no efficiency
+            assert np.isnan(t) and np.isnan(eta).all()
 
 
 # ----------------------------------------------------------------------------- vibration corners

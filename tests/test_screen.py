@@ -134,8 +134,10 @@ def test_eq10_on_a_hand_made_dataset():
     d = np.array([0.5, 0.65, 0.8, 1.0]) * 1e-3
     m = np.array([1.0, 2.0, 3.0, 4.0])
     fate = np.array([UNDERSIZE, UNDERSIZE, UNDERSIZE, OVERSIZE])
-    ds = xr.Dataset({"diameter": ("particle", d), "mass": ("particle", m), "fate": ("particle", fate)},
-                    attrs={"sieving_time": 2.0})
+    ds = xr.Dataset({"diameter": ("particle", d), "mass": ("particle", m), "fate": ("particle", fate),
+                     "release_time": ("particle", np.zeros(4)), "landing_time": ("particle", np.full(4, 0.5)),
+                     "exit_time": ("particle", np.full(4, 2.5))},
+                    coords={"time": [0.0, 3.0]}, attrs={"finished": 1})      # every residence 2 s
     assert efficiency(ds, 0.7e-3) == pytest.approx((1 - 3 / 7) * 100 / 2, rel=1e-12)
     assert efficiency(ds, 0.6e-3) == pytest.approx((1 - 5 / 9) * 100 / 2, rel=1e-12)
     parts = efficiency_parts(d, m, fate == UNDERSIZE, 2.0, 0.7e-3)
@@ -148,7 +150,7 @@ def test_run_round_trips_through_netcdf(run0, tmp_path):
     path = write_run(run0, tmp_path / "run.nc")
     back = read_run(path)
     xr.testing.assert_identical(back, run0)
-    assert efficiency(back, 0.6e-3) == float(run0.efficiency.sel(cut_size=0.6e-3))
+    assert efficiency(back, 0.6e-3) == float(run0.efficiency.sel(reading="residence", cut_size=0.6e-3))
     assert not list(tmp_path.glob("*.tmp"))
 
 

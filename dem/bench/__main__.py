@@ -124,9 +124,9 @@ def screen_run(fidelity: str):
     from ..products import run_screen
     from ..scenes import banana_screen
     ds = run_screen(banana_screen(22.0, 2.2, 39.0, fidelity=fidelity), progress=False)
-    eta = ", ".join(f"{v:.2f}" for v in ds["efficiency"].values)
+    eta = ", ".join(f"{v:.2f}" for v in ds["efficiency"].sel(reading="residence").values)
     out(f"| {fidelity} | {ds.attrs['wall_seconds']:.1f} | {ds.attrs['compile_seconds']:.1f} | "
-        f"{ds.attrs['sphere_steps_per_second'] / 1e6:.2f} | {ds.attrs['sieving_time']:.2f} | {eta} |")
+        f"{ds.attrs['sphere_steps_per_second'] / 1e6:.2f} | {float(ds.sieving_time.sel(reading='residence')):.2f} | {eta} |")
 
 
 def main(argv=None):
@@ -155,7 +155,7 @@ def main(argv=None):
         out("\n(LIGGGHTS not installed: `apt-get install liggghts` adds the peer column)")
     effect_table(a.effects_size, a.settle_steps, a.steps)
     out("\nOne screen run at 22 Hz, 2.2 mm, 39° (wall time includes the compile)\n")
-    out("| fidelity | wall s | compile s | M sphere-steps/s | sieving t (s) | η at 0.6, 0.7 mm (%/s) |")
+    out("| fidelity | wall s | compile s | M sphere-steps/s | mean residence t (s) | η at 0.6, 0.7 mm (%/s) |")
     out("|---|---:|---:|---:|---:|---|")
     for fid in a.screens:
         screen_run(fid)

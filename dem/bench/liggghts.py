@@ -87,13 +87,14 @@ def _write_data(path: Path, diameter: np.ndarray, position: np.ndarray, box_lowe
 
 
 def run_settle(diameter, position, box_lower, box_upper, dt, settle_steps, timed_steps, skin,
-               workdir) -> dict:
+               workdir, processes: int = 1) -> dict:
     """Settle spheres onto the floor in LIGGGHTS and time a second run.
 
     ``diameter`` (N,) and ``position`` (N, 3) in m; ``box_lower``/``box_upper`` 3-tuples in m
     (periodic in x, y; fixed in z with the frictional floor at z = box_lower[2]); ``dt`` in s;
     ``settle_steps`` and ``timed_steps`` step counts of the untimed and timed runs; ``skin``
-    the neighbour-list skin in m; ``workdir`` a folder for the data, input and log files.
+    the neighbour-list skin in m; ``workdir`` a folder for the data, input and log files;
+    ``processes`` MPI ranks (more than one through Open MPI's ``mpirun``).
 
     Returns dict(seconds=T wall time of the timed run in s, steps, atoms,
     sphere_steps_per_s=atoms·steps/T, version, log=path of the log file).
@@ -118,7 +119,9 @@ def run_settle(diameter, position, box_lower, box_upper, dt, settle_steps, timed
         pair_e=_pair_matrix(_RESTITUTION), pair_mu=_pair_matrix(_FRICTION),
         pair_mur=_pair_matrix(_ROLLING), z_floor=float(box_lower[2]),
         settle_steps=int(settle_steps), timed_steps=int(timed_steps)))
-    proc = subprocess.run([exe, "-in", script.name, "-log", log.name, "-screen", "none"],
+    launch = [] if processes == 1 else [shutil.which("mpirun") or "mpirun", "-np", str(processes),
+                                        "--allow-run-as-root", "--bind-to", "core"]
+    proc = subprocess.run(launch + [exe, "-in", script.name, "-log", log.name, "-screen", "none"],
                           cwd=work, stdin=subprocess.DEVNULL, capture_output=True, text=True)
     text = log.read_text(errors="replace") if log.exists() else ""
 

@@ -14,14 +14,6 @@ def min_image(d, length, periodic):
 
 
 @inline
-def image_shift(d, length, periodic):
-    """The multiple of ``length`` (m) that ``min_image`` subtracts from the separation d."""
-    if periodic:
-        return length * math.floor(d / length + 0.5)
-    return 0.0
-
-
-@inline
 def neighbour_cell(base, a, n, periodic):
     """The a-th neighbour cell index along one axis of n cells, or −1 when outside.
 
@@ -51,9 +43,8 @@ def grid_shape(lo, hi, cell, n_spheres):
 
 @kernel
 def build_pairs(sx, srad, sbody, sactive, lo, hi, periodic, cutoff_extra, same_body_excluded,
-                keep_history, old_start, old_j, old_hist, new_start, new_j, new_hist, new_shift):
-    """Fill the half pair list (i < j, CSR by i) of active spheres closer than r_i + r_j + skin,
-    with each pair's periodic image shift (m): x_i − x_j − shift is the nearest image.
+                keep_history, old_start, old_j, old_hist, new_start, new_j, new_hist):
+    """Fill the half pair list (i < j, CSR by i) of active spheres closer than r_i + r_j + skin.
 
     History of a pair already in the old list is copied, new pairs start at zero. Returns the
     number of pairs; if it exceeds the capacity of ``new_j`` nothing beyond it is written and
@@ -106,19 +97,13 @@ def build_pairs(sx, srad, sbody, sactive, lo, hi, periodic, cutoff_extra, same_b
                     j = head[(cx * nc[1] + cy) * nc[2] + cz]
                     while j >= 0:
                         if j > i and not (same_body_excluded and sbody[i] == sbody[j]):
-                            sh0 = image_shift(sx[i, 0] - sx[j, 0], length[0], periodic[0])
-                            sh1 = image_shift(sx[i, 1] - sx[j, 1], length[1], periodic[1])
-                            sh2 = image_shift(sx[i, 2] - sx[j, 2], length[2], periodic[2])
-                            dx = sx[i, 0] - sx[j, 0] - sh0
-                            dy = sx[i, 1] - sx[j, 1] - sh1
-                            dz = sx[i, 2] - sx[j, 2] - sh2
+                            dx = min_image(sx[i, 0] - sx[j, 0], length[0], periodic[0])
+                            dy = min_image(sx[i, 1] - sx[j, 1], length[1], periodic[1])
+                            dz = min_image(sx[i, 2] - sx[j, 2], length[2], periodic[2])
                             reach = srad[i] + srad[j] + cutoff_extra
                             if dx * dx + dy * dy + dz * dz < reach * reach:
                                 if count < cap:
                                     new_j[count] = j
-                                    new_shift[count, 0] = sh0
-                                    new_shift[count, 1] = sh1
-                                    new_shift[count, 2] = sh2
                                     if keep_history:
                                         new_hist[count, 0] = 0.0
                                         new_hist[count, 1] = 0.0

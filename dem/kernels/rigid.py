@@ -28,16 +28,10 @@ def unrotate(q, vx, vy, vz):
 
 
 @inline
-def _inverse_inertia(w, x, y, z, inertia, lx, ly, lz):
-    """ω = I_world⁻¹ L for principal moments ``inertia`` (3,) and orientation (w, x, y, z)."""
-    bx, by, bz = _turn(w, -x, -y, -z, lx, ly, lz)
-    return _turn(w, x, y, z, bx / inertia[0], by / inertia[1], bz / inertia[2])
-
-
-@inline
 def inverse_inertia_apply(q, inertia, lx, ly, lz):
     """ω = I_world⁻¹ L for principal moments ``inertia`` (3,) (kg m²) and orientation q."""
-    return _inverse_inertia(q[0], q[1], q[2], q[3], inertia, lx, ly, lz)
+    bx, by, bz = unrotate(q, lx, ly, lz)
+    return rotate(q, bx / inertia[0], by / inertia[1], bz / inertia[2])
 
 
 @inline
@@ -48,9 +42,8 @@ def inertia_apply(q, inertia, wx, wy, wz):
 
 
 @inline
-def spin(q, wx, wy, wz, h):
-    """exp(h ω/2) ⊗ q, normalised, as (w, x, y, z): q turned by the world angular velocity ω
-    for time h."""
+def spin(q, wx, wy, wz, h, out):
+    """out = exp(h ω/2) ⊗ q, normalised: q turned by the world angular velocity ω for time h."""
     wn = math.sqrt(wx * wx + wy * wy + wz * wz)
     a = 0.5 * wn * h
     if wn > 0.0:
@@ -65,15 +58,16 @@ def spin(q, wx, wy, wz, h):
     oy = rw * y - rx * z + ry * w + rz * x
     oz = rw * z + rx * y - ry * x + rz * w
     n = math.sqrt(ow * ow + ox * ox + oy * oy + oz * oz)
-    return ow / n, ox / n, oy / n, oz / n
+    out[0], out[1], out[2], out[3] = ow / n, ox / n, oy / n, oz / n
 
 
 @kernel
-def midpoint_rotation(q, inertia, wx, wy, wz, dt):
+def midpoint_rotation(q, inertia, wx, wy, wz, dt, scratch):
     """Second-order (midpoint) update of q (in place) over dt at constant angular momentum;
     returns the new world angular velocity."""
     lx, ly, lz = inertia_apply(q, inertia, wx, wy, wz)
-    hw, hx, hy, hz = spin(q, wx, wy, wz, 0.5 * dt)
-    mx, my, mz = _inverse_inertia(hw, hx, hy, hz, inertia, lx, ly, lz)
-    q[0], q[1], q[2], q[3] = spin(q, mx, my, mz, dt)
+    spin(q, wx, wy, wz, 0.5 * dt, scratch)
+    mx, my, mz = inverse_inertia_apply(scratch, inertia, lx, ly, lz)
+    spin(q, mx, my, mz, dt, scratch)
+    q[0], q[1], q[2], q[3] = scratch[0], scratch[1], scratch[2], scratch[3]
     return inverse_inertia_apply(q, inertia, lx, ly, lz)
