@@ -65,7 +65,7 @@ FIDELITY = {
     "paper": ScreenSetup(),
     "standard": ScreenSetup(width=4.2e-3, periodic=True, shear_modulus_scale=0.1),
     "quick": ScreenSetup(width=2.8e-3, periodic=True, count=150, shear_modulus_scale=0.1,
-                         time_limit=4.0),
+                         time_limit=8.0),
 }
 
 

@@ -135,7 +135,7 @@ def test_periodic_screen_width_must_hold_whole_wire_pitches():
     (dict(size_means=(0.1e-3,)), r"SizeDistribution.means\[0\] = 0.0001 is outside the allowed range "
                                  r"\[0.0003, 0.1\) m"),
     (dict(size_means=()), r"SizeDistribution.means: expected at least one mean"),
-    (dict(rate=0.1), r"rate = 0.1 particles/s releases the first particle at 10 s, not before "
+    (dict(rate=0.1, time_limit=4.0), r"rate = 0.1 particles/s releases the first particle at 10 s, not before "
                      r"time_limit = 4 s; allowed: rate > 0.25 particles/s"),
     (dict(rate=1e7), r"Feed.rate = 10000000.0 is outside the allowed range \(0, 1e\+07\) particles/s"),
     (dict(count=1), r"cut_size = 0.6 mm is outside the feed's size range \(0.513, 0.513\) mm; Eq. 10 needs"),
