@@ -16,7 +16,7 @@ from .provenance import digest, run_attrs
 from .screening import CUT_SIZES, LOST, OVERSIZE, READINGS, UNDERSIZE, efficiency_parts, sieving_times
 from .version import MODEL_VERSION
 
-LEFT_FRACTION = 0.99   # the run ends when this share of the fed mass has left the screen
+LEFT_FRACTION = 0.99   # the run ends when this share of the fed mass has left the screen (default)
 
 
 def _progress(total_s: float, show: bool | None):
@@ -70,7 +70,7 @@ def run_screen(scene, progress: bool | None = None, checkpoint=None,
         if bar is not None:
             bar.update(e.time - bar.n)
             bar.set_postfix_str(f"fed {series['fed'][-1]}, on {series['on'][-1]}, passed {series['n_under'][-1]}")
-        finished = _finished(e)
+        finished = _finished(e, _left_fraction(scene))
         if finished:
             break
         if checkpoint is not None and elapsed()[0] - saved >= checkpoint_every:
@@ -102,10 +102,15 @@ def _sample(e, series, n_panels):
     series["ratio"].append(e.max_overlap_ratio)
 
 
-def _finished(e) -> bool:
-    """Every particle released and LEFT_FRACTION of the mass off the screen."""
+def _left_fraction(scene) -> float:
+    """The share of the fed mass whose leaving ends the run (the scene's preset, else LEFT_FRACTION)."""
+    return getattr(getattr(scene, "setup", None), "left_fraction", LEFT_FRACTION)
+
+
+def _finished(e, fraction: float) -> bool:
+    """Every particle released and ``fraction`` of the mass off the screen."""
     released = e.bstate != 0
-    return bool(released.all() and e.bmass[e.bstate == REMOVED].sum() >= LEFT_FRACTION * e.bmass.sum())
+    return bool(released.all() and e.bmass[e.bstate == REMOVED].sum() >= fraction * e.bmass.sum())
 
 
 def _clock(spent):
@@ -205,6 +210,6 @@ def _dataset(scene, e, series, snaps, n_panels, wall, cpu, finished, resumed_at)
             "sphere_steps_per_second": float(e.sphere_steps / max(wall - e.compile_seconds, 1e-9)),
             "finished": int(finished), "time_limit": scene.duration,
             "resumed_at": resumed_at,
-            "end_rule": f"{LEFT_FRACTION:.0%} of the fed mass has left the screen",
+            "end_rule": f"{_left_fraction(scene):.0%} of the fed mass has left the screen",
             **run_attrs()})
     return ds

@@ -34,7 +34,8 @@ class ScreenSetup:
     particle's G; spheres_only replaces the clumps by spheres of the same d_v; rolling: keep
     rolling friction; time_limit (s); output_interval (s) of the time series;
     reference_slope_deg: the deck the vibration angle is measured from; size_means (m): the
-    means of the feed's equal-count size populations (one mean: a feed of that one only)."""
+    means of the feed's equal-count size populations (one mean: a feed of that one only);
+    left_fraction: the run ends when this share of the fed mass has left the screen."""
 
     width: float = PAPER_WIDTH
     periodic: bool = False
@@ -49,6 +50,7 @@ class ScreenSetup:
     snapshots: int = 6
     reference_slope_deg: float = 14.0
     size_means: tuple = SizeDistribution.means
+    left_fraction: float = 0.99
 
     @property
     def feed_rate(self) -> float:
@@ -65,7 +67,7 @@ FIDELITY = {
     "paper": ScreenSetup(),
     "standard": ScreenSetup(width=4.2e-3, periodic=True, shear_modulus_scale=0.1),
     "quick": ScreenSetup(width=2.8e-3, periodic=True, count=150, shear_modulus_scale=0.1,
-                         time_limit=8.0),
+                         time_limit=8.0, left_fraction=0.9),
 }
 
 
@@ -111,6 +113,7 @@ def banana_screen(frequency_hz: float, amplitude_mm: float, angle_deg: float,
     feed = Feed(s.feed_count, s.feed_rate, lower=(x_lo, y_lo, top + 4e-3),
                 upper=(x_lo + 20e-3, y_hi, top + 14e-3), sizes=sizes,
                 shapes=("sphere",) if s.spheres_only else SHAPE_NAMES)
+    check_range("left_fraction", s.left_fraction, 0.5, 1.0, "", closed_low=True, closed_high=True)
     _check_feed_time(s)
     rng = np.random.default_rng(seed)
     drawn = feed.draw(rng)

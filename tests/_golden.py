@@ -1,8 +1,8 @@
 """Golden runs: two small scenes whose datasets are committed with the MODEL_VERSION that made
 them, and recomputed by the suite bit for bit (``test_golden.py``).
 
-Regenerate them only together with a raised ``dem.MODEL_VERSION``:
-``.venv/bin/python tests/_golden.py``.
+Regenerate them only together with a raised ``dem.MODEL_VERSION``, or when a golden scene itself
+changes (the screen uses the quick preset): ``.venv/bin/python tests/_golden.py``.
 """
 from __future__ import annotations
 
