@@ -36,11 +36,12 @@ def sieving_times(mass, release_time, landing_time, exit_time, end_time: float, 
       time from first contact with the deck to leaving the screen. It is the screen's own
       sieving time, whatever the length of the feed: the paper's η of 42–69 %/s with a
       separation of at most 100 % needs t ≤ 2.4 s, shorter than its 6 s of feeding, so its
-      t cannot span the whole process. The ≤ 1 % of the mass still on the screen when a
-      finished run stops counts to the end of the run (a lower bound for those particles).
-    - ``"process"`` (the former reading): from the first release until 99 % of the fed mass
-      has left the screen (the end of a finished run); with a long feed it is nearly the
-      feed's duration in every run."""
+      t cannot span the whole process. The mass still on the screen when a finished run
+      stops (at most 1 %, 10 % in the quick preset) counts to the end of the run (a lower
+      bound for those particles).
+    - ``"process"`` (the former reading): from the first release until the run's end rule
+      (99 % of the fed mass off the screen) ends a finished run; with a long feed it is
+      nearly the feed's duration in every run."""
     if not finished:
         return {r: float("nan") for r in READINGS}
     m = np.asarray(mass, float)
