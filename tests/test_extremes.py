@@ -38,6 +38,12 @@ def assert_valid(ds):
         finite = np.isfinite(var.values)
         if name in ("exit_time", "exit_position"):                  # exist for particles that left
             assert (finite.reshape(fate.size, -1).all(axis=1) == left).all(), name
+        elif name == "landing_time":          # NaN: never reached the deck; the undersize did
+            assert finite[fate == UNDERSIZE].all()
+            landed = finite & left
+            assert (var.values[landed] <= ds.exit_time.values[landed]).all()
+        elif name in ("sieving_time", "efficiency"):                # NaN when unfinished: below
+            continue
         else:
             assert finite.all(), name
     assert ((ds.exit_panel.values >= 0) == (fate == UNDERSIZE)).all()
