@@ -4,7 +4,6 @@ from __future__ import annotations
 import json
 import sys
 import time
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -54,8 +53,7 @@ def run_screen(scene, progress: bool | None = None, checkpoint=None,
     spent, resumed_at = np.zeros(2), 0.0
     if checkpoint is not None and Path(checkpoint).exists():
         spent = _resume(checkpoint, scene, e, series, snaps)
-        resumed_at = e.time if spent is not None else 0.0
-        spent = np.zeros(2) if spent is None else spent
+        resumed_at = e.time
     bar = _progress(scene.duration, progress)
     elapsed = _clock(spent)
     saved = elapsed()[0]
@@ -134,16 +132,11 @@ def _save(path, scene, e, series, snaps, spent):
 
 def _resume(path, scene, e, series, snaps) -> np.ndarray:
     """Load the checkpoint at ``path`` into ``e``, ``series`` and ``snaps``; returns the wall
-    and CPU seconds (2,) spent before it, or None (with a warning; nothing loaded) when the
-    checkpoint holds another layout of the engine's state (an engine of other code)."""
+    and CPU seconds (2,) spent before it."""
     saved = read_checkpoint(path)
     if str(saved["fingerprint"]) != _fingerprint(scene):
         raise ValueError(f"checkpoint {path}: made by another scene or model version; remove it")
-    try:
-        e.restore({k.split(".", 1)[1]: v for k, v in saved.items() if k.startswith("engine.")})
-    except ValueError as err:
-        warnings.warn(f"checkpoint {path} does not fit this engine ({err}); the run starts afresh")
-        return None
+    e.restore({k.split(".", 1)[1]: v for k, v in saved.items() if k.startswith("engine.")})
     for group, record in (("series", series), ("snaps", snaps)):
         for k in record:
             record[k] = list(saved[f"{group}.{k}"])
