@@ -156,6 +156,18 @@ def test_good_notebook_parameters_come_back_normalised(tmp_path):
     out = parameters.check(figures_dir=tmp_path / "new" / "figures", **GOOD)
     assert out["seeds"] == [0, 2, 3] and all(type(s) is int for s in out["seeds"])
     assert out["figures_dir"] == tmp_path / "new" / "figures" and not out["figures_dir"].exists()
+    # a relative folder is the project's, not the working directory's
+    assert parameters.check(figures_dir="figures")["figures_dir"] == parameters.ROOT / "figures"
+
+
+@pytest.mark.parametrize("typed", ["[0, 1]", "[0,1]", "0,1", "0, 1", "0 1", [0, 1], (0, 1)])
+def test_seeds_parse_as_typed_after_p(typed):
+    """``papermill -p seeds "[0, 1]"`` and ``-p seeds 0,1`` pass text; -y YAML passes a list."""
+    assert parameters.check(seeds=typed) == {"seeds": [0, 1]}
+
+
+def test_a_single_seed_number_is_a_list_of_one():
+    assert parameters.check(seeds=3) == {"seeds": [3]} and parameters.check(seeds="3") == {"seeds": [3]}
     assert parameters.check(scheduler=None) == {"scheduler": None}
     assert parameters.check(scheduler="local", cut_size_mm=0.7) == {"scheduler": "local", "cut_size_mm": 0.7}
 
@@ -168,8 +180,10 @@ ALLOWED_SCHEDULER = r'allowed: None, "local" or "tcp://host:port" \(port 1–655
     ("fidelity", "fast", r"fidelity = 'fast' is not a preset; allowed: paper, standard, quick"),
     ("fidelity", None, r"fidelity = None is not a preset"),
     ("seeds", [], r"seeds = \[\] is not a list of seeds; " + ALLOWED_SEEDS),
-    ("seeds", 0, r"seeds = 0 is not a list of seeds"),
-    ("seeds", "0", r"seeds = '0' is not a list of seeds"),
+    ("seeds", 0.5, r"seeds = 0.5 is not a list of seeds"),
+    ("seeds", "zero", r"seeds = 'zero' is not a list of seeds"),
+    ("seeds", "0,x", r"seeds = '0,x' is not a list of seeds"),
+    ("seeds", "[0, -1]", r"seeds = \[0, -1\]: -1 is not a whole number >= 0"),
     ("seeds", [0, -1], r"seeds = \[0, -1\]: -1 is not a whole number >= 0; " + ALLOWED_SEEDS),
     ("seeds", [1.5], r"seeds = \[1.5\]: 1.5 is not a whole number"),
     ("seeds", [True], r"seeds = \[True\]: True is not a whole number"),
@@ -187,7 +201,8 @@ ALLOWED_SCHEDULER = r'allowed: None, "local" or "tcp://host:port" \(port 1–655
     ("cut_size_mm", "0.7mm", r"cut_size_mm: expected a number, got '0.7mm'"),
     ("figures_dir", "", r"figures_dir = '': expected a folder path"),
     ("figures_dir", 3, r"figures_dir = 3: expected a folder path"),
-    ("fidelty", "quick", r"unknown notebook parameter 'fidelty'; allowed: fidelity, seeds"),
+    ("fidelty", "quick", r"unknown notebook parameter 'fidelty' \(did you mean 'fidelity'\?\); "
+                         r"allowed: fidelity, seeds"),
 ])
 def test_bad_notebook_parameters(name, value, pattern):
     with pytest.raises(ValueError, match=pattern):

@@ -1,0 +1,51 @@
+"""Notebook parameters as papermill passes them: executed from another working directory, a
+relative figures_dir is the project's; list values typed after -p parse; a misspelt name stops
+the notebook and names the notebook's parameters. Real papermill runs in the project's kernel
+(the quick 22 Hz, 2.2 mm, 39° run of seed 0 is shipped, so nothing is simulated)."""
+import shutil
+import subprocess
+import sys
+import uuid
+from pathlib import Path
+
+import nbformat
+
+from dem.parameters import ROOT
+
+PAPERMILL = [sys.executable, "-m", "papermill", "-k", "banana-dem", "--no-progress-bar"]
+NOTEBOOK = str(ROOT / "notebooks" / "sieve_analysis.ipynb")
+
+
+def _papermill(cwd, *params):
+    return subprocess.run([*PAPERMILL, NOTEBOOK, "out.ipynb", *params], cwd=cwd,
+                          capture_output=True, text=True, timeout=600)
+
+
+def _outputs(nb_path) -> str:
+    nb = nbformat.read(nb_path, as_version=4)
+    return "\n".join(o.get("text", "") + "".join(o.get("data", {}).get("text/plain", ""))
+                     + o.get("evalue", "") for c in nb.cells for o in c.get("outputs", []))
+
+
+def test_relative_figures_dir_lands_in_the_project_and_lists_parse(tmp_path):
+    rel = Path("build") / f"test_figures_{uuid.uuid4().hex[:8]}"
+    try:
+        done = _papermill(tmp_path, "-p", "fidelity", "quick", "-p", "seeds", "[0, 1]",
+                          "-p", "figures_dir", str(rel))
+        assert done.returncode == 0, done.stderr[-2000:]
+        assert sorted(p.name for p in (ROOT / rel).iterdir()) == [
+            "fig08_sieve_analysis.csv", "fig08_sieve_analysis.md", "fig08_sieve_analysis.pdf",
+            "fig08_sieve_analysis.png"]
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["out.ipynb"]   # nothing beside it
+        assert f"figures and tables go to {ROOT / rel}" in _outputs(tmp_path / "out.ipynb")
+    finally:
+        shutil.rmtree(ROOT / rel, ignore_errors=True)
+
+
+def test_a_misspelt_parameter_stops_the_notebook_with_the_allowed_names(tmp_path):
+    done = _papermill(tmp_path, "-p", "fidelty", "quick", "-p", "seeds", "0,1")
+    assert done.returncode != 0
+    message = _outputs(tmp_path / "out.ipynb")
+    assert ("unknown notebook parameter 'fidelty' (did you mean 'fidelity'?); this notebook's "
+            "parameters: fidelity, seeds, figures_dir, scheduler") in message
+    assert "fig08" not in " ".join(p.name for p in tmp_path.iterdir())
