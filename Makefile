@@ -4,6 +4,9 @@ KERNEL    := banana-dem
 FIDELITY  ?= standard
 SCHEDULER ?=
 SEEDS     ?=
+LAB_ARGS  ?=
+# Jupyter refuses to start as root unless told; a container's user often is root
+ROOT_ARG  := $(if $(filter 0,$(shell id -u)),--allow-root)
 export PYTHONHASHSEED := 0
 
 .PHONY: setup test bench reproduce lab clean
@@ -28,7 +31,7 @@ reproduce: setup
 	$(PY) -m dem.reproduce --fidelity $(FIDELITY) $(if $(SCHEDULER),--scheduler $(SCHEDULER)) $(if $(SEEDS),--seeds $(SEEDS))
 
 lab: setup
-	.venv/bin/jupyter lab notebooks
+	.venv/bin/jupyter lab notebooks $(ROOT_ARG) $(LAB_ARGS)
 
-clean: setup
+clean:
 	rm -rf build .pytest_cache

@@ -27,7 +27,8 @@ def eta_column(cut_size: float) -> str:
 def efficiencies(runs, datasets, reading: str = READINGS[0]) -> pd.DataFrame:
     """One row per run: its vibration setting (Hz, mm, °), seed, η (%/s) at both cut sizes and
     Eq. 10's t (s) under ``reading`` (see ``dem.screening.sieving_times``), and whether it
-    finished (an unfinished run has NaN and ``sieving_time`` warns, naming it)."""
+    finished with how many particles were on the screen at its end (an unfinished run has NaN
+    η and ``sieving_time`` warns, naming it)."""
     check_reading(reading)
     rows = []
     for r, ds in zip(runs, datasets):
@@ -36,17 +37,20 @@ def efficiencies(runs, datasets, reading: str = READINGS[0]) -> pd.DataFrame:
                      "angle_deg": r.angle_deg, "seed": r.seed,
                      **{eta_column(c): float(eta.sel(cut_size=c)) for c in CUT_SIZES},
                      "sieving_time_s": sieving_time(ds, reading),
-                     "finished": bool(ds.attrs["finished"])})
+                     "finished": bool(ds.attrs["finished"]),
+                     "on_screen_at_end": int(ds["on_screen"][-1])})
     return pd.DataFrame(rows)
 
 
 def sweep_table(eff: pd.DataFrame, factor: str) -> pd.DataFrame:
     """η (%/s) per level of ``factor`` from an ``efficiencies`` frame: mean and standard
-    deviation over seeds (NaN with one seed) at both cut sizes, and the number of seeds."""
+    deviation over seeds (NaN with one seed) at both cut sizes, the number of seeds and how
+    many of them did not finish (their η is NaN and left out of the mean)."""
     col = FACTOR_COLUMNS[factor]
     eta_cols = [eta_column(c) for c in CUT_SIZES]
     g = eff.groupby(col)[eta_cols]
-    return g.mean().join(g.std(ddof=1).add_suffix("_sd")).join(g.size().rename("seeds"))
+    unfinished = (~eff["finished"]).groupby(eff[col]).sum().rename("unfinished")
+    return g.mean().join(g.std(ddof=1).add_suffix("_sd")).join(g.size().rename("seeds")).join(unfinished)
 
 
 def level_samples(eff: pd.DataFrame, factor: str, cut_size: float) -> dict:

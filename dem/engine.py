@@ -272,6 +272,11 @@ class Engine:
             current[...] = saved
 
     @property
+    def compiled_here(self) -> bool:
+        """Whether this process holds the compiled step for these effects (no wait to start)."""
+        return bool(self._advance.signatures)
+
+    @property
     def active(self) -> np.ndarray:
         """(N,) bool: particles currently in the run."""
         return self.bstate == ACTIVE

@@ -25,7 +25,7 @@ def _progress(total_s: float, show: bool | None):
     if not show:
         return None
     from tqdm import tqdm
-    return tqdm(total=round(total_s, 3), unit="s sim", bar_format="{l_bar}{bar}| {n:.2f}/{total} s [{elapsed}] {postfix}")
+    return tqdm(total=round(total_s, 3), unit="s sim", bar_format="{l_bar}{bar}| {n:.2f}/{total} s [{elapsed}{postfix}]")
 
 
 def run_screen(scene, progress: bool | None = None, checkpoint=None,
@@ -55,6 +55,8 @@ def run_screen(scene, progress: bool | None = None, checkpoint=None,
         spent = _resume(checkpoint, scene, e, series, snaps)
         resumed_at = e.time
     bar = _progress(scene.duration, progress)
+    if bar is not None and not e.compiled_here:
+        bar.set_postfix_str("compiling the step")
     elapsed = _clock(spent)
     saved = elapsed()[0]
     finished = False

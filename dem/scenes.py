@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import asdict, dataclass, fields, replace
 
 import numpy as np
@@ -22,6 +23,8 @@ DECK = dict(density=7861.0, shear_modulus=79.98e9, poisson=0.29)
 PARTICLE_PARTICLE = dict(restitution=0.1, friction=0.545, rolling_friction=0.01)
 PARTICLE_DECK = dict(restitution=0.2, friction=0.5, rolling_friction=0.01)
 PAPER_COUNT, PAPER_RATE, PAPER_WIDTH = 10_000, 1666.0, 30e-3
+#: below this peak screen acceleration (in g) a scene warns that its vibration lifts nothing
+LIFT_WARNING = 0.5
 
 
 @dataclass(frozen=True)
@@ -91,6 +94,7 @@ def banana_screen(frequency_hz: float, amplitude_mm: float, angle_deg: float,
     check_range("angle_deg", angle_deg, 0.0, 90.0, "°", closed_low=True, closed_high=True)
     if int(seed) != seed or seed < 0:
         raise ValueError(f"seed = {seed!r}: expected a whole number >= 0")
+    _warn_without_lift(frequency_hz, amplitude_mm)
     s = setup_for(fidelity, **overrides)
     sand = Material("sand", density=PARTICLE["density"], poisson=PARTICLE["poisson"],
                     shear_modulus=PARTICLE["shear_modulus"] * s.shear_modulus_scale)
@@ -143,6 +147,19 @@ def banana_screen(frequency_hz: float, amplitude_mm: float, angle_deg: float,
             f"{amplitude_mm:g}): {err}") from None
     object.__setattr__(scene, "setup", s)
     return scene
+
+
+def _warn_without_lift(frequency_hz: float, amplitude_mm: float):
+    """Warn when Γ = Aω²/g is well below 1: the deck cannot throw a particle, the material
+    only creeps (the paper's settings have Γ = 1.4–7.3)."""
+    gamma = amplitude_mm * 1e-3 * (2.0 * math.pi * frequency_hz) ** 2 / 9.81
+    if gamma >= LIFT_WARNING:
+        return
+    slip = (" amplitude_mm is in millimetres: was it given in metres?" if 0.0 < amplitude_mm < 0.1
+            else " frequency_hz is in Hz: was it given in kHz?" if 0.0 < frequency_hz < 1.0 else "")
+    warnings.warn(f"banana_screen: frequency_hz = {frequency_hz:g} Hz and amplitude_mm = {amplitude_mm:g} mm "
+                  f"give a peak deck acceleration Γ = Aω²/g = {gamma:.3g}, well below 1: the vibration "
+                  f"cannot lift a particle off the deck.{slip}", stacklevel=3)
 
 
 def _check_feed_sizes(diameter, sizes: SizeDistribution, s: ScreenSetup, seed: int):

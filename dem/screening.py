@@ -57,10 +57,24 @@ def sieving_time(run, reading: str = "residence") -> float:
     check_reading(reading)
     finished = bool(run.attrs["finished"])
     if not finished:
-        warnings.warn(f"{describe(run)} ended at its time limit with {int(run['on_screen'][-1])} "
-                      "particles on the screen: it has no sieving time (η is NaN)", stacklevel=2)
+        warnings.warn(unfinished(run), stacklevel=2)
     return sieving_times(run["mass"].values, run["release_time"].values, run["landing_time"].values,
                          run["exit_time"].values, float(run["time"][-1]), finished)[reading]
+
+
+def unfinished(run) -> str | None:
+    """What an unfinished run (one that reached its time limit) means for η, naming the run and
+    the particles still on the screen; None for a finished run."""
+    if bool(run.attrs["finished"]):
+        return None
+    end = float(run["time"][-1])
+    still = np.isnan(run["exit_time"].values) & (run["release_time"].values <= end)
+    on, mass = int(still.sum()), run["mass"].values
+    share = 100.0 * mass[still].sum() / mass.sum()
+    return (f"{describe(run)} ended at its time limit of {end:g} s with "
+            f"{on} of {run.sizes['particle']} particles ({share:.0f} % of the mass) still on the "
+            "screen: where they would have gone is unknown, so it has no sieving time and η is NaN "
+            "under every reading")
 
 
 def describe(run) -> str:
