@@ -7,7 +7,8 @@ import numpy as np
 
 from .errors import InstabilityError
 from .kernels.mesh import MAX_WIRE_CONTACTS
-from .kernels.step import NAN, OK, OVERFLOW, make_advance
+from .kernels.compiled import make_advance, on_disk
+from .kernels.step import NAN, OK, OVERFLOW
 from .materials import effective_shear, effective_youngs
 from .scene import Scene
 from .shapes import unit_shape
@@ -272,9 +273,12 @@ class Engine:
             current[...] = saved
 
     @property
-    def compiled_here(self) -> bool:
-        """Whether this process holds the compiled step for these effects (no wait to start)."""
-        return bool(self._advance.signatures)
+    def compile_state(self) -> str:
+        """"compiled" (this process holds the step for these effects), "cached" (its machine
+        code is on disk: loaded in about a second) or "compile" (it must be compiled first)."""
+        if self._advance.signatures:
+            return "compiled"
+        return "cached" if on_disk(self.effects) else "compile"
 
     @property
     def active(self) -> np.ndarray:

@@ -55,8 +55,9 @@ def run_screen(scene, progress: bool | None = None, checkpoint=None,
         spent = _resume(checkpoint, scene, e, series, snaps)
         resumed_at = e.time
     bar = _progress(scene.duration, progress)
-    if bar is not None and not e.compiled_here:
-        bar.set_postfix_str("compiling the step")
+    if bar is not None and e.compile_state != "compiled":
+        bar.set_postfix_str({"cached": "loading the compiled step",
+                             "compile": "compiling the step (once per machine)"}[e.compile_state])
     elapsed = _clock(spent)
     saved = elapsed()[0]
     finished = False
