@@ -3,7 +3,8 @@
 Tables: the settle scene at 2 000, 8 000, 32 000 spheres; the same beds on a plane vibrating at
 20 Hz, 2 mm, 45°; the cost of each effect switched on and off; and, when Debian's ``liggghts``
 is installed, the settle scene run by LIGGGHTS on the same particles, dt and skin.
-Numba compile time is reported apart from run time.
+Numba compile time is reported apart from run time, and the step's compile in a new process
+with an empty kernel cache (cold) and in a second one that loads it (warm).
 """
 from __future__ import annotations
 
@@ -20,6 +21,7 @@ from .. import readme
 from ..engine import Engine
 from ..figures import save_text
 from . import liggghts
+from .compile import compile_times
 from .scenes import DT, SKIN, TABLE1, Interaction, bed_scene, settled_bed
 
 SETTLE_STEPS = 5_000      # steps of each code on the prepared bed before timing
@@ -154,6 +156,11 @@ def main(argv=None):
     if shutil.which("liggghts") is None:
         out("\n(LIGGGHTS not installed: `apt-get install liggghts` adds the peer column)")
     effect_table(a.effects_size, a.settle_steps, a.steps)
+    out("\nThe step's compile, the quick screen scene's effects, in new processes (s)\n")
+    out("| kernel cache | state | compile wall | compile CPU | process start to first step |")
+    out("|---|---|---:|---:|---:|")
+    for name, c in zip(("empty (cold)", "filled by the first (warm)"), compile_times()):
+        out(f"| {name} | {c['state']} | {c['wall']:.2f} | {c['cpu']:.2f} | {c['process']:.2f} |")
     out("\nOne screen run at 22 Hz, 2.2 mm, 39° (wall time includes the compile)\n")
     out("| fidelity | wall s | compile s | M sphere-steps/s | mean residence t (s) | η at 0.6, 0.7 mm (%/s) |")
     out("|---|---:|---:|---:|---:|---|")
