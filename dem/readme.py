@@ -52,6 +52,28 @@ def accuracy_block() -> str:
         f"{', '.join(within[~within].index)}."])
 
 
+def timings_block() -> str:
+    """What computing each shipped campaign from scratch costs, from the CPU seconds its run
+    files recorded (compile excluded), and what the cached commands print about their own time."""
+    import xarray as xr
+    from .version import MODEL_VERSION
+    rows = {}
+    for folder in sorted(p for p in campaign.RUNS.iterdir() if p.is_dir() and p.name in FIDELITY):
+        cpu = []
+        for path in folder.glob("*.nc"):
+            with xr.open_dataset(path) as ds:
+                if ds.attrs.get("model_version") == MODEL_VERSION and "cpu_seconds" in ds.attrs:
+                    cpu.append(float(ds.attrs["cpu_seconds"]))
+        if cpu:
+            total = sum(cpu)
+            rows[folder.name] = {"runs shipped": len(cpu), "CPU hours in all": f"{total / 3600:.1f}",
+                                 "median run (CPU s)": f"{sorted(cpu)[len(cpu) // 2]:.0f}",
+                                 "from scratch on 2 cores (h)": f"{total / 2 / 3600:.1f}"}
+    df = pd.DataFrame(rows).T
+    df.index.name = "campaign"
+    return markdown(df)
+
+
 def file_block(name: str) -> str:
     path = FIGURES / name
     return path.read_text().strip() if path.exists() else f"(run the make target that writes figures/{name})"
@@ -72,7 +94,7 @@ def update(path=README, with_pictures: bool = True):
     if with_pictures:
         pictures()
     blocks = {"presets": presets_block, "headline": lambda: file_block("headline.md"), "accuracy": accuracy_block,
-              "bench": lambda: file_block("bench.md")}
+              "timings": timings_block, "bench": lambda: file_block("bench.md")}
     text = Path(path).read_text()
     for name, make in blocks.items():
         text = re.sub(rf"(<!-- BEGIN {name} -->\n).*?(\n<!-- END {name} -->)",
