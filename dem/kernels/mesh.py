@@ -7,13 +7,13 @@ continuous across a joint); all have radius ``wire_r`` and axes in the panel pla
 ``par`` = [pitch, wire_r, width, periodic_y (0/1), s0, y0]."""
 import math
 
-from .jit import inline, kernel
+from .jit import inline
 
 MAX_WIRE_CONTACTS = 8
 PITCH, WIRE_R, WIDTH, PERIODIC_Y, S0, Y0 = range(6)
 
 
-@kernel
+@inline
 def wire_contacts(qx, qy, qz, r, org, tan, nrm, length, par, out_id, out_geo):
     """Wires touched by a sphere of radius r (m) at screen-frame position q (m).
 

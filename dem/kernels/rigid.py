@@ -1,7 +1,7 @@
 """Rigid-body helpers for clumps: quaternions (w, x, y, z) body → world, inertia in the world."""
 import math
 
-from .jit import inline, kernel
+from .jit import inline
 
 
 @inline
@@ -61,7 +61,7 @@ def spin(q, wx, wy, wz, h, out):
     out[0], out[1], out[2], out[3] = ow / n, ox / n, oy / n, oz / n
 
 
-@kernel
+@inline
 def midpoint_rotation(q, inertia, wx, wy, wz, dt, scratch):
     """Second-order (midpoint) update of q (in place) over dt at constant angular momentum;
     returns the new world angular velocity."""

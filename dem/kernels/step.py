@@ -9,6 +9,8 @@ accurate. Imports are absolute, so that a copy outside the package imports the s
 """
 import math
 
+import numpy as np
+
 from dem.kernels.contact import hertz_mindlin
 from dem.kernels.jit import inline, kernel
 from dem.kernels.mesh import MAX_WIRE_CONTACTS, WIRE_R, classify, wire_contacts
@@ -32,6 +34,22 @@ MESH = True
 SWITCHES = {"PAIRS": "pairs", "WALLS": "walls", "FRICTION": "friction", "ROLLING": "rolling",
             "CLUMPS": "clumps", "MOVING": "moving_walls", "PERIODIC": "periodic", "CLOSED": "closed",
             "FEED": "feed", "MESH": "mesh"}
+
+
+@inline
+def active_lists(bstate, sactive, abody, asph):
+    """Write the active bodies and spheres, ascending, to abody and asph; return their counts."""
+    na = 0
+    for b in range(bstate.shape[0]):
+        if bstate[b] == 1:
+            abody[na] = b
+            na += 1
+    nsa = 0
+    for s in range(sactive.shape[0]):
+        if sactive[s]:
+            asph[nsa] = s
+            nsa += 1
+    return na, nsa
 
 
 @inline
@@ -65,7 +83,7 @@ def kick(b, h, gx, gy, gz, bv, bw, bq, bmass, binertia, bforce, btorque, broll):
                 wx, wy, wz = wx + ex, wy + ey, wz + ez
     bw[b, 0], bw[b, 1], bw[b, 2] = wx, wy, wz
 
-@kernel
+@inline
 def flat_contact(i, nx, ny, nz, delta, arm, uvx, uvy, uvz, mw, h0, h1, h2, dt,
                  bx, bv, bw, bmass, bforce, btorque, broll,
                  sbody, smat, sx, estar, gstar, damp, mu, mur):
@@ -126,6 +144,10 @@ def advance(nsteps, t0, dt, resume, gravity, skin, overlap_limit,
     max_ratio = 0.0
     mux = muy = muz = mvx = mvy = mvz = 0.0
     half_skin2 = 0.25 * skin * skin
+    abody = np.empty(nb, np.int64)       # the active bodies and spheres, ascending: the loops
+    asph = np.empty(ns, np.int64)        # of the step visit them in the order of 0..n
+    na, nsa = active_lists(bstate, sactive, abody, asph)
+    changed = False
     for step in range(nsteps):
         t1 = t0 + (step + 1) * dt
         if MESH:
@@ -135,7 +157,8 @@ def advance(nsteps, t0, dt, resume, gravity, skin, overlap_limit,
             mvx, mvy, mvz = mesh_motion[0] * mcs, mesh_motion[1] * mcs, mesh_motion[2] * mcs
         if not (resume and step == 0):
             # ---- first half kick and drift
-            for b in range(nb):
+            for ia in range(na):
+                b = abody[ia]
                 if bstate[b] != 1:
                     continue
                 kick(b, h, gx, gy, gz, bv, bw, bq, bmass, binertia, bforce, btorque, broll)
@@ -150,6 +173,7 @@ def advance(nsteps, t0, dt, resume, gravity, skin, overlap_limit,
                     for k in range(3):
                         if not periodic[k] and (bx[b, k] < lo[k] or bx[b, k] > hi[k]):
                             bstate[b] = 2
+                            changed = True
                             bexit_t[b] = t1
                             bfate[b] = 3
                             bexit_x[b, 0], bexit_x[b, 1], bexit_x[b, 2] = bx[b, 0], bx[b, 1], bx[b, 2]
@@ -161,12 +185,14 @@ def advance(nsteps, t0, dt, resume, gravity, skin, overlap_limit,
                         if math.isnan(bland[b]):
                             bland[b] = t1
                         bstate[b] = 2
+                        changed = True
                         bfate[b] = fate
                         bpanel[b] = panel
                         bexit_t[b] = t1
                         bexit_x[b, 0], bexit_x[b, 1], bexit_x[b, 2] = bx[b, 0], bx[b, 1], bx[b, 2]
             if CLUMPS or CLOSED or MESH:
-                for s in range(ns):
+                for ia in range(nsa):
+                    s = asph[ia]
                     b = sbody[s]
                     sactive[s] = bstate[b] == 1
                     if CLUMPS and sactive[s]:
@@ -207,11 +233,16 @@ def advance(nsteps, t0, dt, resume, gravity, skin, overlap_limit,
                         sactive[s] = True
                     counters[1] += 1
                     counters[2] = 1
+                    changed = True
+            if changed:                  # bodies left or joined: the active lists again
+                na, nsa = active_lists(bstate, sactive, abody, asph)
+                changed = False
         # ---- neighbour list
         if PAIRS:
             rebuild = counters[2] != 0
             if not rebuild:
-                for s in range(ns):
+                for ia in range(nsa):
+                    s = asph[ia]
                     if sactive[s]:
                         dx = sx[s, 0] - sx0[s, 0]
                         dy = sx[s, 1] - sx0[s, 1]
@@ -260,7 +291,8 @@ def advance(nsteps, t0, dt, resume, gravity, skin, overlap_limit,
                 for s in range(ns):
                     sx0[s, 0], sx0[s, 1], sx0[s, 2] = sx[s, 0], sx[s, 1], sx[s, 2]
         # ---- forces
-        for b in range(nb):
+        for ia in range(na):
+            b = abody[ia]
             if bstate[b] == 1:
                 for k in range(3):
                     bforce[b, k] = 0.0
@@ -268,7 +300,8 @@ def advance(nsteps, t0, dt, resume, gravity, skin, overlap_limit,
                 if ROLLING:
                     broll[b] = 0.0
         if PAIRS:
-            for i in range(ns):
+            for ia in range(nsa):
+                i = asph[ia]
                 if not sactive[i]:
                     continue
                 bi = sbody[i]
@@ -360,7 +393,8 @@ def advance(nsteps, t0, dt, resume, gravity, skin, overlap_limit,
                     uvx, uvy, uvz = wamp[w, 0] * cs, wamp[w, 1] * cs, wamp[w, 2] * cs
                 nx, ny, nz = wn[w, 0], wn[w, 1], wn[w, 2]
                 mw = wmat[w]
-                for i in range(ns):
+                for ia in range(nsa):
+                    i = asph[ia]
                     if not sactive[i]:
                         continue
                     ri = srad[i]
@@ -387,7 +421,8 @@ def advance(nsteps, t0, dt, resume, gravity, skin, overlap_limit,
                     if FRICTION:
                         whist[i, w, 0], whist[i, w, 1], whist[i, w, 2] = hx, hy, hz
         if MESH:
-            for i in range(ns):
+            for ia in range(nsa):
+                i = asph[ia]
                 if not sactive[i]:
                     continue
                 nc = wire_contacts(sx[i, 0] - mux, sx[i, 1] - muy, sx[i, 2] - muz, srad[i],
@@ -434,7 +469,8 @@ def advance(nsteps, t0, dt, resume, gravity, skin, overlap_limit,
                     if FRICTION:
                         mhist[i, slot, 0], mhist[i, slot, 1], mhist[i, slot, 2] = hx, hy, hz
         # ---- second half kick
-        for b in range(nb):
+        for ia in range(na):
+            b = abody[ia]
             if bstate[b] != 1:
                 continue
             kick(b, h, gx, gy, gz, bv, bw, bq, bmass, binertia, bforce, btorque, broll)
