@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from .io import atomic_write
 
 FIGURES = Path(__file__).resolve().parent.parent / "figures"
@@ -29,11 +31,12 @@ def save_csv(df, name: str, folder=FIGURES, index: bool = True) -> Path:
     return csv
 
 
-def save_table(df, name: str, folder=FIGURES, floatfmt: str = ".3f") -> list:
-    """Write a pandas DataFrame as <folder>/<name>.csv and .md; returns the paths."""
+def save_table(df, name: str, folder=FIGURES, floatfmt: str = ".3f", caption: str | None = None) -> list:
+    """Write a pandas DataFrame as <folder>/<name>.csv and .md (``caption``, if given, as a
+    paragraph above the table: what it shows, e.g. its cut size); returns the paths."""
     md = Path(folder) / f"{name}.md"
     csv = save_csv(df, name, folder)
-    atomic_write(md, lambda tmp: Path(tmp).write_text(markdown(df, floatfmt) + "\n"))
+    atomic_write(md, lambda tmp: Path(tmp).write_text(markdown(df, floatfmt, caption) + "\n"))
     return [csv, md]
 
 
@@ -44,10 +47,34 @@ def save_text(text: str, name: str, folder=FIGURES) -> Path:
     return path
 
 
-def markdown(df, floatfmt: str = ".3f") -> str:
-    """A pipe table of ``df`` (index included) without extra dependencies."""
+def _missing(v) -> bool:
+    """Whether the cell ``v`` is missing: None, NaN (float or numpy), pd.NA or NaT."""
+    if v is None:
+        return True
+    import pandas as pd
+    try:
+        return bool(np.ndim(v) == 0 and pd.isna(v))
+    except (TypeError, ValueError):
+        return False
+
+
+def cell(v, floatfmt: str = ".3f") -> str:
+    """One cell of a ``markdown`` table: blank where missing (None, NaN, pd.NA, NaT), floats
+    (Python or numpy) in ``floatfmt``, anything else as str."""
+    if _missing(v):
+        return ""
+    if isinstance(v, (float, np.floating)):
+        return format(float(v), floatfmt)
+    return str(v)
+
+
+def markdown(df, floatfmt: str = ".3f", caption: str | None = None) -> str:
+    """A pipe table of ``df`` (index included) without extra dependencies; missing cells
+    (None, NaN, pd.NA) are blank, the index is printed as str. ``caption``, if given, is a
+    paragraph above the table."""
     cols = [df.index.name or ""] + [str(c) for c in df.columns]
-    fmt = lambda v: format(v, floatfmt) if isinstance(v, float) else str(v)  # noqa: E731
-    rows = [[str(i)] + [fmt(v) for v in row] for i, row in zip(df.index, df.itertuples(index=False))]
+    rows = [["" if _missing(i) else str(i)] + [cell(v, floatfmt) for v in row]
+            for i, row in zip(df.index, df.itertuples(index=False))]
     lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-    return "\n".join(lines + ["| " + " | ".join(r) + " |" for r in rows])
+    table = "\n".join(lines + ["| " + " | ".join(r) + " |" for r in rows])
+    return f"{caption}\n\n{table}" if caption else table

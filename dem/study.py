@@ -135,6 +135,35 @@ def anovas(eff: pd.DataFrame, cut_size: float = ORTHOGONAL_CUT_SIZE, alpha: floa
     return out
 
 
+def design_table(replicates: np.ndarray, cut_size: float = ORTHOGONAL_CUT_SIZE) -> pd.DataFrame:
+    """Table 4 of this project beside the paper's: per run of the L16 design (index run) its
+    levels of A, B, C and the blank columns, the mean and sd (blank with one seed) over the
+    seeds of the DEM's η (%/s) at ``cut_size`` (m), named by it (e.g. dem_eta_0.7mm,
+    dem_eta_0.7mm_sd), the number of seeds and the paper's η (paper_eta: the paper does not
+    say its cut size). ``replicates``: ``orthogonal.replicate_matrix`` (runs x seeds)."""
+    reps = np.asarray(replicates, dtype=float)
+    published = paper.load("table4_design")
+    dem = f"dem_{eta_column(cut_size)}"
+    sd = reps.std(axis=1, ddof=1) if reps.shape[1] > 1 else np.full(reps.shape[0], np.nan)
+    return published[["run", *orthogonal.COLUMNS]].assign(
+        **{dem: reps.mean(axis=1), f"{dem}_sd": sd}, seeds=reps.shape[1],
+        paper_eta=published.efficiency).set_index("run")
+
+
+def level_table(table: pd.DataFrame) -> pd.DataFrame:
+    """Figure 12's data: one row per factor A, B, C and level 1-4 with the level's value (Hz,
+    mm, °), k of this project's ``orthogonal.range_analysis`` ``table`` (dem_k) and of the
+    paper's Table 4 (published_k), in %/s, and each divided by its own mean over the 16 runs
+    (dem_k_relative, published_k_relative: the mean of a factor's four k in a balanced
+    design)."""
+    published = paper.load("table4_summary").set_index("statistic")
+    out = pd.DataFrame({"factor": f, "level": k, "value": orthogonal.LEVEL_VALUES[f][k - 1],
+                        "dem_k": float(table.loc[f"k{k}", f]), "published_k": float(published.loc[f"k{k}", f])}
+                       for f in orthogonal.FACTORS for k in range(1, orthogonal.N_LEVELS + 1))
+    means = out.groupby("factor")[["dem_k", "published_k"]].transform("mean")
+    return out.assign(dem_k_relative=out.dem_k / means.dem_k, published_k_relative=out.published_k / means.published_k)
+
+
 def scale_argument(times: dict) -> dict:
     """The numbers of the scale argument for Eq. 10's t: the paper's η range (%/s, Table 4),
     the longest t (s) that its smallest η allows with a separation of at most 100 %, its feed

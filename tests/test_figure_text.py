@@ -1,0 +1,96 @@
+"""What the figures and tables say: markdown tables print blanks for missing cells and carry
+their caption; sweep titles name what is plotted and take the held factors from the campaign's
+run tables (never typed); labels of a crowded scatter do not overlap."""
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+import pytest  # noqa: E402
+
+from dem import campaign, plot, study  # noqa: E402
+from dem.figures import markdown, save_table  # noqa: E402
+
+
+def _cells(md: str) -> list:
+    """The body cells of a pipe table, row by row."""
+    body = [line for line in md.splitlines() if line.startswith("|")][2:]
+    return [[c.strip() for c in line.strip("|").split("|")] for line in body]
+
+
+def test_markdown_prints_blanks_for_nan_na_and_none():
+    df = pd.DataFrame({"f": [1.5, np.nan], "flag": pd.array([True, pd.NA], dtype="boolean"),
+                       "obj": ["x", None], "n": pd.array([3, pd.NA], dtype="Int64"),
+                       "np": [np.float32(2.0), np.float64("nan")]}, index=pd.Index(["a", "b"], name="row"))
+    md = markdown(df)
+    assert _cells(md) == [["a", "1.500", "True", "x", "3", "2.000"], ["b", "", "", "", "", ""]]
+    for word in ("nan", "NaN", "<NA>", "None"):
+        assert word not in md
+
+
+def test_markdown_keeps_strings_ints_and_the_index_as_they_are():
+    df = pd.DataFrame({"s": ["nan-free", ""], "i": [0, 7]}, index=pd.Index([0.05, 0.1], name="dt"))
+    assert _cells(markdown(df)) == [["0.05", "nan-free", "0"], ["0.1", "", "7"]]
+
+
+def test_a_caption_comes_above_the_table_and_lands_in_the_file(tmp_path):
+    df = pd.DataFrame({"eta": [1.0]})
+    md = markdown(df, caption="Table 5: η at cut size 0.7 mm")
+    assert md.splitlines()[:2] == ["Table 5: η at cut size 0.7 mm", ""]
+    assert md.splitlines()[2].startswith("| ")
+    save_table(df, "t", tmp_path, caption="Table 5: η at cut size 0.7 mm")
+    assert (tmp_path / "t.md").read_text() == md + "\n"
+    assert markdown(df) == "\n".join(md.splitlines()[2:])       # no caption: the table alone
+
+
+def test_design_table_names_its_cut_size_and_leaves_the_sd_of_one_seed_blank():
+    reps = np.arange(16, dtype=float)[:, None] + 10.0
+    table = study.design_table(reps, 0.7e-3)
+    assert {"dem_eta_0.7mm", "dem_eta_0.7mm_sd", "paper_eta"} <= set(table.columns)
+    assert table["dem_eta_0.7mm_sd"].isna().all()
+    sd_cell = 1 + table.columns.get_loc("dem_eta_0.7mm_sd")               # the index comes first
+    assert all(row[sd_cell] == "" for row in _cells(markdown(table)))
+    assert study.design_table(np.c_[reps, reps + 2.0], 0.6e-3)["dem_eta_0.6mm_sd"].round(6).eq(round(np.sqrt(2), 6)).all()
+
+
+@pytest.mark.parametrize("factor", list(campaign.SWEEPS))
+def test_held_factors_come_from_the_campaign_tables(factor, monkeypatch):
+    levels, *fixed = campaign.SWEEPS[factor]
+    held = [(f, v) for f, v in zip(("frequency", "amplitude", "angle"), fixed) if f != factor]
+    text = plot.held_fixed(factor)
+    for f, v in held:
+        assert f"{f} {plot.value_text(f, v)}" in text
+    assert factor not in text
+    # change the table: the title follows it
+    changed = dict(campaign.SWEEPS)
+    changed[factor] = (levels, *[None if v is None else v + 1.0 for v in fixed])
+    monkeypatch.setattr(campaign, "SWEEPS", changed)
+    for f, v in held:
+        assert f"{f} {plot.value_text(f, v + 1.0)}" in plot.held_fixed(factor)
+
+
+def test_sweep_titles_say_what_is_plotted_and_held():
+    assert plot.sweep_title("single_factor", "frequency") == \
+        "Figure 4: η against vibration frequency (amplitude 2 mm, angle 45°)"
+    assert plot.sweep_title("validation", "angle") == \
+        "Figure 11: Table 2 conditions: DEM η against vibration direction angle (frequency 20 Hz, amplitude 2 mm)"
+    assert "DEM and measured η" in plot.sweep_title("validation", "amplitude", measured=True)
+    assert plot.method_note("quick", [0, 1], "residence") == "DEM at the quick fidelity, seeds 0, 1; t of Eq. 10: residence"
+    with pytest.raises(ValueError, match="conditions"):
+        plot.held_fixed("frequency", "table3")
+
+
+def test_placed_labels_of_a_crowded_scatter_do_not_overlap():
+    rng = np.random.default_rng(0)
+    x, y = rng.uniform(0, 1, 14), rng.uniform(0, 1, 14)
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.scatter(x, y)
+    ax.set(xlim=(-0.3, 1.3), ylim=(-0.3, 1.3))
+    fig.canvas.draw()
+    labels = plot.place_labels(ax, x, y, [f"label number {k}" for k in range(14)])
+    r = fig.canvas.get_renderer()
+    boxes = [a.get_window_extent(r) for a in labels]
+    assert len(boxes) == 14
+    assert not any(boxes[i].overlaps(boxes[j]) for i in range(14) for j in range(i))
+    plt.close(fig)
