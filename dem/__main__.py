@@ -4,6 +4,7 @@ from __future__ import annotations
 import argparse
 import difflib
 import sys
+import warnings
 
 from .io import write_run
 from .products import run_screen
@@ -55,6 +56,12 @@ def _arguments(ap, r, argv):
 
 
 def main(argv=None) -> int:
+    with warnings.catch_warnings():          # warnings as plain lines, not source excerpts
+        warnings.showwarning = lambda message, *_, **__: print(f"warning: {message}", file=sys.stderr)
+        return _main(argv)
+
+
+def _main(argv) -> int:
     ap, r = parser()
     a = _arguments(ap, r, argv)
     try:

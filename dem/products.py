@@ -69,8 +69,9 @@ def run_screen(scene, progress: bool | None = None, checkpoint=None,
             snaps["time"].append(e.time)
             snaps["position"].append(np.where(e.active[:, None], e.bx, np.nan))
         if bar is not None:
+            bar.set_postfix_str(f"fed {series['fed'][-1]}, on {series['on'][-1]}, passed {series['n_under'][-1]}",
+                                refresh=False)
             bar.update(e.time - bar.n)
-            bar.set_postfix_str(f"fed {series['fed'][-1]}, on {series['on'][-1]}, passed {series['n_under'][-1]}")
         finished = _finished(e, _left_fraction(scene))
         if finished:
             break

@@ -25,13 +25,18 @@ def test_an_unfinished_run_says_so_and_exits_non_zero_unless_kept(tmp_path, caps
     assert main([*SETTING, "--time-limit", "0.3", "--no-progress", "--keep-unfinished", "-o", str(out)]) == 0
 
 
-def test_a_vibration_that_lifts_nothing_is_warned_about():
+def test_a_vibration_that_lifts_nothing_is_warned_about(tmp_path, capsys):
     with pytest.warns(UserWarning, match=r"amplitude_mm = 0.0022 mm give a peak deck acceleration "
                                          r"Γ = Aω²/g = 0.0042\d, well below 1.*was it given in metres\?"):
         scenes.banana_screen(22, 0.0022, 39, fidelity="quick")
     with warnings.catch_warnings():
         warnings.simplefilter("error")              # the paper's gentlest setting: Γ = 1.36
         scenes.banana_screen(15, 1.5, 45, fidelity="quick")
+    # the command line prints it as one plain line before the run starts
+    main(["run", "--frequency", "22", "--amplitude", "0.0022", "--angle", "39", "--fidelity", "quick",
+          "--time-limit", "0.05", "--no-progress", "--keep-unfinished", "-o", str(tmp_path / "x.nc")])
+    first = capsys.readouterr().err.splitlines()[0]
+    assert first.startswith("warning: banana_screen: frequency_hz = 22 Hz and amplitude_mm = 0.0022 mm")
 
 
 @pytest.mark.parametrize("argv,message", [
