@@ -8,13 +8,12 @@ import numpy as np
 from .errors import InstabilityError
 from .kernels.mesh import MAX_WIRE_CONTACTS
 from .kernels.compiled import make_advance, on_disk
-from .kernels.step import NAN, OK, OVERFLOW
+from .kernels.records import (ACTIVE, N_COUNTERS, NAN, OK, OVERFLOW, REBUILD, REMOVED, WAITING, Bodies,
+                              Materials, Mesh, Pairs, Run, Spheres, Walls)
 from .materials import effective_shear, effective_youngs
 from .scene import Scene
 from .shapes import unit_shape
 
-#: body states
-WAITING, ACTIVE, REMOVED = 0, 1, 2
 #: counters of an engine that ``Engine.state`` keeps beside its arrays
 STATE_SCALARS = ("steps", "sphere_steps", "compile_seconds", "compile_cpu_seconds")
 #: arrays whose capacity grows during a run (pair lists): restored by replacement
@@ -129,8 +128,8 @@ class Engine:
         self.periodic = np.array(box.periodic if box else (False, False, False), np.bool_)
         waiting = np.flatnonzero(self.bstate == WAITING)
         self.feed_order = waiting[np.argsort(self.brelease[waiting], kind="stable")].astype(np.int64)
-        self.counters = np.zeros(5, np.int64)
-        self.counters[2] = 1                       # build the pair list on the first step
+        self.counters = np.zeros(N_COUNTERS, np.int64)
+        self.counters[REBUILD] = 1                 # build the pair list on the first step
         self.scratch = np.zeros(4)
         self.gravity = np.array(sc.gravity, float)
         self._mesh_arrays(index, nb, ns)
@@ -184,18 +183,8 @@ class Engine:
         done_total = 0
         while True:
             status, index, done, ratio = self._advance(
-                nsteps - done_total, self.time + done_total * self.dt, self.dt, resume, self.gravity,
-                self.skin, self.scene.overlap_limit,
-                self.bx, self.bv, self.bw, self.bq, self.bmass, self.binertia, self.bstate,
-                self.brelease, self.bexit_t, self.bforce, self.btorque, self.broll,
-                self.sbody, self.bsph, self.soff, self.srad, self.smat, self.sx, self.sx0, self.sactive,
-                self.pstart, self.pj, self.phist, self.nstart, self.nj, self.nhist,
-                self.wp0, self.wn, self.wmat, self.wamp, self.womega, self.whist,
-                self.estar, self.gstar, self.damp, self.mu, self.mur,
-                self.lo, self.hi, self.periodic, self.feed_order, self.counters, self.scratch,
-                self.mesh_org, self.mesh_tan, self.mesh_nrm, self.mesh_len, self.mesh_par,
-                self.mesh_motion, self.mesh_mat, self.mids, self.mhist, self.cid, self.cgeo,
-                self.bfate, self.bpanel, self.bexit_x, self.bbound, self.bland)
+                nsteps - done_total, self.time + done_total * self.dt, self.dt, resume, self.skin,
+                self.scene.overlap_limit, *self.records())
             self.max_overlap_ratio = max(self.max_overlap_ratio, ratio)
             if not self._compiled:
                 self._compiled = True
@@ -221,6 +210,21 @@ class Engine:
                      "radius (time step too large, impact too fast or material too soft)")
             who = f"particle {int(self.sbody[index])} (sphere {index})"
         raise InstabilityError(f"unstable run: {who} at step {step} (t = {step * self.dt:.6e} s): {cause}")
+
+    def records(self) -> tuple:
+        """The step's arguments after the scalars: the engine's arrays as the named records of
+        ``dem.kernels.records`` (views, not copies: the step writes into the engine)."""
+        return (
+            Bodies(self.bx, self.bv, self.bw, self.bq, self.bmass, self.binertia, self.bstate,
+                   self.brelease, self.bexit_t, self.bforce, self.btorque, self.broll, self.bfate,
+                   self.bpanel, self.bexit_x, self.bbound, self.bland),
+            Spheres(self.sbody, self.bsph, self.soff, self.srad, self.smat, self.sx, self.sx0, self.sactive),
+            Pairs(self.pstart, self.pj, self.phist, self.nstart, self.nj, self.nhist),
+            Walls(self.wp0, self.wn, self.wmat, self.wamp, self.womega, self.whist),
+            Mesh(self.mesh_org, self.mesh_tan, self.mesh_nrm, self.mesh_len, self.mesh_par,
+                 self.mesh_motion, self.mesh_mat, self.mids, self.mhist, self.cid, self.cgeo),
+            Materials(self.estar, self.gstar, self.damp, self.mu, self.mur),
+            Run(self.lo, self.hi, self.periodic, self.gravity, self.feed_order, self.counters, self.scratch))
 
     def _grow(self, needed: int):
         cap = int(needed * 1.5) + 64

@@ -9,6 +9,7 @@ import numpy as np
 import xarray as xr
 
 from .engine import Engine
+from .kernels.records import REBUILDS
 from .provenance import run_attrs
 from .scene import Scene
 
@@ -67,7 +68,7 @@ def run(scene: Scene) -> xr.Dataset:
             "dt": engine.dt, "steps": engine.steps,
             "wall_seconds": wall, "compile_seconds": engine.compile_seconds,
             "sphere_steps_per_second": engine.sphere_steps / run_seconds if run_seconds > 0 else math.nan,
-            "neighbour_rebuilds": int(engine.counters[3]),
+            "neighbour_rebuilds": int(engine.counters[REBUILDS]),
             "max_overlap_ratio": engine.max_overlap_ratio,
             "effects": json.dumps(vars(scene.effects)),
             **run_attrs(),

@@ -6,8 +6,9 @@ import warnings
 
 import numpy as np
 
+from .kernels.records import LOST, OVERSIZE, UNDERSIZE  # noqa: F401  (the fate codes of a screen run)
+
 CUT_SIZES = (0.6e-3, 0.7e-3)   # m, the paper's two target sizes
-UNDERSIZE, OVERSIZE, LOST = 1, 2, 3   # fate codes of a screen run
 
 #: the readings of t in Eq. 10, the default first
 READINGS = ("residence", "process")

@@ -20,6 +20,7 @@ import numpy as np
 from .. import readme
 from ..engine import Engine
 from ..figures import save_text
+from ..kernels.records import PAIR_COUNT
 from . import liggghts
 from .compile import compile_times
 from .scenes import DT, SKIN, TABLE1, Interaction, bed_scene, settled_bed
@@ -56,7 +57,7 @@ def settle_table(sizes, settle, steps, with_liggghts):
         vib.advance(1)
         vib_rate = timed(vib, steps)
         row = dict(n=n, compile_s=compile_s, settle=settle_rate, vibrating=vib_rate, ke=ke_settled,
-                   mbytes=engine_bytes(e) / 1e6, pairs=int(e.counters[0]))
+                   mbytes=engine_bytes(e) / 1e6, pairs=int(e.counters[PAIR_COUNT]))
         if with_liggghts:
             work = tempfile.mkdtemp(prefix="liggghts-")
             try:

@@ -4,13 +4,13 @@ Panel k: origin o_k, unit tangent t_k (down the slope), unit normal n_k (up), sl
 L_k; y runs across. Wires across the width lie at s = s0 + j·pitch (0 ≤ s ≤ L_k), wires along
 the slope at y = y0 + i·pitch (with rounded ends at s = 0 and L_k, so the contact is
 continuous across a joint); all have radius ``wire_r`` and axes in the panel plane.
-``par`` = [pitch, wire_r, width, periodic_y (0/1), s0, y0]."""
+``par`` = [pitch, wire_r, width, periodic_y (0/1), s0, y0, discharge_x]."""
 import math
 
 from .jit import inline
 
 MAX_WIRE_CONTACTS = 8
-PITCH, WIRE_R, WIDTH, PERIODIC_Y, S0, Y0 = range(6)
+PITCH, WIRE_R, WIDTH, PERIODIC_Y, S0, Y0, DISCHARGE = range(7)
 
 
 @inline
