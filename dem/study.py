@@ -139,15 +139,16 @@ def design_table(replicates: np.ndarray, cut_size: float = ORTHOGONAL_CUT_SIZE) 
     """Table 4 of this project beside the paper's: per run of the L16 design (index run) its
     levels of A, B, C and the blank columns, the mean and sd (blank with one seed) over the
     seeds of the DEM's η (%/s) at ``cut_size`` (m), named by it (e.g. dem_eta_0.7mm,
-    dem_eta_0.7mm_sd), the number of seeds and the paper's η (paper_eta: the paper does not
-    say its cut size). ``replicates``: ``orthogonal.replicate_matrix`` (runs x seeds)."""
+    dem_eta_0.7mm_sd), the number of seeds, how many of them did not finish (NaN η, which
+    makes the mean NaN) and the paper's η (paper_eta: the paper does not say its cut size).
+    ``replicates``: ``orthogonal.replicate_matrix`` (runs x seeds)."""
     reps = np.asarray(replicates, dtype=float)
     published = paper.load("table4_design")
     dem = f"dem_{eta_column(cut_size)}"
     sd = reps.std(axis=1, ddof=1) if reps.shape[1] > 1 else np.full(reps.shape[0], np.nan)
     return published[["run", *orthogonal.COLUMNS]].assign(
         **{dem: reps.mean(axis=1), f"{dem}_sd": sd}, seeds=reps.shape[1],
-        paper_eta=published.efficiency).set_index("run")
+        unfinished=np.isnan(reps).sum(axis=1), paper_eta=published.efficiency).set_index("run")
 
 
 def level_table(table: pd.DataFrame) -> pd.DataFrame:

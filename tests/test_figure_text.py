@@ -54,6 +54,14 @@ def test_design_table_names_its_cut_size_and_leaves_the_sd_of_one_seed_blank():
     assert study.design_table(np.c_[reps, reps + 2.0], 0.6e-3)["dem_eta_0.6mm_sd"].round(6).eq(round(np.sqrt(2), 6)).all()
 
 
+def test_design_table_counts_the_seeds_that_did_not_finish():
+    reps = np.c_[np.arange(16.0) + 10.0, np.arange(16.0) + 11.0]
+    reps[3, 1] = np.nan                                   # run 4, second seed: unfinished
+    table = study.design_table(reps, 0.7e-3)
+    assert table["unfinished"].tolist() == [0, 0, 0, 1] + [0] * 12
+    assert np.isnan(table["dem_eta_0.7mm"].iloc[3]) and table["seeds"].eq(2).all()
+
+
 @pytest.mark.parametrize("factor", list(campaign.SWEEPS))
 def test_held_factors_come_from_the_campaign_tables(factor, monkeypatch):
     levels, *fixed = campaign.SWEEPS[factor]
