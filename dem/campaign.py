@@ -47,6 +47,9 @@ from .scenes import banana_screen
 from .version import MODEL_VERSION
 
 RUNS = Path(__file__).resolve().parent.parent / "data" / "runs"
+#: the seeds of every vibration setting in ``make reproduce`` (the replicates of Figures 4-6,
+#: 9-11 and Tables 4, 5)
+DEFAULT_SEEDS = [0, 1, 2]
 
 #: Table 1's single-factor sweeps: (swept levels, fixed frequency Hz, amplitude mm, angle °)
 SWEEPS = {

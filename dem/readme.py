@@ -53,22 +53,25 @@ def accuracy_block() -> str:
 
 
 def timings_block() -> str:
-    """What computing each shipped campaign from scratch costs, from the CPU seconds its run
-    files recorded (compile excluded), and what the cached commands print about their own time."""
+    """What computing each campaign from scratch costs: ``make reproduce``'s runs at the
+    default seeds (quick: CI's seeds 0 and 1), how many are shipped, and the CPU seconds the
+    shipped ones recorded (compile excluded), scaled up to the whole campaign on 2 cores."""
+    import numpy as np
     import xarray as xr
-    from .version import MODEL_VERSION
+    from . import accuracy
     rows = {}
-    for folder in sorted(p for p in campaign.RUNS.iterdir() if p.is_dir() and p.name in FIDELITY):
+    for fidelity, seeds in (("quick", [0, 1]), ("standard", campaign.DEFAULT_SEEDS)):
+        runs = list(dict.fromkeys(campaign.paper_campaign(fidelity, seeds) + accuracy.runs(fidelity)))
         cpu = []
-        for path in folder.glob("*.nc"):
-            with xr.open_dataset(path) as ds:
-                if ds.attrs.get("model_version") == MODEL_VERSION and "cpu_seconds" in ds.attrs:
+        for run in runs:
+            if run.path().exists():
+                with xr.open_dataset(run.path()) as ds:
                     cpu.append(float(ds.attrs["cpu_seconds"]))
         if cpu:
-            total = sum(cpu)
-            rows[folder.name] = {"runs shipped": len(cpu), "CPU hours in all": f"{total / 3600:.1f}",
-                                 "median run (CPU s)": f"{sorted(cpu)[len(cpu) // 2]:.0f}",
-                                 "from scratch on 2 cores (h)": f"{total / 2 / 3600:.1f}"}
+            rows[fidelity] = {"runs": len(runs), "shipped": len(cpu),
+                              "CPU hours of the shipped": f"{sum(cpu) / 3600:.1f}",
+                              "median run (CPU s)": f"{np.median(cpu):.0f}",
+                              "all runs on 2 cores (h, estimated)": f"{np.mean(cpu) * len(runs) / 2 / 3600:.1f}"}
     df = pd.DataFrame(rows).T
     df.index.name = "campaign"
     return markdown(df)

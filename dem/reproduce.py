@@ -18,8 +18,7 @@ PLAN = [("single_factor", {"factor": "frequency"}), ("single_factor", {"factor":
         ("single_factor", {"factor": "angle"}), ("screen_snapshot", {}), ("sieve_analysis", {}),
         ("validation", {"factor": "frequency"}), ("validation", {"factor": "amplitude"}),
         ("validation", {"factor": "angle"}), ("orthogonal", {}), ("sieving_time", {}), ("accuracy_cost", {})]
-#: the seeds of every vibration setting by default (the replicates of Figures 4-6, 9-11, Tables 4, 5)
-DEFAULT_SEEDS = [0, 1, 2]
+DEFAULT_SEEDS = campaign.DEFAULT_SEEDS
 
 
 def execute(name: str, params: dict, build: Path) -> Path:
