@@ -38,6 +38,10 @@ def presets_block() -> str:
 def accuracy_block() -> str:
     """The preset table of the accuracy study with its reference and seed noise."""
     from . import accuracy
+    missing = [r for r in accuracy.runs("standard") if not r.path().exists()]
+    if missing:
+        return (f"(the standard accuracy study is not computed yet: {len(missing)} of its "
+                f"{len(accuracy.runs('standard'))} runs are missing; `make reproduce` computes them)")
     s = accuracy.study("standard")
     noise = accuracy.seed_noise("standard")
     within = accuracy.within_noise(accuracy.table("standard"), noise)
@@ -77,6 +81,19 @@ def timings_block() -> str:
     return markdown(df)
 
 
+def headline_block() -> str:
+    """figures/headline.md, once every run of the standard campaign at make reproduce's seeds
+    is cached (else how many are)."""
+    runs = campaign.paper_campaign("standard", campaign.DEFAULT_SEEDS)
+    done = sum(r.path().exists() for r in runs)
+    if done < len(runs):
+        return (f"(the replicated standard campaign is {done} of {len(runs)} runs computed under "
+                "this model version; the table appears when `make reproduce` has completed it, and until "
+                "then the figures below are those of the last complete campaign, made under the "
+                "former reading of Eq. 10's t)")
+    return file_block("headline.md")
+
+
 def file_block(name: str) -> str:
     path = FIGURES / name
     return path.read_text().strip() if path.exists() else f"(run the make target that writes figures/{name})"
@@ -96,7 +113,7 @@ def update(path=README, with_pictures: bool = True):
     """Rewrite every generated block of the README in place."""
     if with_pictures:
         pictures()
-    blocks = {"presets": presets_block, "headline": lambda: file_block("headline.md"), "accuracy": accuracy_block,
+    blocks = {"presets": presets_block, "headline": headline_block, "accuracy": accuracy_block,
               "timings": timings_block, "bench": lambda: file_block("bench.md")}
     text = Path(path).read_text()
     for name, make in blocks.items():
