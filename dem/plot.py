@@ -513,3 +513,21 @@ def accuracy_cost(verification, study, noise, fig=None, note: str | None = None)
     place_labels(bx, cost.values[labelled], err.values[labelled], list(study.index[labelled]),
                  avoid=np.column_stack([cost.values[~labelled], err.values[~labelled]]))
     return fig
+
+
+def bench(rows):
+    """``make bench``'s Figure: sphere-steps per second of the settle bed against its size N,
+    this engine and LIGGGHTS, on one core and on the whole machine (two processes or ranks)."""
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    n = [r["n"] for r in rows]
+    series = [("settle", "this engine, one core", "C0", "-o"), ("settle_2", "this engine, 2 processes", "C0", "--s"),
+              ("liggghts", "LIGGGHTS 3.8, one rank", "C3", "-o"), ("liggghts_2", "LIGGGHTS 3.8, 2 ranks", "C3", "--s")]
+    for key, label, color, style in series:
+        if all(key in r for r in rows):
+            ax.plot(n, [r[key] / 1e6 for r in rows], style, color=color, label=label)
+    ax.set(xscale="log", xlabel="spheres N", ylabel="million sphere-steps per second")
+    ax.set_ylim(bottom=0)
+    finish(fig, "Throughput of the settle bed against its size",
+           "polydisperse sand on steel at rest, dt = 1 µs; a campaign uses the cores as processes",
+           legend=ax.get_legend_handles_labels(), ncol=2)
+    return fig

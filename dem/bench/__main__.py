@@ -19,14 +19,20 @@ import numpy as np
 
 from .. import readme
 from ..engine import Engine
-from ..figures import save_text
+from .. import plot
+from ..figures import save_figure, save_text
 from ..kernels.records import PAIR_COUNT
 from . import liggghts
 from .compile import compile_times
 from .scenes import DT, SKIN, TABLE1, Interaction, bed_scene, settled_bed
 
-SETTLE_STEPS = 5_000      # steps of each code on the prepared bed before timing
-TIMED_STEPS = 20_000
+SETTLE_SPHERE_STEPS = 10_000_000   # sphere-steps of each code on the prepared bed before timing
+TIMED_SPHERE_STEPS = 40_000_000    # sphere-steps timed per bed (fewer steps for a larger bed)
+
+
+def steps_for(n: int, sphere_steps: int, least: int = 200) -> int:
+    """Steps of a bed of n spheres for a budget of sphere-steps (at least ``least``)."""
+    return max(least, sphere_steps // n)
 
 
 def engine_bytes(e: Engine) -> int:
@@ -41,9 +47,26 @@ def timed(e: Engine, steps: int) -> float:
     return e.srad.size * steps / (time.perf_counter() - t)
 
 
-def settle_table(sizes, settle, steps, with_liggghts):
+def bed_rate(n: int, settle: int, steps: int) -> float:
+    """Sphere-steps per second of one settle bed of n spheres (a process of ``machine_rate``)."""
+    d, p, lo, hi = settled_bed(n)
+    e = Engine(bed_scene(d, p, lo, hi))
+    e.advance(settle)
+    return timed(e, steps)
+
+
+def machine_rate(n: int, settle: int, steps: int, processes: int) -> float:
+    """Sphere-steps per second of the machine: ``processes`` beds at once, one per process
+    (how a campaign uses the cores), summed."""
+    from concurrent.futures import ProcessPoolExecutor
+    with ProcessPoolExecutor(processes) as pool:
+        return sum(pool.map(bed_rate, [n] * processes, [settle] * processes, [steps] * processes))
+
+
+def settle_table(sizes, settle_budget, step_budget, with_liggghts):
     rows = []
     for n in sizes:
+        settle, steps = steps_for(n, settle_budget), steps_for(n, step_budget)
         d, p, lo, hi = settled_bed(n)
         e = Engine(bed_scene(d, p, lo, hi))
         t = time.perf_counter()
@@ -56,16 +79,18 @@ def settle_table(sizes, settle, steps, with_liggghts):
                                angular_velocity=e.bw.copy(), vibrating=True))
         vib.advance(1)
         vib_rate = timed(vib, steps)
-        row = dict(n=n, compile_s=compile_s, settle=settle_rate, vibrating=vib_rate, ke=ke_settled,
-                   mbytes=engine_bytes(e) / 1e6, pairs=int(e.counters[PAIR_COUNT]))
+        row = dict(n=n, steps=steps, compile_s=compile_s, settle=settle_rate, vibrating=vib_rate,
+                   ke=ke_settled, mbytes=engine_bytes(e) / 1e6, pairs=int(e.counters[PAIR_COUNT]),
+                   settle_2=machine_rate(n, settle, steps, 2))
         if with_liggghts:
-            work = tempfile.mkdtemp(prefix="liggghts-")
-            try:
-                res = liggghts.run_settle(d, p, lo, (hi[0], hi[1], hi[2] + 0.02), DT, settle, steps, SKIN, work)
-                row["liggghts"] = res["sphere_steps_per_s"]
-                row["liggghts_version"] = res["version"]
-            finally:
-                shutil.rmtree(work, ignore_errors=True)
+            for procs, key in ((1, "liggghts"), (2, "liggghts_2")):
+                work = tempfile.mkdtemp(prefix="liggghts-")
+                try:
+                    res = liggghts.run_settle(d, p, lo, (hi[0], hi[1], hi[2] + 0.02), DT, settle, steps, SKIN,
+                                              work, processes=procs)
+                    row[key] = res["sphere_steps_per_s"]
+                finally:
+                    shutil.rmtree(work, ignore_errors=True)
         rows.append(row)
         print_row(row, with_liggghts)
     return rows
@@ -81,15 +106,18 @@ def out(line: str = ""):
 
 
 def print_row(r, with_liggghts):
-    line = (f"| {r['n']:>6} | {r['ke']:.1e} | {r['settle'] / 1e6:8.2f} | {r['vibrating'] / 1e6:8.2f} | "
-            f"{r['mbytes']:7.1f} | {r['pairs']:>7} | {r['compile_s']:6.1f} |")
+    line = (f"| {r['n']:>6} | {r['steps']:>6} | {r['ke']:.1e} | {r['settle'] / 1e6:8.2f} | "
+            f"{r['vibrating'] / 1e6:8.2f} | {r['settle_2'] / 1e6:8.2f} | {r['mbytes']:7.1f} | {r['pairs']:>7} | "
+            f"{r['compile_s']:6.1f} |")
     if with_liggghts:
-        line += f" {r['liggghts'] / 1e6:8.2f} | {r['settle'] / r['liggghts']:5.2f} |"
+        line += (f" {r['liggghts'] / 1e6:8.2f} | {r['liggghts_2'] / 1e6:8.2f} | {r['settle'] / r['liggghts']:5.2f} | "
+                 f"{r['settle_2'] / r['liggghts_2']:5.2f} |")
     out(line)
 
 
-def effect_table(n, settle, steps):
+def effect_table(n, settle_budget, step_budget):
     """Each effect on and off in one scene, from the same bed at rest."""
+    settle, steps = steps_for(n, settle_budget), steps_for(n, step_budget)
     d, p, lo, hi = settled_bed(n)
     base = Engine(bed_scene(d, p, lo, hi))
     base.advance(settle)
@@ -134,9 +162,11 @@ def screen_run(fidelity: str):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m dem.bench", description=__doc__)
-    ap.add_argument("--sizes", type=int, nargs="+", default=[2000, 8000, 32000])
-    ap.add_argument("--settle-steps", type=int, default=SETTLE_STEPS)
-    ap.add_argument("--steps", type=int, default=TIMED_STEPS)
+    ap.add_argument("--sizes", type=int, nargs="+", default=[2000, 8000, 32000, 128000],
+                    help="beds of 2000 × 4^k spheres")
+    ap.add_argument("--settle-sphere-steps", type=int, default=SETTLE_SPHERE_STEPS)
+    ap.add_argument("--sphere-steps", type=int, default=TIMED_SPHERE_STEPS,
+                    help="sphere-steps timed per bed (steps = this / N, at least 200)")
     ap.add_argument("--effects-size", type=int, default=2000)
     ap.add_argument("--no-liggghts", action="store_true")
     ap.add_argument("--screens", nargs="*", default=["quick", "standard"],
@@ -146,17 +176,21 @@ def main(argv=None):
     out(f"Settle scene: polydisperse sand 0.4–1.2 mm on steel, periodic x, y, a bed at rest "
           f"(a ~10-layer lattice of 2000 collapsed in a preparation run, tiled 2 x 2 for larger N); "
           f"dt = {DT:g} s, skin = "
-          f"{SKIN * 1e3:g} mm; each code runs {a.settle_steps} steps on it, then {a.steps} timed "
-          "steps; one core (numba serial, LIGGGHTS one MPI rank).\n")
-    head = "|      N | KE/particle settled (J) | settle M/s | vibrating M/s | MB arrays | pairs | compile s |"
+          f"{SKIN * 1e3:g} mm; each code runs {a.settle_sphere_steps:.0e} sphere-steps on it, then "
+          f"{a.sphere_steps:.0e} timed sphere-steps. One core: numba serial, LIGGGHTS one MPI rank; "
+          "the machine (2 cores): this engine as two beds in two processes at once (how a campaign "
+          "runs), LIGGGHTS on two MPI ranks.\n")
+    head = ("|      N | steps | KE/particle settled (J) | settle M/s | vibrating M/s | 2 processes M/s | "
+            "MB arrays | pairs | compile s |")
     if with_l:
-        head += " LIGGGHTS M/s | ratio |"
+        head += " LIGGGHTS M/s | LIGGGHTS 2 ranks M/s | ratio per core | ratio per machine |"
     out(head)
     out("|" + "|".join("---:" for _ in range(head.count("|") - 1)) + "|")
-    settle_table(a.sizes, a.settle_steps, a.steps, with_l)
+    rows = settle_table(a.sizes, a.settle_sphere_steps, a.sphere_steps, with_l)
+    save_figure(plot.bench(rows), "bench")
     if shutil.which("liggghts") is None:
         out("\n(LIGGGHTS not installed: `apt-get install liggghts` adds the peer column)")
-    effect_table(a.effects_size, a.settle_steps, a.steps)
+    effect_table(a.effects_size, a.settle_sphere_steps, a.sphere_steps)
     out("\nThe step's compile, the quick screen scene's effects, in new processes (s)\n")
     out("| kernel cache | state | compile wall | compile CPU | process start to first step |")
     out("|---|---|---:|---:|---:|")
