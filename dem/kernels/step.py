@@ -252,7 +252,7 @@ def release(step, t1, bodies, spheres, run):
 
 
 @inline
-def neighbour_list(skin, bodies, spheres, pairs, run, abody, na, asph, nsa):
+def neighbour_list(skin, bodies, spheres, pairs, run, asph, nsa):
     """Stage 4: rebuild the pair list when asked (a body joined) or when a sphere has moved
     more than half the skin (m) since the last rebuild; periodic bodies are wrapped into the
     domain first. Returns (OK, 0), or (OVERFLOW, the pair capacity needed)."""
@@ -565,7 +565,7 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, bodies, spheres, pairs,
             if changed:                  # bodies left or joined: the active lists again
                 na, nsa = active_lists(bodies, spheres, abody, asph)
         if PAIRS:
-            status, needed = neighbour_list(skin, bodies, spheres, pairs, run, abody, na, asph, nsa)
+            status, needed = neighbour_list(skin, bodies, spheres, pairs, run, asph, nsa)
             if status != OK:
                 return status, needed, step, max_ratio
         clear_forces(bodies, abody, na)
