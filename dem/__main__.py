@@ -29,6 +29,8 @@ def parser() -> tuple:
     r.add_argument("--angle", type=float, help="degrees from the reference deck (required)")
     r.add_argument("--fidelity", choices=sorted(FIDELITY), default="standard")
     r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--threads", type=int, default=1,
+                   help="threads of the step (default 1; any count gives the same results)")
     r.add_argument("--time-limit", type=float, default=None,
                    help="s of simulated time before the run stops unfinished (default: the preset's)")
     r.add_argument("-o", "--output", help="netCDF file to write (required)")
@@ -69,7 +71,10 @@ def _main(argv) -> int:
         scene = banana_screen(a.frequency, a.amplitude, a.angle, fidelity=a.fidelity, seed=a.seed, **limit)
     except ValueError as err:
         r.error(str(err))
-    ds = run_screen(scene, progress=a.progress)
+    try:
+        ds = run_screen(scene, progress=a.progress, threads=a.threads)
+    except ValueError as err:            # a thread count out of range
+        r.error(str(err))
     write_run(ds, a.output)
     note = unfinished(ds)
     if note is not None:

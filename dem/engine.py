@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import time
 
+import numba
 import numpy as np
 
 from .errors import InstabilityError
@@ -18,6 +19,8 @@ from .shapes import unit_shape
 STATE_SCALARS = ("steps", "sphere_steps", "compile_seconds", "compile_cpu_seconds")
 #: arrays whose capacity grows during a run (pair lists): restored by replacement
 GROWING = ("pj", "phist", "nj", "nhist")
+#: arrays that states of earlier versions of the engine hold and this one no longer needs
+RETIRED = ("scratch",)
 
 
 class Engine:
@@ -26,20 +29,28 @@ class Engine:
     Bodies (particles) carry centre of mass, velocity, angular velocity, orientation, mass and
     principal inertia; spheres carry their body, body-frame offset, radius and material."""
 
-    def __init__(self, scene: Scene, effects=None):
-        """``effects``: compile more effects than the scene needs (benchmarks of idle code)."""
+    def __init__(self, scene: Scene, effects=None, threads: int = 1):
+        """``effects``: compile more effects than the scene needs (benchmarks of idle code);
+        ``threads``: numba threads of the step (1: the serial step; more: the threaded one,
+        which sums every force per body in the serial order, so any thread count gives the
+        same results bit for bit)."""
         self.scene = scene
         self.effects = scene.effects if effects is None else effects
         missing = [k for k, v in vars(scene.effects).items() if v and not getattr(self.effects, k)]
         if missing:
             raise ValueError(f"Engine effects: the scene needs {missing}, which are switched off")
-        self._advance = make_advance(self.effects)
+        self._arrays()
+        self.threads = threads
+        if isinstance(self.threads, bool) or not isinstance(self.threads, int) \
+                or not 1 <= self.threads <= numba.config.NUMBA_NUM_THREADS:
+            raise ValueError(f"Engine: threads = {threads!r}; allowed: a whole number from 1 to "
+                             f"{numba.config.NUMBA_NUM_THREADS} (NUMBA_NUM_THREADS)")
+        self._advance = make_advance(self.effects, self.threads > 1)
         self.dt = scene.dt
         self.time = 0.0
         self.steps = 0
         self.sphere_steps = 0
         self.max_overlap_ratio = 0.0
-        self._arrays()
         self._compiled = False
         self.compile_seconds = 0.0          # wall time (s) of the step's compilation
         self.compile_cpu_seconds = 0.0      # its CPU time (s)
@@ -130,7 +141,6 @@ class Engine:
         self.feed_order = waiting[np.argsort(self.brelease[waiting], kind="stable")].astype(np.int64)
         self.counters = np.zeros(N_COUNTERS, np.int64)
         self.counters[REBUILD] = 1                 # build the pair list on the first step
-        self.scratch = np.zeros(4)
         self.gravity = np.array(sc.gravity, float)
         self._mesh_arrays(index, nb, ns)
         self.skin = sc.skin if sc.skin is not None else 0.5 * float(diam.max()) * 0.5
@@ -182,9 +192,14 @@ class Engine:
         resume = False
         done_total = 0
         while True:
-            status, index, done, ratio = self._advance(
-                nsteps - done_total, self.time + done_total * self.dt, self.dt, resume, self.skin,
-                self.scene.overlap_limit, *self.records())
+            outer = numba.get_num_threads()
+            numba.set_num_threads(self.threads)
+            try:
+                status, index, done, ratio = self._advance(
+                    nsteps - done_total, self.time + done_total * self.dt, self.dt, resume, self.skin,
+                    self.scene.overlap_limit, *self.records())
+            finally:
+                numba.set_num_threads(outer)
             self.max_overlap_ratio = max(self.max_overlap_ratio, ratio)
             if not self._compiled:
                 self._compiled = True
@@ -224,7 +239,7 @@ class Engine:
             Mesh(self.mesh_org, self.mesh_tan, self.mesh_nrm, self.mesh_len, self.mesh_par,
                  self.mesh_motion, self.mesh_mat, self.mids, self.mhist, self.cid, self.cgeo),
             Materials(self.estar, self.gstar, self.damp, self.mu, self.mur),
-            Run(self.lo, self.hi, self.periodic, self.gravity, self.feed_order, self.counters, self.scratch))
+            Run(self.lo, self.hi, self.periodic, self.gravity, self.feed_order, self.counters))
 
     def _grow(self, needed: int):
         cap = int(needed * 1.5) + 64
@@ -251,7 +266,7 @@ class Engine:
     def restore(self, state: dict):
         """Put back a ``state()`` of an engine of the same scene (ValueError if it does not fit)."""
         names = self._array_names()
-        odd = set(state) ^ (names | set(STATE_SCALARS))
+        odd = (set(state) - set(RETIRED)) ^ (names | set(STATE_SCALARS))
         if odd:
             raise ValueError(f"Engine.restore: the state's arrays {sorted(odd)} do not "
                              "fit this engine (a state of another scene or model version?)")
@@ -282,7 +297,7 @@ class Engine:
         code is on disk: loaded in about a second) or "compile" (it must be compiled first)."""
         if self._advance.signatures:
             return "compiled"
-        return "cached" if on_disk(self.effects) else "compile"
+        return "cached" if on_disk(self.effects, self.threads > 1) else "compile"
 
     @property
     def active(self) -> np.ndarray:

@@ -24,37 +24,38 @@ KERNELS = Path(__file__).resolve().parent
 CACHE = Path(os.environ.get("DEM_KERNEL_CACHE", KERNELS.parent.parent / "build" / "kernels"))
 
 
-def copy_path(effects) -> Path:
-    """Where the step copy of ``effects`` (a ``dem.scene.Effects``) lives."""
+def copy_path(effects, parallel: bool) -> Path:
+    """Where the step copy of ``effects`` (a ``dem.scene.Effects``), threaded or not, lives."""
     h = hashlib.sha256(numba.__version__.encode())
     for f in sorted(KERNELS.glob("*.py")):
         h.update(f.name.encode() + f.read_bytes())
-    h.update(repr([bool(getattr(effects, field)) for field in template.SWITCHES.values()]).encode())
+    h.update(repr([bool(getattr(effects, field)) for field in template.SWITCHES.values()] + [parallel]).encode())
     return CACHE / f"step_{h.hexdigest()[:16]}.py"
 
 
-def copy_source(effects) -> str:
-    """The text of ``dem.kernels.step`` with each switch set from ``effects``."""
+def copy_source(effects, parallel: bool) -> str:
+    """The text of ``dem.kernels.step`` with each switch set from ``effects`` and PARALLEL."""
     text = Path(template.__file__).read_text()
-    for name, field in template.SWITCHES.items():
+    values = {name: bool(getattr(effects, field)) for name, field in template.SWITCHES.items()}
+    for name, value in {**values, "PARALLEL": parallel}.items():
         line = f"\n{name} = True\n"
         if text.count(line) != 1:
             raise RuntimeError(f"dem.kernels.step must set {name} = True on a line of its own, once")
-        text = text.replace(line, f"\n{name} = {bool(getattr(effects, field))}\n")
+        text = text.replace(line, f"\n{name} = {value}\n")
     return text
 
 
 @lru_cache(maxsize=None)
-def make_advance(effects):
-    """The compiled ``advance`` of the step for ``effects`` (compiled, or loaded from the disk
-    cache, at its first call)."""
-    path = copy_path(effects)
+def make_advance(effects, parallel: bool = False):
+    """The compiled ``advance`` of the step for ``effects``, threaded (``parallel``) or serial
+    (compiled, or loaded from the disk cache, at its first call)."""
+    path = copy_path(effects, parallel)
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path.parent / ".lock", "a") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)           # one writer; readers wait for a whole file
         if not path.exists():
             tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-            tmp.write_text(copy_source(effects))
+            tmp.write_text(copy_source(effects, parallel))
             os.replace(tmp, path)
     spec = importlib.util.spec_from_file_location(f"dem_kernels_{path.stem}", path)
     module = importlib.util.module_from_spec(spec)
@@ -63,7 +64,7 @@ def make_advance(effects):
     return module.advance
 
 
-def on_disk(effects) -> bool:
-    """Whether the machine code of the step for ``effects`` is in the disk cache."""
-    path = copy_path(effects)
+def on_disk(effects, parallel: bool = False) -> bool:
+    """Whether the machine code of the step for ``effects`` (threaded or not) is on disk."""
+    path = copy_path(effects, parallel)
     return any((path.parent / "__pycache__").glob(f"{path.stem}.advance-*.nbi"))

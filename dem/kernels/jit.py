@@ -6,5 +6,7 @@ from numba import njit
 
 #: a compiled kernel
 kernel = partial(njit, error_model="numpy", cache=True)
+#: the compiled step of a multi-threaded run: its prange loops run on numba's threads
+parallel_kernel = partial(njit, error_model="numpy", cache=True, parallel=True)
 #: a small function inlined into its caller at compile time
 inline = partial(njit, inline="always", error_model="numpy", cache=True)

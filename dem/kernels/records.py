@@ -38,6 +38,5 @@ Mesh = namedtuple("Mesh", ["origin", "tangent", "normal", "length", "par", "moti
                            "history", "cid", "cgeo"])
 #: per pair of materials: E*, G* (Pa), damping factor, sliding and rolling friction
 Materials = namedtuple("Materials", ["estar", "gstar", "damp", "mu", "mur"])
-#: the domain (lo, hi in m, periodic per axis), gravity (m/s²), the feed order, the counters
-#: and scratch space for a quaternion
-Run = namedtuple("Run", ["lo", "hi", "periodic", "gravity", "feed_order", "counters", "scratch"])
+#: the domain (lo, hi in m, periodic per axis), gravity (m/s²), the feed order and the counters
+Run = namedtuple("Run", ["lo", "hi", "periodic", "gravity", "feed_order", "counters"])

@@ -15,9 +15,10 @@ forces are summed in one fixed order and a run is deterministic.
 import math
 
 import numpy as np
+from numba import prange
 
 from dem.kernels.contact import hertz_mindlin
-from dem.kernels.jit import inline, kernel
+from dem.kernels.jit import inline, kernel, parallel_kernel
 from dem.kernels.mesh import DISCHARGE, MAX_WIRE_CONTACTS, WIRE_R, classify, wire_contacts
 from dem.kernels.neighbours import build_pairs, min_image
 from dem.kernels.records import (ACTIVE, FEED_BLOCKED, FEED_NEXT, FEED_RETRY, LOST, MOTION_OMEGA,
@@ -36,6 +37,9 @@ PERIODIC = True
 CLOSED = True
 FEED = True
 MESH = True
+#: forces summed per body from per-contact slots (threads > 1) instead of added in place; the
+#: same sums in the same order either way
+PARALLEL = True
 #: each switch and the dem.scene.Effects field it is set from
 SWITCHES = {"PAIRS": "pairs", "WALLS": "walls", "FRICTION": "friction", "ROLLING": "rolling",
             "CLUMPS": "clumps", "MOVING": "moving_walls", "PERIODIC": "periodic", "CLOSED": "closed",
@@ -59,12 +63,10 @@ def active_lists(bodies, spheres, abody, asph):
 
 
 @inline
-def kick(b, h, gx, gy, gz, bodies):
-    """Half kick (h = dt/2, s) of body b. Rolling friction (capacity ``roll[b]`` = Σ μ_r F_n R,
+def kick(b, h, gx, gy, gz, bv, bw, bq, bmass, binertia, bforce, btorque, broll):
+    """Half kick (h = dt/2, s) of body b. Rolling friction (capacity ``broll[b]`` = Σ μ_r F_n R,
     N m) opposes the resulting spin and may stop it, never reverse it."""
-    bv, bw, bq, binertia = bodies.v, bodies.w, bodies.q, bodies.inertia
-    bforce, btorque, broll = bodies.force, bodies.torque, bodies.roll
-    inv_m = 1.0 / bodies.mass[b]
+    inv_m = 1.0 / bmass[b]
     bv[b, 0] += h * (bforce[b, 0] * inv_m + gx)
     bv[b, 1] += h * (bforce[b, 1] * inv_m + gy)
     bv[b, 2] += h * (bforce[b, 2] * inv_m + gz)
@@ -93,17 +95,14 @@ def kick(b, h, gx, gy, gz, bodies):
 
 
 @inline
-def flat_contact(i, nx, ny, nz, delta, arm, uvx, uvy, uvz, mw, h0, h1, h2, dt, bodies, spheres,
-                 materials):
+def flat_force(i, nx, ny, nz, delta, arm, uvx, uvy, uvz, mw, h0, h1, h2, dt, bx, bv, bw, bmass, sx,
+               sbody, smat, estar, gstar, damp, mu, mur):
     """Sphere i on a flat surface (plane or wire: R* = R_i, m* = body mass) of material mw
     moving at (uvx, uvy, uvz) m/s; unit normal n towards the sphere, ``arm`` = distance (m)
-    from the sphere's centre to the contact point. Adds force and torques to the body and
-    returns the new tangential spring (zeros without friction)."""
-    bx, bv, bw = bodies.x, bodies.v, bodies.w
-    bforce, btorque, broll = bodies.force, bodies.torque, bodies.roll
-    sx = spheres.x
-    bi = spheres.body[i]
-    mi = spheres.material[i]
+    from the sphere's centre to the contact point. Returns the force (N) and torque (N m) on
+    the body, its rolling-torque capacity (N m) and the new tangential spring (m)."""
+    bi = sbody[i]
+    mi = smat[i]
     ri_ = arm + delta
     aix, aiy, aiz = -arm * nx, -arm * ny, -arm * nz
     if CLUMPS:
@@ -115,16 +114,29 @@ def flat_contact(i, nx, ny, nz, delta, arm, uvx, uvy, uvz, mw, h0, h1, h2, dt, b
     vy = bv[bi, 1] + wiz * aix - wix * aiz - uvy
     vz = bv[bi, 2] + wix * aiy - wiy * aix - uvz
     fn, fx, fy, fz, hx, hy, hz = hertz_mindlin(
-        delta, nx, ny, nz, vx, vy, vz, ri_, bodies.mass[bi], materials.estar[mi, mw],
-        materials.gstar[mi, mw], materials.damp[mi, mw], materials.mu[mi, mw], FRICTION, h0, h1, h2, dt)
-    bforce[bi, 0] += fx
-    bforce[bi, 1] += fy
-    bforce[bi, 2] += fz
-    btorque[bi, 0] += aiy * fz - aiz * fy
-    btorque[bi, 1] += aiz * fx - aix * fz
-    btorque[bi, 2] += aix * fy - aiy * fx
-    if ROLLING:    # |T| = μ_r F_n R_i (Eq. 7), applied against ω in the kick
-        broll[bi] += materials.mur[mi, mw] * fn * arm
+        delta, nx, ny, nz, vx, vy, vz, ri_, bmass[bi], estar[mi, mw], gstar[mi, mw], damp[mi, mw],
+        mu[mi, mw], FRICTION, h0, h1, h2, dt)
+    roll = mur[mi, mw] * fn * arm if ROLLING else 0.0    # |T| = μ_r F_n R_i (Eq. 7)
+    return fx, fy, fz, aiy * fz - aiz * fy, aiz * fx - aix * fz, aix * fy - aiy * fx, roll, hx, hy, hz
+
+
+@inline
+def flat_contact(i, nx, ny, nz, delta, arm, uvx, uvy, uvz, mw, h0, h1, h2, dt, bodies, spheres,
+                 materials):
+    """``flat_force`` added to the body of sphere i; returns the new tangential spring (m)."""
+    bi = spheres.body[i]
+    fx, fy, fz, tx, ty, tz, roll, hx, hy, hz = flat_force(
+        i, nx, ny, nz, delta, arm, uvx, uvy, uvz, mw, h0, h1, h2, dt, bodies.x, bodies.v, bodies.w,
+        bodies.mass, spheres.x, spheres.body, spheres.material, materials.estar, materials.gstar,
+        materials.damp, materials.mu, materials.mur)
+    bodies.force[bi, 0] += fx
+    bodies.force[bi, 1] += fy
+    bodies.force[bi, 2] += fz
+    bodies.torque[bi, 0] += tx
+    bodies.torque[bi, 1] += ty
+    bodies.torque[bi, 2] += tz
+    if ROLLING:
+        bodies.roll[bi] += roll
     return hx, hy, hz
 
 
@@ -139,73 +151,81 @@ def screen_motion(mesh, t):
 
 
 @inline
-def leave(b, t, fate, bodies):
+def leave(b, t, fate, bx, bstate, bexit_t, bfate, bexit_x):
     """Body b leaves the run at time t (s) with ``fate``, where it is now."""
-    bodies.state[b] = REMOVED
-    bodies.exit_time[b] = t
-    bodies.fate[b] = fate
-    bodies.exit_position[b, 0] = bodies.x[b, 0]
-    bodies.exit_position[b, 1] = bodies.x[b, 1]
-    bodies.exit_position[b, 2] = bodies.x[b, 2]
+    bstate[b] = REMOVED
+    bexit_t[b] = t
+    bfate[b] = fate
+    bexit_x[b, 0] = bx[b, 0]
+    bexit_x[b, 1] = bx[b, 1]
+    bexit_x[b, 2] = bx[b, 2]
 
 
 @inline
-def move(t1, dt, gx, gy, gz, mux, muy, muz, bodies, mesh, run, abody, na):
+def move(t1, dt, gx, gy, gz, mux, muy, muz, bodies, mesh, run, abody, na, quaternions):
     """Stage 1: first half kick, drift and rotation of each active body; a body outside a
     closed side of the domain is lost, one below a panel's mesh is undersize, one past the
-    discharge end oversize (``classify``). Returns whether a body left."""
+    discharge end oversize (``classify``). ``quaternions`` (bodies, 4): scratch. Returns
+    whether a body left. Bodies are independent: a parallel loop."""
     h = 0.5 * dt
-    bx, bv, bw, bq, bstate = bodies.x, bodies.v, bodies.w, bodies.q, bodies.state
+    bx, bv, bw, bq, bstate, bmass, binertia = (bodies.x, bodies.v, bodies.w, bodies.q, bodies.state,
+                                               bodies.mass, bodies.inertia)
+    bforce, btorque, broll, bland, bbound = bodies.force, bodies.torque, bodies.roll, bodies.landing, bodies.bound
+    bexit_t, bfate, bexit_x, bpanel = bodies.exit_time, bodies.fate, bodies.exit_position, bodies.panel
     lo, hi, periodic = run.lo, run.hi, run.periodic
-    changed = False
-    for ia in range(na):
+    org, tan, nrm, length = mesh.origin, mesh.tangent, mesh.normal, mesh.length
+    discharge, wire_r = mesh.par[DISCHARGE], mesh.par[WIRE_R]
+    left = 0
+    for ia in prange(na):
         b = abody[ia]
         if bstate[b] != ACTIVE:
             continue
-        kick(b, h, gx, gy, gz, bodies)
+        kick(b, h, gx, gy, gz, bv, bw, bq, bmass, binertia, bforce, btorque, broll)
         bx[b, 0] += dt * bv[b, 0]
         bx[b, 1] += dt * bv[b, 1]
         bx[b, 2] += dt * bv[b, 2]
         if CLUMPS:
-            wx, wy, wz = midpoint_rotation(bq[b], bodies.inertia[b], bw[b, 0], bw[b, 1],
-                                           bw[b, 2], dt, run.scratch)
+            wx, wy, wz = midpoint_rotation(bq[b], binertia[b], bw[b, 0], bw[b, 1], bw[b, 2], dt,
+                                           quaternions[b])
             bw[b, 0], bw[b, 1], bw[b, 2] = wx, wy, wz
         if CLOSED:
             for k in range(3):
                 if not periodic[k] and (bx[b, k] < lo[k] or bx[b, k] > hi[k]):
-                    leave(b, t1, LOST, bodies)
-                    changed = True
+                    leave(b, t1, LOST, bx, bstate, bexit_t, bfate, bexit_x)
+                    left += 1
         if MESH and bstate[b] == ACTIVE:
-            fate, panel = classify(bx[b, 0] - mux, bx[b, 1] - muy, bx[b, 2] - muz, bodies.bound[b],
-                                   mesh.origin, mesh.tangent, mesh.normal, mesh.length,
-                                   mesh.par[DISCHARGE], mesh.par[WIRE_R])
+            fate, panel = classify(bx[b, 0] - mux, bx[b, 1] - muy, bx[b, 2] - muz, bbound[b],
+                                   org, tan, nrm, length, discharge, wire_r)
             if fate != 0:
-                if math.isnan(bodies.landing[b]):
-                    bodies.landing[b] = t1
-                leave(b, t1, fate, bodies)
-                bodies.panel[b] = panel
-                changed = True
-    return changed
+                if math.isnan(bland[b]):
+                    bland[b] = t1
+                leave(b, t1, fate, bx, bstate, bexit_t, bfate, bexit_x)
+                bpanel[b] = panel
+                left += 1
+    return left > 0
 
 
 @inline
-def sphere_at(s, b, bodies, spheres):
+def sphere_at(s, b, bx, bq, soff, sx):
     """Put sphere s of body b at the body's centre plus its rotated offset."""
-    ox, oy, oz = rotate(bodies.q[b], spheres.offset[s, 0], spheres.offset[s, 1], spheres.offset[s, 2])
-    spheres.x[s, 0] = bodies.x[b, 0] + ox
-    spheres.x[s, 1] = bodies.x[b, 1] + oy
-    spheres.x[s, 2] = bodies.x[b, 2] + oz
+    ox, oy, oz = rotate(bq[b], soff[s, 0], soff[s, 1], soff[s, 2])
+    sx[s, 0] = bx[b, 0] + ox
+    sx[s, 1] = bx[b, 1] + oy
+    sx[s, 2] = bx[b, 2] + oz
 
 
 @inline
 def place_spheres(bodies, spheres, asph, nsa):
-    """Stage 2: spheres follow their body's state and (clumps) its position and orientation."""
-    for ia in range(nsa):
+    """Stage 2: spheres follow their body's state and (clumps) its position and orientation
+    (a parallel loop)."""
+    bx, bq, bstate = bodies.x, bodies.q, bodies.state
+    sbody, soff, sx, sactive = spheres.body, spheres.offset, spheres.x, spheres.active
+    for ia in prange(nsa):
         s = asph[ia]
-        b = spheres.body[s]
-        spheres.active[s] = bodies.state[b] == ACTIVE
-        if CLUMPS and spheres.active[s]:
-            sphere_at(s, b, bodies, spheres)
+        b = sbody[s]
+        sactive[s] = bstate[b] == ACTIVE
+        if CLUMPS and sactive[s]:
+            sphere_at(s, b, bx, bq, soff, sx)
 
 
 @inline
@@ -225,7 +245,7 @@ def release(step, t1, bodies, spheres, run):
         free = True
         for s in range(spheres.first[b], spheres.first[b + 1]):
             if CLUMPS:
-                sphere_at(s, b, bodies, spheres)
+                sphere_at(s, b, bodies.x, bodies.q, spheres.offset, sx)
             for o in range(ns):
                 if not sactive[o]:
                     continue
@@ -283,7 +303,7 @@ def neighbour_list(skin, bodies, spheres, pairs, run, abody, na, asph, nsa):
         if CLUMPS:
             for s in range(ns):
                 if sactive[s]:
-                    sphere_at(s, spheres.body[s], bodies, spheres)
+                    sphere_at(s, spheres.body[s], bodies.x, bodies.q, spheres.offset, sx)
     glo = lo.copy()
     ghi = hi.copy()
     if not (PERIODIC or CLOSED):           # an open domain: the grid spans the spheres
@@ -327,6 +347,58 @@ def clear_forces(bodies, abody, na):
 
 
 @inline
+def pair_contact(i, j, dt, length0, length1, length2, per0, per1, per2, bx, bv, bw, bmass, sx, srad,
+                 sbody, smat, estar, gstar, damp, mu, mur, h0, h1, h2):
+    """The contact of listed spheres i and j: (touching, overlap / smaller radius, force on i
+    (N), torque on i's body and the torque to subtract from j's (N m), rolling capacities of
+    both (N m), new spring (m)); not touching: zeros."""
+    dx = sx[i, 0] - sx[j, 0]
+    dy = sx[i, 1] - sx[j, 1]
+    dz = sx[i, 2] - sx[j, 2]
+    if PERIODIC:
+        dx = min_image(dx, length0, per0)
+        dy = min_image(dy, length1, per1)
+        dz = min_image(dz, length2, per2)
+    ri, rj = srad[i], srad[j]
+    rs = ri + rj
+    r2 = dx * dx + dy * dy + dz * dz
+    if r2 >= rs * rs:
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    dist = math.sqrt(r2)
+    if dist > 1e-9 * rs:
+        nx, ny, nz = dx / dist, dy / dist, dz / dist
+    else:
+        nx, ny, nz = 0.0, 0.0, 1.0
+    delta = rs - dist
+    ratio = delta / min(ri, rj)
+    bi, bj = sbody[i], sbody[j]
+    mi, mj = smat[i], smat[j]
+    li = ri - 0.5 * delta
+    lj = rj - 0.5 * delta
+    aix, aiy, aiz = -li * nx, -li * ny, -li * nz
+    ajx, ajy, ajz = lj * nx, lj * ny, lj * nz
+    if CLUMPS:
+        aix += sx[i, 0] - bx[bi, 0]
+        aiy += sx[i, 1] - bx[bi, 1]
+        aiz += sx[i, 2] - bx[bi, 2]
+        ajx += sx[j, 0] - bx[bj, 0]
+        ajy += sx[j, 1] - bx[bj, 1]
+        ajz += sx[j, 2] - bx[bj, 2]
+    wix, wiy, wiz = bw[bi, 0], bw[bi, 1], bw[bi, 2]
+    wjx, wjy, wjz = bw[bj, 0], bw[bj, 1], bw[bj, 2]
+    vx = (bv[bi, 0] + wiy * aiz - wiz * aiy) - (bv[bj, 0] + wjy * ajz - wjz * ajy)
+    vy = (bv[bi, 1] + wiz * aix - wix * aiz) - (bv[bj, 1] + wjz * ajx - wjx * ajz)
+    vz = (bv[bi, 2] + wix * aiy - wiy * aix) - (bv[bj, 2] + wjx * ajy - wjy * ajx)
+    fn, fx, fy, fz, hx, hy, hz = hertz_mindlin(
+        delta, nx, ny, nz, vx, vy, vz, ri * rj / rs, bmass[bi] * bmass[bj] / (bmass[bi] + bmass[bj]),
+        estar[mi, mj], gstar[mi, mj], damp[mi, mj], mu[mi, mj], FRICTION, h0, h1, h2, dt)
+    roll_i = mur[mi, mj] * fn * li if ROLLING else 0.0    # |T| = μ_r F_n R on each (Eq. 7)
+    roll_j = mur[mi, mj] * fn * lj if ROLLING else 0.0
+    return (True, ratio, fx, fy, fz, aiy * fz - aiz * fy, aiz * fx - aix * fz, aix * fy - aiy * fx,
+            ajy * fz - ajz * fy, ajz * fx - ajx * fz, ajx * fy - ajy * fx, roll_i, roll_j, hx, hy, hz)
+
+
+@inline
 def pair_forces(dt, overlap_limit, max_ratio, bodies, spheres, pairs, materials, run, asph, nsa):
     """Stage 6: Hertz–Mindlin forces of the listed sphere pairs in contact, added to both
     bodies; the spring of a pair apart is reset. Returns (status, sphere, largest overlap
@@ -343,81 +415,40 @@ def pair_forces(dt, overlap_limit, max_ratio, bodies, spheres, pairs, materials,
         if not sactive[i]:
             continue
         bi = sbody[i]
-        ri = srad[i]
-        mi = smat[i]
         for p in range(pstart[i], pstart[i + 1]):
             j = pj[p]
             if not sactive[j]:
                 continue
-            dx = sx[i, 0] - sx[j, 0]
-            dy = sx[i, 1] - sx[j, 1]
-            dz = sx[i, 2] - sx[j, 2]
-            if PERIODIC:
-                dx = min_image(dx, length0, per0)
-                dy = min_image(dy, length1, per1)
-                dz = min_image(dz, length2, per2)
-            rj = srad[j]
-            rs = ri + rj
-            r2 = dx * dx + dy * dy + dz * dz
-            if r2 >= rs * rs:
-                if FRICTION:
-                    phist[p, 0] = 0.0
-                    phist[p, 1] = 0.0
-                    phist[p, 2] = 0.0
-                continue
-            dist = math.sqrt(r2)
-            if dist > 1e-9 * rs:
-                nx, ny, nz = dx / dist, dy / dist, dz / dist
-            else:
-                nx, ny, nz = 0.0, 0.0, 1.0
-            delta = rs - dist
-            ratio = delta / min(ri, rj)
-            if ratio > max_ratio:
-                max_ratio = ratio
-                if ratio > overlap_limit:
-                    return OVERLAP, i, max_ratio
-            bj = sbody[j]
-            mj = smat[j]
-            li = ri - 0.5 * delta
-            lj = rj - 0.5 * delta
-            aix, aiy, aiz = -li * nx, -li * ny, -li * nz
-            ajx, ajy, ajz = lj * nx, lj * ny, lj * nz
-            if CLUMPS:
-                aix += sx[i, 0] - bx[bi, 0]
-                aiy += sx[i, 1] - bx[bi, 1]
-                aiz += sx[i, 2] - bx[bi, 2]
-                ajx += sx[j, 0] - bx[bj, 0]
-                ajy += sx[j, 1] - bx[bj, 1]
-                ajz += sx[j, 2] - bx[bj, 2]
-            wix, wiy, wiz = bw[bi, 0], bw[bi, 1], bw[bi, 2]
-            wjx, wjy, wjz = bw[bj, 0], bw[bj, 1], bw[bj, 2]
-            vx = (bv[bi, 0] + wiy * aiz - wiz * aiy) - (bv[bj, 0] + wjy * ajz - wjz * ajy)
-            vy = (bv[bi, 1] + wiz * aix - wix * aiz) - (bv[bj, 1] + wjz * ajx - wjx * ajz)
-            vz = (bv[bi, 2] + wix * aiy - wiy * aix) - (bv[bj, 2] + wjx * ajy - wjy * ajx)
             h0, h1, h2 = 0.0, 0.0, 0.0
             if FRICTION:
                 h0, h1, h2 = phist[p, 0], phist[p, 1], phist[p, 2]
-            fn, fx, fy, fz, hx, hy, hz = hertz_mindlin(
-                delta, nx, ny, nz, vx, vy, vz, ri * rj / rs,
-                bmass[bi] * bmass[bj] / (bmass[bi] + bmass[bj]), estar[mi, mj],
-                gstar[mi, mj], damp[mi, mj], mu[mi, mj], FRICTION, h0, h1, h2, dt)
+            touch, ratio, fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, roll_i, roll_j, hx, hy, hz = pair_contact(
+                i, j, dt, length0, length1, length2, per0, per1, per2, bx, bv, bw, bmass, sx, srad,
+                sbody, smat, estar, gstar, damp, mu, mur, h0, h1, h2)
+            if touch and ratio > max_ratio:
+                max_ratio = ratio
+                if ratio > overlap_limit:
+                    return OVERLAP, i, max_ratio
             if FRICTION:
                 phist[p, 0], phist[p, 1], phist[p, 2] = hx, hy, hz
+            if not touch:
+                continue
+            bj = sbody[j]
             bforce[bi, 0] += fx
             bforce[bi, 1] += fy
             bforce[bi, 2] += fz
             bforce[bj, 0] -= fx
             bforce[bj, 1] -= fy
             bforce[bj, 2] -= fz
-            btorque[bi, 0] += aiy * fz - aiz * fy
-            btorque[bi, 1] += aiz * fx - aix * fz
-            btorque[bi, 2] += aix * fy - aiy * fx
-            btorque[bj, 0] -= ajy * fz - ajz * fy
-            btorque[bj, 1] -= ajz * fx - ajx * fz
-            btorque[bj, 2] -= ajx * fy - ajy * fx
-            if ROLLING:    # |T| = μ_r F_n R on each particle (Eq. 7), applied in the kick
-                broll[bi] += mur[mi, mj] * fn * li
-                broll[bj] += mur[mi, mj] * fn * lj
+            btorque[bi, 0] += tix
+            btorque[bi, 1] += tiy
+            btorque[bi, 2] += tiz
+            btorque[bj, 0] -= tjx
+            btorque[bj, 1] -= tjy
+            btorque[bj, 2] -= tjz
+            if ROLLING:
+                broll[bi] += roll_i
+                broll[bj] += roll_j
     return OK, -1, max_ratio
 
 
@@ -524,22 +555,285 @@ def mesh_forces(t1, dt, overlap_limit, max_ratio, mux, muy, muz, mvx, mvy, mvz, 
 
 
 @inline
-def final_kick(dt, gx, gy, gz, bodies, abody, na):
-    """Stage 9: second half kick of the active bodies. Returns (NAN, body) for the first body
-    whose velocity or angular velocity is no longer finite, else (OK, −1)."""
-    bv, bw = bodies.v, bodies.w
-    for ia in range(na):
+def final_kick(dt, gx, gy, gz, bodies, abody, na, finite):
+    """Stage 9: second half kick of the active bodies (a parallel loop; ``finite``: scratch
+    per body). Returns (NAN, body) for the first body whose velocity or angular velocity is
+    no longer finite, else (OK, −1)."""
+    bv, bw, bq, bmass, binertia = bodies.v, bodies.w, bodies.q, bodies.mass, bodies.inertia
+    bforce, btorque, broll, bstate = bodies.force, bodies.torque, bodies.roll, bodies.state
+    bad = 0
+    for ia in prange(na):
         b = abody[ia]
-        if bodies.state[b] != ACTIVE:
+        finite[ia] = True
+        if bstate[b] != ACTIVE:
             continue
-        kick(b, 0.5 * dt, gx, gy, gz, bodies)
+        kick(b, 0.5 * dt, gx, gy, gz, bv, bw, bq, bmass, binertia, bforce, btorque, broll)
         if not (math.isfinite(bv[b, 0]) and math.isfinite(bv[b, 1]) and math.isfinite(bv[b, 2])
                 and math.isfinite(bw[b, 0]) and math.isfinite(bw[b, 1]) and math.isfinite(bw[b, 2])):
-            return NAN, b
+            finite[ia] = False
+            bad += 1
+    if bad > 0:
+        for ia in range(na):
+            if not finite[ia]:
+                return NAN, abody[ia]
     return OK, -1
 
 
-@kernel
+@inline
+def body_pair_slots(sbody, pstart, pj, nb, bstart, bentry, powner):
+    """Per body, the listed pairs it takes part in, in ascending pair order, as entries 2p (the
+    pair's first sphere is the body's) or 2p + 1 (its second) in bentry[bstart[b]:bstart[b+1]];
+    powner[p]: the first sphere of pair p."""
+    ns = pstart.shape[0] - 1
+    for b in range(nb + 1):
+        bstart[b] = 0
+    for i in range(ns):
+        for p in range(pstart[i], pstart[i + 1]):
+            powner[p] = i
+            bstart[sbody[i] + 1] += 1
+            bstart[sbody[pj[p]] + 1] += 1
+    for b in range(nb):
+        bstart[b + 1] += bstart[b]
+    fill = bstart[:nb].copy()
+    for i in range(ns):
+        for p in range(pstart[i], pstart[i + 1]):
+            bi, bj = sbody[i], sbody[pj[p]]
+            bentry[fill[bi]] = 2 * p
+            fill[bi] += 1
+            bentry[fill[bj]] = 2 * p + 1
+            fill[bj] += 1
+
+
+@inline
+def pair_slots(dt, bodies, spheres, pairs, materials, run, asph, nsa, touch, slot, ratio, top):
+    """Stage 6 with threads: each active sphere's listed pairs, contact by contact, into the
+    pair's slots (touch, slot: force, both torques, both rolling capacities; ratio: overlap /
+    smaller radius); top[ia]: the largest ratio of the ia-th active sphere."""
+    bx, bv, bw, bmass = bodies.x, bodies.v, bodies.w, bodies.mass
+    sx, srad, sbody, smat, sactive = spheres.x, spheres.radius, spheres.body, spheres.material, spheres.active
+    pstart, pj, phist = pairs.start, pairs.j, pairs.history
+    estar, gstar, damp, mu, mur = materials.estar, materials.gstar, materials.damp, materials.mu, materials.mur
+    length0, length1, length2 = run.hi[0] - run.lo[0], run.hi[1] - run.lo[1], run.hi[2] - run.lo[2]
+    per0, per1, per2 = run.periodic[0], run.periodic[1], run.periodic[2]
+    for ia in prange(nsa):
+        i = asph[ia]
+        m = 0.0
+        for p in range(pstart[i], pstart[i + 1]):
+            j = pj[p]
+            touch[p] = False
+            if not sactive[j]:
+                continue
+            h0, h1, h2 = 0.0, 0.0, 0.0
+            if FRICTION:
+                h0, h1, h2 = phist[p, 0], phist[p, 1], phist[p, 2]
+            t, r, fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, roll_i, roll_j, hx, hy, hz = pair_contact(
+                i, j, dt, length0, length1, length2, per0, per1, per2, bx, bv, bw, bmass, sx, srad,
+                sbody, smat, estar, gstar, damp, mu, mur, h0, h1, h2)
+            if FRICTION:
+                phist[p, 0], phist[p, 1], phist[p, 2] = hx, hy, hz
+            if t:
+                touch[p] = True
+                ratio[p] = r
+                m = max(m, r)
+                slot[p, 0], slot[p, 1], slot[p, 2] = fx, fy, fz
+                slot[p, 3], slot[p, 4], slot[p, 5] = tix, tiy, tiz
+                slot[p, 6], slot[p, 7], slot[p, 8] = tjx, tjy, tjz
+                slot[p, 9], slot[p, 10] = roll_i, roll_j
+        top[ia] = m
+
+
+@inline
+def wall_slots(t1, dt, bodies, spheres, walls, materials, asph, nsa, touch, slot, ratio, top):
+    """Stage 7 with threads: each active sphere against each plane, into the (sphere, wall)
+    slots (force, torque, rolling capacity; ratio: overlap / radius)."""
+    bx, bv, bw, bmass = bodies.x, bodies.v, bodies.w, bodies.mass
+    sx, srad, sbody, smat = spheres.x, spheres.radius, spheres.body, spheres.material
+    estar, gstar, damp, mu, mur = materials.estar, materials.gstar, materials.damp, materials.mu, materials.mur
+    whist, wmat, wn = walls.history, walls.material, walls.normal
+    nw = walls.point.shape[0]
+    place = np.empty((nw, 6))
+    for w in range(nw):
+        px, py, pz = walls.point[w, 0], walls.point[w, 1], walls.point[w, 2]
+        uvx, uvy, uvz = 0.0, 0.0, 0.0
+        if MOVING:
+            om = walls.omega[w]
+            sn = math.sin(om * t1)
+            cs = om * math.cos(om * t1)
+            px += walls.amplitude[w, 0] * sn
+            py += walls.amplitude[w, 1] * sn
+            pz += walls.amplitude[w, 2] * sn
+            uvx, uvy, uvz = walls.amplitude[w, 0] * cs, walls.amplitude[w, 1] * cs, walls.amplitude[w, 2] * cs
+        place[w, 0], place[w, 1], place[w, 2], place[w, 3], place[w, 4], place[w, 5] = px, py, pz, uvx, uvy, uvz
+    for ia in prange(nsa):
+        i = asph[ia]
+        ri = srad[i]
+        m = 0.0
+        for w in range(nw):
+            touch[i, w] = False
+            nx, ny, nz = wn[w, 0], wn[w, 1], wn[w, 2]
+            d = (sx[i, 0] - place[w, 0]) * nx + (sx[i, 1] - place[w, 1]) * ny + (sx[i, 2] - place[w, 2]) * nz
+            if d >= ri or d <= -ri:
+                if FRICTION:
+                    whist[i, w, 0] = 0.0
+                    whist[i, w, 1] = 0.0
+                    whist[i, w, 2] = 0.0
+                continue
+            delta = ri - d
+            ratio[i, w] = delta / ri
+            m = max(m, ratio[i, w])
+            h0, h1, h2 = 0.0, 0.0, 0.0
+            if FRICTION:
+                h0, h1, h2 = whist[i, w, 0], whist[i, w, 1], whist[i, w, 2]
+            fx, fy, fz, tx, ty, tz, roll, hx, hy, hz = flat_force(
+                i, nx, ny, nz, delta, d, place[w, 3], place[w, 4], place[w, 5], wmat[w], h0, h1, h2, dt,
+                bx, bv, bw, bmass, sx, sbody, smat, estar, gstar, damp, mu, mur)
+            if FRICTION:
+                whist[i, w, 0], whist[i, w, 1], whist[i, w, 2] = hx, hy, hz
+            touch[i, w] = True
+            slot[i, w, 0], slot[i, w, 1], slot[i, w, 2] = fx, fy, fz
+            slot[i, w, 3], slot[i, w, 4], slot[i, w, 5], slot[i, w, 6] = tx, ty, tz, roll
+        top[ia] = m
+
+
+@inline
+def mesh_slots(t1, dt, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, mesh, materials, asph, nsa,
+               count, slot, ratio, top, cid, cgeo):
+    """Stage 8 with threads: each active sphere's wire contacts into its slots (count[i] of
+    them: force, torque, rolling capacity; ratio: overlap / radius); cid, cgeo: scratch per
+    sphere. The first touch sets the body's landing time."""
+    bx, bv, bw, bmass, bland = bodies.x, bodies.v, bodies.w, bodies.mass, bodies.landing
+    sx, srad, sbody, smat = spheres.x, spheres.radius, spheres.body, spheres.material
+    estar, gstar, damp, mu, mur = materials.estar, materials.gstar, materials.damp, materials.mu, materials.mur
+    mids, mhist, mmat = mesh.ids, mesh.history, mesh.material
+    org, tan, nrm, length, par = mesh.origin, mesh.tangent, mesh.normal, mesh.length, mesh.par
+    for ia in prange(nsa):
+        i = asph[ia]
+        ids, geo = cid[i], cgeo[i]
+        nc = wire_contacts(sx[i, 0] - mux, sx[i, 1] - muy, sx[i, 2] - muz, srad[i], org, tan, nrm,
+                           length, par, ids, geo)
+        count[i] = nc
+        if nc > 0 and math.isnan(bland[sbody[i]]):
+            bland[sbody[i]] = t1             # every sphere of the body writes the same time
+        if FRICTION:
+            for sl in range(MAX_WIRE_CONTACTS):
+                if mids[i, sl] >= 0:
+                    touched = False
+                    for c in range(nc):
+                        if ids[c] == mids[i, sl]:
+                            touched = True
+                    if not touched:
+                        mids[i, sl] = -1
+                        mhist[i, sl, 0] = 0.0
+                        mhist[i, sl, 1] = 0.0
+                        mhist[i, sl, 2] = 0.0
+        m = 0.0
+        for c in range(nc):
+            delta = geo[c, 3]
+            ratio[i, c] = delta / srad[i]
+            m = max(m, ratio[i, c])
+            sl_ = -1
+            h0, h1, h2 = 0.0, 0.0, 0.0
+            if FRICTION:
+                for sl in range(MAX_WIRE_CONTACTS):
+                    if mids[i, sl] == ids[c]:
+                        sl_ = sl
+                if sl_ < 0:
+                    for sl in range(MAX_WIRE_CONTACTS):
+                        if mids[i, sl] < 0:
+                            sl_ = sl
+                            mids[i, sl] = ids[c]
+                            break
+                h0, h1, h2 = mhist[i, sl_, 0], mhist[i, sl_, 1], mhist[i, sl_, 2]
+            fx, fy, fz, tx, ty, tz, roll, hx, hy, hz = flat_force(
+                i, geo[c, 0], geo[c, 1], geo[c, 2], delta, geo[c, 4], mvx, mvy, mvz, mmat, h0, h1, h2, dt,
+                bx, bv, bw, bmass, sx, sbody, smat, estar, gstar, damp, mu, mur)
+            if FRICTION:
+                mhist[i, sl_, 0], mhist[i, sl_, 1], mhist[i, sl_, 2] = hx, hy, hz
+            slot[i, c, 0], slot[i, c, 1], slot[i, c, 2] = fx, fy, fz
+            slot[i, c, 3], slot[i, c, 4], slot[i, c, 5], slot[i, c, 6] = tx, ty, tz, roll
+        top[ia] = m
+
+
+@inline
+def gather_forces(bodies, spheres, abody, na, bstart, bentry, powner, ptouch, pslot, wtouch, wslot,
+                  mcount, mslot):
+    """Stages 5-8 summed per body (a parallel loop over bodies): zero, then its pair slots in
+    ascending pair order, its plane slots (plane by plane, sphere by sphere) and its wire slots
+    (sphere by sphere, contact by contact): the order in which the serial step adds them."""
+    bforce, btorque, broll, bstate = bodies.force, bodies.torque, bodies.roll, bodies.state
+    first, sactive = spheres.first, spheres.active
+    nw = wtouch.shape[1]
+    for ia in prange(na):
+        b = abody[ia]
+        if bstate[b] != ACTIVE:
+            continue
+        f0 = f1 = f2 = q0 = q1 = q2 = r = 0.0
+        if PAIRS:
+            for e in range(bstart[b], bstart[b + 1]):
+                p = bentry[e] >> 1
+                if not (ptouch[p] and sactive[powner[p]]):
+                    continue
+                if bentry[e] & 1 == 0:
+                    f0 += pslot[p, 0]
+                    f1 += pslot[p, 1]
+                    f2 += pslot[p, 2]
+                    q0 += pslot[p, 3]
+                    q1 += pslot[p, 4]
+                    q2 += pslot[p, 5]
+                    r += pslot[p, 9]
+                else:
+                    f0 -= pslot[p, 0]
+                    f1 -= pslot[p, 1]
+                    f2 -= pslot[p, 2]
+                    q0 -= pslot[p, 6]
+                    q1 -= pslot[p, 7]
+                    q2 -= pslot[p, 8]
+                    r += pslot[p, 10]
+        if WALLS:
+            for w in range(nw):
+                for s in range(first[b], first[b + 1]):
+                    if sactive[s] and wtouch[s, w]:
+                        f0 += wslot[s, w, 0]
+                        f1 += wslot[s, w, 1]
+                        f2 += wslot[s, w, 2]
+                        q0 += wslot[s, w, 3]
+                        q1 += wslot[s, w, 4]
+                        q2 += wslot[s, w, 5]
+                        r += wslot[s, w, 6]
+        if MESH:
+            for s in range(first[b], first[b + 1]):
+                if sactive[s]:
+                    for c in range(mcount[s]):
+                        f0 += mslot[s, c, 0]
+                        f1 += mslot[s, c, 1]
+                        f2 += mslot[s, c, 2]
+                        q0 += mslot[s, c, 3]
+                        q1 += mslot[s, c, 4]
+                        q2 += mslot[s, c, 5]
+                        r += mslot[s, c, 6]
+        bforce[b, 0], bforce[b, 1], bforce[b, 2] = f0, f1, f2
+        btorque[b, 0], btorque[b, 1], btorque[b, 2] = q0, q1, q2
+        if ROLLING:
+            broll[b] = r
+
+
+#: the decorator of ``advance``: parallel loops on numba's threads in a PARALLEL copy
+step_kernel = parallel_kernel if PARALLEL else kernel
+
+
+@inline
+def first_over(limit, asph, nsa, pstart, ptouch, pratio):
+    """The first active sphere (in the serial order of the pair stage) with a pair whose overlap
+    ratio exceeds ``limit``, and that ratio."""
+    for ia in range(nsa):
+        i = asph[ia]
+        for p in range(pstart[i], pstart[i + 1]):
+            if ptouch[p] and pratio[p] > limit:
+                return i, pratio[p]
+    return -1, 0.0
+
+
+@step_kernel
 def advance(nsteps, t0, dt, resume, skin, overlap_limit, bodies, spheres, pairs, walls, mesh,
             materials, run):
     """Advance ``nsteps`` steps of ``dt`` (s) from time ``t0`` (s); the records are those of
@@ -549,15 +843,28 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, bodies, spheres, pairs,
     gx, gy, gz = run.gravity[0], run.gravity[1], run.gravity[2]
     max_ratio = 0.0
     mux = muy = muz = mvx = mvy = mvz = 0.0
-    abody = np.empty(bodies.state.shape[0], np.int64)
-    asph = np.empty(spheres.active.shape[0], np.int64)
+    nb, ns, nw, cap = bodies.state.shape[0], spheres.active.shape[0], walls.point.shape[0], pairs.j.shape[0]
+    abody = np.empty(nb, np.int64)
+    asph = np.empty(ns, np.int64)
     na, nsa = active_lists(bodies, spheres, abody, asph)
+    quaternions = np.empty((nb, 4))
+    finite = np.empty(nb, np.bool_)
+    # the slots of the threaded force stages (tiny when PARALLEL is off)
+    pn, sn = (cap, ns) if PARALLEL else (1, 1)
+    ptouch, pslot, pratio, powner = np.zeros(pn, np.bool_), np.empty((pn, 11)), np.empty(pn), np.empty(pn, np.int64)
+    bstart, bentry = np.zeros(nb + 1 if PARALLEL else 1, np.int64), np.empty(2 * pn, np.int64)
+    top = np.empty(sn)
+    wtouch, wslot, wratio = np.zeros((sn, nw), np.bool_), np.empty((sn, nw, 7)), np.empty((sn, nw))
+    mcount, mslot, mratio = np.zeros(sn, np.int64), np.empty((sn, MAX_WIRE_CONTACTS, 7)), np.empty((sn, MAX_WIRE_CONTACTS))
+    cid, cgeo = np.empty((sn, MAX_WIRE_CONTACTS), np.int64), np.empty((sn, MAX_WIRE_CONTACTS, 5))
+    if PARALLEL and PAIRS:
+        body_pair_slots(spheres.body, pairs.start, pairs.j, nb, bstart, bentry, powner)
     for step in range(nsteps):
         t1 = t0 + (step + 1) * dt
         if MESH:
             mux, muy, muz, mvx, mvy, mvz = screen_motion(mesh, t1)
         if not (resume and step == 0):
-            changed = move(t1, dt, gx, gy, gz, mux, muy, muz, bodies, mesh, run, abody, na)
+            changed = move(t1, dt, gx, gy, gz, mux, muy, muz, bodies, mesh, run, abody, na, quaternions)
             if CLUMPS or CLOSED or MESH:
                 place_spheres(bodies, spheres, asph, nsa)
             if FEED:
@@ -565,27 +872,60 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, bodies, spheres, pairs,
             if changed:                  # bodies left or joined: the active lists again
                 na, nsa = active_lists(bodies, spheres, abody, asph)
         if PAIRS:
+            rebuilds = run.counters[REBUILDS]
             status, needed = neighbour_list(skin, bodies, spheres, pairs, run, abody, na, asph, nsa)
             if status != OK:
                 return status, needed, step, max_ratio
-        clear_forces(bodies, abody, na)
-        if PAIRS:
-            status, index, max_ratio = pair_forces(dt, overlap_limit, max_ratio, bodies, spheres, pairs,
-                                                   materials, run, asph, nsa)
-            if status != OK:
-                return status, index, step, max_ratio
-        if WALLS:
-            status, index, max_ratio = wall_forces(t1, dt, overlap_limit, max_ratio, bodies, spheres,
-                                                   walls, materials, asph, nsa)
-            if status != OK:
-                return status, index, step, max_ratio
-        if MESH:
-            status, index, max_ratio = mesh_forces(t1, dt, overlap_limit, max_ratio, mux, muy, muz,
-                                                   mvx, mvy, mvz, bodies, spheres, mesh, materials,
-                                                   asph, nsa)
-            if status != OK:
-                return status, index, step, max_ratio
-        status, index = final_kick(dt, gx, gy, gz, bodies, abody, na)
+            if PARALLEL and run.counters[REBUILDS] != rebuilds:
+                body_pair_slots(spheres.body, pairs.start, pairs.j, nb, bstart, bentry, powner)
+        if PARALLEL:
+            if PAIRS:
+                pair_slots(dt, bodies, spheres, pairs, materials, run, asph, nsa, ptouch, pslot, pratio, top)
+                m = top[:nsa].max() if nsa > 0 else 0.0
+                if m > overlap_limit:
+                    i, r = first_over(overlap_limit, asph, nsa, pairs.start, ptouch, pratio)
+                    return OVERLAP, i, step, r
+                max_ratio = max(max_ratio, m)
+            if WALLS:
+                wall_slots(t1, dt, bodies, spheres, walls, materials, asph, nsa, wtouch, wslot, wratio, top)
+                m = top[:nsa].max() if nsa > 0 else 0.0
+                if m > overlap_limit:
+                    for w in range(nw):
+                        for ia in range(nsa):
+                            if wtouch[asph[ia], w] and wratio[asph[ia], w] > overlap_limit:
+                                return OVERLAP, asph[ia], step, wratio[asph[ia], w]
+                max_ratio = max(max_ratio, m)
+            if MESH:
+                mesh_slots(t1, dt, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, mesh, materials, asph,
+                           nsa, mcount, mslot, mratio, top, cid, cgeo)
+                m = top[:nsa].max() if nsa > 0 else 0.0
+                if m > overlap_limit:
+                    for ia in range(nsa):
+                        for c in range(mcount[asph[ia]]):
+                            if mratio[asph[ia], c] > overlap_limit:
+                                return OVERLAP, asph[ia], step, mratio[asph[ia], c]
+                max_ratio = max(max_ratio, m)
+            gather_forces(bodies, spheres, abody, na, bstart, bentry, powner, ptouch, pslot, wtouch, wslot,
+                          mcount, mslot)
+        else:
+            clear_forces(bodies, abody, na)
+            if PAIRS:
+                status, index, max_ratio = pair_forces(dt, overlap_limit, max_ratio, bodies, spheres,
+                                                       pairs, materials, run, asph, nsa)
+                if status != OK:
+                    return status, index, step, max_ratio
+            if WALLS:
+                status, index, max_ratio = wall_forces(t1, dt, overlap_limit, max_ratio, bodies, spheres,
+                                                       walls, materials, asph, nsa)
+                if status != OK:
+                    return status, index, step, max_ratio
+            if MESH:
+                status, index, max_ratio = mesh_forces(t1, dt, overlap_limit, max_ratio, mux, muy, muz,
+                                                       mvx, mvy, mvz, bodies, spheres, mesh, materials,
+                                                       asph, nsa)
+                if status != OK:
+                    return status, index, step, max_ratio
+        status, index = final_kick(dt, gx, gy, gz, bodies, abody, na, finite)
         if status != OK:
             return status, index, step, max_ratio
     return OK, -1, nsteps, max_ratio
