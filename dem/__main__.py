@@ -29,8 +29,8 @@ def parser() -> tuple:
     r.add_argument("--angle", type=float, help="degrees from the reference deck (required)")
     r.add_argument("--fidelity", choices=sorted(FIDELITY), default="standard")
     r.add_argument("--seed", type=int, default=0)
-    r.add_argument("--threads", type=int, default=1,
-                   help="threads of the step (default 1; any count gives the same results)")
+    r.add_argument("--threads", type=int, default=None,
+                   help="threads of the step (default: every core; any count gives the same results)")
     r.add_argument("--time-limit", type=float, default=None,
                    help="s of simulated time before the run stops unfinished (default: the preset's)")
     r.add_argument("-o", "--output", help="netCDF file to write (required)")

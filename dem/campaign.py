@@ -266,13 +266,14 @@ def _tidy_cached(path: Path):
         _unlock(path, fd)
 
 
-def simulate(run: RunSpec, root: Path = RUNS, checkpoint_every: float = CHECKPOINT_SECONDS):
-    """Compute one run's dataset (what a worker process or dask task does), checkpointing
-    every ``checkpoint_every`` s of wall time under ``root`` and resuming from a checkpoint
-    found there."""
+def simulate(run: RunSpec, root: Path = RUNS, checkpoint_every: float = CHECKPOINT_SECONDS,
+             threads: int = 1):
+    """Compute one run's dataset (what a worker process or dask task does) on ``threads``
+    threads, checkpointing every ``checkpoint_every`` s of wall time under ``root`` and
+    resuming from a checkpoint found there."""
     from .products import run_screen
     return run_screen(run.scene(), progress=False, checkpoint=checkpoint_of(run.path(root)),
-                      checkpoint_every=checkpoint_every)
+                      checkpoint_every=checkpoint_every, threads=threads)
 
 
 def _init_worker(threads: int):
@@ -339,10 +340,11 @@ def ensure(runs, root: Path = RUNS, workers: int | None = None, scheduler=None,
             return run
         return None
 
-    task = partial(simulate, root=Path(root), checkpoint_every=checkpoint_every)
-    limit = len(pending) if scheduler not in (None, "local") else workers
-    done = _execute(task, take, lambda: bool(pending), workers, limit, max(1, cores // workers),
-                    scheduler, poll)
+    local = scheduler in (None, "local")
+    threads = max(1, cores // workers) if local else 1     # the cores a local worker may use
+    task = partial(simulate, root=Path(root), checkpoint_every=checkpoint_every, threads=threads)
+    limit = workers if local else len(pending)
+    done = _execute(task, take, lambda: bool(pending), workers, limit, threads, scheduler, poll)
     try:
         for run, ds in done:
             write_run(ds, paths[run])

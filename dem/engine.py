@@ -21,6 +21,20 @@ STATE_SCALARS = ("steps", "sphere_steps", "compile_seconds", "compile_cpu_second
 GROWING = ("pj", "phist", "nj", "nhist")
 #: arrays that states of earlier versions of the engine hold and this one no longer needs
 RETIRED = ("scratch",)
+#: active spheres from which a multi-threaded engine steps on its threads: below, the cost of
+#: starting the threads for each parallel loop outweighs the split (measured by ``make bench``)
+THREADED_MIN_SPHERES = 1000
+
+
+def thread_count(threads) -> int:
+    """``threads`` checked: a whole number from 1 to NUMBA_NUM_THREADS, or None for all of them."""
+    most = numba.config.NUMBA_NUM_THREADS
+    if threads is None:
+        return most
+    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or not 1 <= threads <= most:
+        raise ValueError(f"threads = {threads!r}; allowed: a whole number from 1 to {most} "
+                         "(NUMBA_NUM_THREADS), or None for all of them")
+    return int(threads)
 
 
 class Engine:
@@ -29,29 +43,30 @@ class Engine:
     Bodies (particles) carry centre of mass, velocity, angular velocity, orientation, mass and
     principal inertia; spheres carry their body, body-frame offset, radius and material."""
 
-    def __init__(self, scene: Scene, effects=None, threads: int = 1):
+    def __init__(self, scene: Scene, effects=None, threads: int | None = 1):
         """``effects``: compile more effects than the scene needs (benchmarks of idle code);
-        ``threads``: numba threads of the step (1: the serial step; more: the threaded one,
-        which sums every force per body in the serial order, so any thread count gives the
-        same results bit for bit)."""
+        ``threads``: numba threads of the step (``thread_count``; None: all). With more than
+        one, a step with at least THREADED_MIN_SPHERES active spheres runs the threaded step,
+        which sums every force per body in the serial order: any thread count gives the
+        same results bit for bit."""
         self.scene = scene
         self.effects = scene.effects if effects is None else effects
         missing = [k for k, v in vars(scene.effects).items() if v and not getattr(self.effects, k)]
         if missing:
             raise ValueError(f"Engine effects: the scene needs {missing}, which are switched off")
+        try:
+            self.threads = thread_count(threads)
+        except ValueError as err:
+            raise ValueError(f"Engine: {err}") from None
         self._arrays()
-        self.threads = threads
-        if isinstance(self.threads, bool) or not isinstance(self.threads, int) \
-                or not 1 <= self.threads <= numba.config.NUMBA_NUM_THREADS:
-            raise ValueError(f"Engine: threads = {threads!r}; allowed: a whole number from 1 to "
-                             f"{numba.config.NUMBA_NUM_THREADS} (NUMBA_NUM_THREADS)")
-        self._advance = make_advance(self.effects, self.threads > 1)
+        self._serial = make_advance(self.effects, False)
+        self._threaded = make_advance(self.effects, True) if self.threads > 1 else None
+        self._compiled = set()              # the kernels this engine has called
         self.dt = scene.dt
         self.time = 0.0
         self.steps = 0
         self.sphere_steps = 0
         self.max_overlap_ratio = 0.0
-        self._compiled = False
         self.compile_seconds = 0.0          # wall time (s) of the step's compilation
         self.compile_cpu_seconds = 0.0      # its CPU time (s)
 
@@ -189,20 +204,23 @@ class Engine:
             return
         t0, c0 = time.perf_counter(), time.process_time()
         spheres_in = int(self.sactive.sum())
+        step = self._kernel(spheres_in)
+        first = step not in self._compiled
         resume = False
         done_total = 0
         while True:
             outer = numba.get_num_threads()
-            numba.set_num_threads(self.threads)
+            numba.set_num_threads(self.threads if step is self._threaded else 1)
             try:
-                status, index, done, ratio = self._advance(
+                status, index, done, ratio = step(
                     nsteps - done_total, self.time + done_total * self.dt, self.dt, resume, self.skin,
                     self.scene.overlap_limit, *self.records())
             finally:
                 numba.set_num_threads(outer)
             self.max_overlap_ratio = max(self.max_overlap_ratio, ratio)
-            if not self._compiled:
-                self._compiled = True
+            if first:
+                first = False
+                self._compiled.add(step)
                 self.compile_seconds += time.perf_counter() - t0
                 self.compile_cpu_seconds += time.process_time() - c0
             done_total += done
@@ -291,13 +309,21 @@ class Engine:
         else:
             current[...] = saved
 
+    def _kernel(self, spheres: int):
+        """The compiled step for a call that starts with ``spheres`` active spheres."""
+        if self._threaded is not None and spheres >= THREADED_MIN_SPHERES:
+            return self._threaded
+        return self._serial
+
     @property
     def compile_state(self) -> str:
-        """"compiled" (this process holds the step for these effects), "cached" (its machine
-        code is on disk: loaded in about a second) or "compile" (it must be compiled first)."""
-        if self._advance.signatures:
+        """Of the step the next ``advance`` calls: "compiled" (this process holds it),
+        "cached" (its machine code is on disk: loaded in about a second) or "compile" (it
+        must be compiled first)."""
+        step = self._kernel(int(self.sactive.sum()))
+        if step.signatures:
             return "compiled"
-        return "cached" if on_disk(self.effects, self.threads > 1) else "compile"
+        return "cached" if on_disk(self.effects, step is self._threaded) else "compile"
 
     @property
     def active(self) -> np.ndarray:

@@ -517,10 +517,12 @@ def accuracy_cost(verification, study, noise, fig=None, note: str | None = None)
 
 def bench(rows):
     """``make bench``'s Figure: sphere-steps per second of the settle bed against its size N,
-    this engine and LIGGGHTS, on one core and on the whole machine (two processes or ranks)."""
+    this engine and LIGGGHTS, on one core and on the whole machine (two threads of one run,
+    two processes or two ranks)."""
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     n = [r["n"] for r in rows]
-    series = [("settle", "this engine, one core", "C0", "-o"), ("settle_2", "this engine, 2 processes", "C0", "--s"),
+    series = [("settle", "this engine, one thread", "C0", "-o"), ("threads_2", "this engine, 2 threads", "C0", "-^"),
+              ("settle_2", "this engine, 2 processes", "C0", "--s"),
               ("liggghts", "LIGGGHTS 3.8, one rank", "C3", "-o"), ("liggghts_2", "LIGGGHTS 3.8, 2 ranks", "C3", "--s")]
     for key, label, color, style in series:
         if all(key in r for r in rows):
@@ -528,6 +530,6 @@ def bench(rows):
     ax.set(xscale="log", xlabel="spheres N", ylabel="million sphere-steps per second")
     ax.set_ylim(bottom=0)
     finish(fig, "Throughput of the settle bed against its size",
-           "polydisperse sand on steel at rest, dt = 1 µs; a campaign uses the cores as processes",
+           "polydisperse sand on steel at rest, dt = 1 µs; a single run uses the cores as threads, a campaign as processes",
            legend=ax.get_legend_handles_labels(), ncol=2)
     return fig

@@ -29,7 +29,7 @@ def _progress(total_s: float, show: bool | None):
 
 
 def run_screen(scene, progress: bool | None = None, checkpoint=None,
-               checkpoint_every: float = CHECKPOINT_SECONDS, threads: int = 1) -> xr.Dataset:
+               checkpoint_every: float = CHECKPOINT_SECONDS, threads: int | None = None) -> xr.Dataset:
     """Simulate a screen scene until 99 % of the fed mass has left it (or its time limit).
 
     checkpoint: a file (.npz) where the run saves its whole state, atomically, every
@@ -41,7 +41,7 @@ def run_screen(scene, progress: bool | None = None, checkpoint=None,
     the session may differ: wall_seconds, cpu_seconds, compile_seconds (summed over the
     sessions), sphere_steps_per_second, git_commit, and resumed_at (s), the simulated time
     of the checkpoint it last resumed from (0: never interrupted). ``threads``: of the step
-    (``dem.engine.Engine``): the same dataset for any count."""
+    (``dem.engine.Engine``; None: every core numba may use): the same dataset for any count."""
     e = Engine(scene, threads=threads)
     every = max(1, int(round(scene.output_interval / scene.dt)))
     limit = int(np.ceil(scene.duration / scene.dt))

@@ -14,14 +14,14 @@ from .provenance import run_attrs
 from .scene import Scene
 
 
-def run(scene: Scene, threads: int = 1) -> xr.Dataset:
+def run(scene: Scene, threads: int | None = None) -> xr.Dataset:
     """Simulate ``scene`` and return its xarray.Dataset.
 
     Variables: position (m), velocity (m/s), angular_velocity (rad/s) over (time, particle,
     xyz), NaN where a particle is not in the run; kinetic_energy (J) and active count over
     time. attrs: the scene as JSON, dt, steps, wall time, throughput, software. A scene with a
     screen gives the screen dataset instead (``dem.products.run_screen``). ``threads``: of the
-    step (``dem.engine.Engine``): the same results for any count."""
+    step (``dem.engine.Engine``; None: every core numba may use): the same results for any count."""
     if scene.screen is not None:
         from .products import run_screen
         return run_screen(scene, threads=threads)

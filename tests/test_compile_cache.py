@@ -14,7 +14,7 @@ SCRIPT = textwrap.dedent("""
     e = Engine(wall_scene(SAND, 1e-3, 0.6e-3, (0.0, 0.0, -0.5), e=0.5, mu=0.3, gravity=(0, 0, -9.81)))
     state = e.compile_state
     e.advance(2000)
-    stats = e._advance.stats
+    stats = e._serial.stats
     print(json.dumps({"state": state, "hits": sum(stats.cache_hits.values()),
                       "misses": sum(stats.cache_misses.values()), "z": e.bx[0].tolist(),
                       "v": e.bv[0].tolist(), "compile_s": e.compile_seconds}))

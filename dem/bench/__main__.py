@@ -40,6 +40,13 @@ def engine_bytes(e: Engine) -> int:
     return sum(v.nbytes for v in vars(e).values() if isinstance(v, np.ndarray))
 
 
+def twin(e: Engine, threads: int) -> Engine:
+    """An engine of e's scene in e's state, stepping on ``threads`` threads."""
+    other = Engine(e.scene, effects=e.effects, threads=threads)
+    other.restore(e.state())
+    return other
+
+
 def timed(e: Engine, steps: int) -> float:
     """Sphere-steps per second over ``steps`` steps."""
     t = time.perf_counter()
@@ -74,12 +81,17 @@ def settle_table(sizes, settle_budget, step_budget, with_liggghts):
         compile_s = time.perf_counter() - t
         e.advance(settle - 1)
         ke_settled = e.kinetic_energy() / n
-        settle_rate = timed(e, steps)
+        threaded = twin(e, 2)
+        threaded.advance(1)                      # compiles the threaded step
+        settle_rate, threads_rate = timed(e, steps), timed(threaded, steps)
         vib = Engine(bed_scene(d, e.bx.copy(), lo, hi, velocity=e.bv.copy(),
                                angular_velocity=e.bw.copy(), vibrating=True))
         vib.advance(1)
-        vib_rate = timed(vib, steps)
-        row = dict(n=n, steps=steps, compile_s=compile_s, settle=settle_rate, vibrating=vib_rate,
+        vib_threaded = twin(vib, 2)
+        vib_threaded.advance(1)
+        vib_rate, vib_threads_rate = timed(vib, steps), timed(vib_threaded, steps)
+        row = dict(n=n, steps=steps, compile_s=compile_s, settle=settle_rate, threads_2=threads_rate,
+                   vibrating=vib_rate, vibrating_2=vib_threads_rate,
                    ke=ke_settled, mbytes=engine_bytes(e) / 1e6, pairs=int(e.counters[PAIR_COUNT]),
                    settle_2=machine_rate(n, settle, steps, 2))
         if with_liggghts:
@@ -107,11 +119,12 @@ def out(line: str = ""):
 
 def print_row(r, with_liggghts):
     line = (f"| {r['n']:>6} | {r['steps']:>6} | {r['ke']:.1e} | {r['settle'] / 1e6:8.2f} | "
-            f"{r['vibrating'] / 1e6:8.2f} | {r['settle_2'] / 1e6:8.2f} | {r['mbytes']:7.1f} | {r['pairs']:>7} | "
-            f"{r['compile_s']:6.1f} |")
+            f"{r['threads_2'] / 1e6:8.2f} | {r['threads_2'] / r['settle']:5.2f} | "
+            f"{r['vibrating'] / 1e6:8.2f} | {r['vibrating_2'] / 1e6:8.2f} | {r['vibrating_2'] / r['vibrating']:5.2f} | "
+            f"{r['settle_2'] / 1e6:8.2f} | {r['mbytes']:7.1f} | {r['pairs']:>7} | {r['compile_s']:6.1f} |")
     if with_liggghts:
         line += (f" {r['liggghts'] / 1e6:8.2f} | {r['liggghts_2'] / 1e6:8.2f} | {r['settle'] / r['liggghts']:5.2f} | "
-                 f"{r['settle_2'] / r['liggghts_2']:5.2f} |")
+                 f"{r['threads_2'] / r['liggghts_2']:5.2f} | {r['settle_2'] / r['liggghts_2']:5.2f} |")
     out(line)
 
 
@@ -151,12 +164,13 @@ def effect_table(n, settle_budget, step_budget):
 
 
 def screen_run(fidelity: str):
-    """Wall time and throughput of one screen run at the orthogonal optimum."""
+    """Wall time and throughput of one screen run at the orthogonal optimum, on every core."""
+    from ..engine import thread_count
     from ..products import run_screen
     from ..scenes import banana_screen
     ds = run_screen(banana_screen(22.0, 2.2, 39.0, fidelity=fidelity), progress=False)
     eta = ", ".join(f"{v:.2f}" for v in ds["efficiency"].sel(reading="residence").values)
-    out(f"| {fidelity} | {ds.attrs['wall_seconds']:.1f} | {ds.attrs['compile_seconds']:.1f} | "
+    out(f"| {fidelity} | {thread_count(None)} | {ds.attrs['wall_seconds']:.1f} | {ds.attrs['compile_seconds']:.1f} | "
         f"{ds.attrs['sphere_steps_per_second'] / 1e6:.2f} | {float(ds.sieving_time.sel(reading='residence')):.2f} | {eta} |")
 
 
@@ -169,7 +183,7 @@ def main(argv=None):
                     help="sphere-steps timed per bed (steps = this / N, at least 200)")
     ap.add_argument("--effects-size", type=int, default=2000)
     ap.add_argument("--no-liggghts", action="store_true")
-    ap.add_argument("--screens", nargs="*", default=["quick", "standard"],
+    ap.add_argument("--screens", nargs="*", default=["quick", "standard", "paper"],
                     help="fidelities of the screen-run benchmark")
     a = ap.parse_args(argv)
     with_l = not a.no_liggghts and shutil.which("liggghts") is not None
@@ -178,12 +192,14 @@ def main(argv=None):
           f"dt = {DT:g} s, skin = "
           f"{SKIN * 1e3:g} mm; each code runs {a.settle_sphere_steps:.0e} sphere-steps on it, then "
           f"{a.sphere_steps:.0e} timed sphere-steps. One core: numba serial, LIGGGHTS one MPI rank; "
-          "the machine (2 cores): this engine as two beds in two processes at once (how a campaign "
-          "runs), LIGGGHTS on two MPI ranks.\n")
-    head = ("|      N | steps | KE/particle settled (J) | settle M/s | vibrating M/s | 2 processes M/s | "
-            "MB arrays | pairs | compile s |")
+          "the machine (2 cores): this engine's threaded step on 2 threads (how a single run uses "
+          "the cores; the same results bit for bit), this engine as two beds in two processes at "
+          "once (how a campaign runs), LIGGGHTS on two MPI ranks.\n")
+    head = ("|      N | steps | KE/particle settled (J) | settle M/s | settle 2 threads M/s | ×2 threads | "
+            "vibrating M/s | vibrating 2 threads M/s | ×2 threads | 2 processes M/s | MB arrays | pairs | compile s |")
     if with_l:
-        head += " LIGGGHTS M/s | LIGGGHTS 2 ranks M/s | ratio per core | ratio per machine |"
+        head += (" LIGGGHTS M/s | LIGGGHTS 2 ranks M/s | ratio per core | ratio per machine, 2 threads | "
+                 "ratio per machine, 2 processes |")
     out(head)
     out("|" + "|".join("---:" for _ in range(head.count("|") - 1)) + "|")
     rows = settle_table(a.sizes, a.settle_sphere_steps, a.sphere_steps, with_l)
@@ -197,8 +213,8 @@ def main(argv=None):
     for name, c in zip(("empty (cold)", "filled by the first (warm)"), compile_times()):
         out(f"| {name} | {c['state']} | {c['wall']:.2f} | {c['cpu']:.2f} | {c['process']:.2f} |")
     out("\nOne screen run at 22 Hz, 2.2 mm, 39° (wall time includes the compile)\n")
-    out("| fidelity | wall s | compile s | M sphere-steps/s | mean residence t (s) | η at 0.6, 0.7 mm (%/s) |")
-    out("|---|---:|---:|---:|---:|---|")
+    out("| fidelity | threads | wall s | compile s | M sphere-steps/s | mean residence t (s) | η at 0.6, 0.7 mm (%/s) |")
+    out("|---|---:|---:|---:|---:|---:|---|")
     for fid in a.screens:
         screen_run(fid)
     out(f"\npeak resident memory of this process: {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
