@@ -340,11 +340,11 @@ def ensure(runs, root: Path = RUNS, workers: int | None = None, scheduler=None,
             return run
         return None
 
-    local = scheduler in (None, "local")
-    threads = max(1, cores // workers) if local else 1     # the cores a local worker may use
-    task = partial(simulate, root=Path(root), checkpoint_every=checkpoint_every, threads=threads)
-    limit = workers if local else len(pending)
-    done = _execute(task, take, lambda: bool(pending), workers, limit, threads, scheduler, poll)
+    # one thread per run: a campaign uses the cores as processes, and each run's cost (the
+    # accuracy study's) is that of one core
+    task = partial(simulate, root=Path(root), checkpoint_every=checkpoint_every, threads=1)
+    limit = len(pending) if scheduler not in (None, "local") else workers
+    done = _execute(task, take, lambda: bool(pending), workers, limit, 1, scheduler, poll)
     try:
         for run, ds in done:
             write_run(ds, paths[run])

@@ -44,6 +44,8 @@ def test_a_vibration_that_lifts_nothing_is_warned_about(tmp_path, capsys):
     (["run", "--frequency", "22", "-o", "x.nc"], r"the following arguments are required: --amplitude, --angle"),
     (["run", "--frequency", "22", "--amplitude", "2.2", "--angle", "95", "-o", "x.nc"],
      r"angle_deg = 95.0 is outside the allowed range \[0, 90\] °"),
+    (["run", "--frequency", "22", "--amplitude", "2.2", "--angle", "39", "--threads", "0", "-o", "x.nc"],
+     r"threads = 0; allowed: a whole number from 1 to \d+"),
 ])
 def test_errors_come_under_the_subcommands_usage(argv, message, capsys):
     with pytest.raises(SystemExit) as stop:

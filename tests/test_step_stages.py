@@ -60,7 +60,8 @@ def test_a_body_beyond_a_closed_side_is_lost_there():
     e.bx[b] = [e.lo[0] - 1e-3, 0.5 * (e.lo[1] + e.hi[1]), 0.5 * (e.lo[2] + e.hi[2])]   # behind x = lo
     e.bv[b] = 0.0
     abody, _ = _lists(bodies, spheres)
-    assert step.move(0.25, 1e-6, 0.0, 0.0, -9.81, 0.0, 0.0, 0.0, bodies, mesh, run, abody, abody.size)
+    assert step.move(0.25, 1e-6, 0.0, 0.0, -9.81, 0.0, 0.0, 0.0, bodies, mesh, run, abody, abody.size,
+                     np.empty((e.bstate.size, 4)))
     assert e.bstate[b] == REMOVED and e.bfate[b] == LOST and e.bexit_t[b] == 0.25
     np.testing.assert_array_equal(e.bexit_x[b], e.bx[b])
 
@@ -70,7 +71,7 @@ def test_the_final_kick_names_the_first_body_whose_velocity_is_not_finite():
     e.bstate[[3, 4]] = ACTIVE
     e.bforce[4, 2] = math.inf
     abody, _ = _lists(bodies, spheres)
-    assert step.final_kick(1e-6, 0.0, 0.0, -9.81, bodies, abody, abody.size) == (NAN, 4)
+    assert step.final_kick(1e-6, 0.0, 0.0, -9.81, bodies, abody, abody.size, np.empty(e.bstate.size, np.bool_)) == (NAN, 4)
     e.bforce[4, 2] = 0.0
     e.bv[4] = 0.0
-    assert step.final_kick(1e-6, 0.0, 0.0, -9.81, bodies, abody, abody.size) == (OK, -1)
+    assert step.final_kick(1e-6, 0.0, 0.0, -9.81, bodies, abody, abody.size, np.empty(e.bstate.size, np.bool_)) == (OK, -1)
