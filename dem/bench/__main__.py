@@ -47,11 +47,21 @@ def twin(e: Engine, threads: int) -> Engine:
     return other
 
 
-def timed(e: Engine, steps: int) -> float:
-    """Sphere-steps per second over ``steps`` steps."""
-    t = time.perf_counter()
-    e.advance(steps)
-    return e.srad.size * steps / (time.perf_counter() - t)
+ROUNDS = 3                         # timed rounds per engine; the fastest counts
+
+
+def timed(*engines: Engine, steps: int) -> list:
+    """Sphere-steps per second of each engine over ``steps`` steps, timed in ROUNDS rounds
+    that take turns between the engines; each engine's fastest round counts (a virtual
+    machine's neighbours slow some rounds, never speed one up)."""
+    best = [0.0] * len(engines)
+    per_round = max(1, steps // ROUNDS)
+    for _ in range(ROUNDS):
+        for k, e in enumerate(engines):
+            t = time.perf_counter()
+            e.advance(per_round)
+            best[k] = max(best[k], e.srad.size * per_round / (time.perf_counter() - t))
+    return best
 
 
 def bed_rate(n: int, settle: int, steps: int) -> float:
@@ -59,7 +69,7 @@ def bed_rate(n: int, settle: int, steps: int) -> float:
     d, p, lo, hi = settled_bed(n)
     e = Engine(bed_scene(d, p, lo, hi))
     e.advance(settle)
-    return timed(e, steps)
+    return timed(e, steps=steps)[0]
 
 
 def machine_rate(n: int, settle: int, steps: int, processes: int) -> float:
@@ -83,13 +93,13 @@ def settle_table(sizes, settle_budget, step_budget, with_liggghts):
         ke_settled = e.kinetic_energy() / n
         threaded = twin(e, 2)
         threaded.advance(1)                      # compiles the threaded step
-        settle_rate, threads_rate = timed(e, steps), timed(threaded, steps)
+        settle_rate, threads_rate = timed(e, threaded, steps=steps)
         vib = Engine(bed_scene(d, e.bx.copy(), lo, hi, velocity=e.bv.copy(),
                                angular_velocity=e.bw.copy(), vibrating=True))
         vib.advance(1)
         vib_threaded = twin(vib, 2)
         vib_threaded.advance(1)
-        vib_rate, vib_threads_rate = timed(vib, steps), timed(vib_threaded, steps)
+        vib_rate, vib_threads_rate = timed(vib, vib_threaded, steps=steps)
         row = dict(n=n, steps=steps, compile_s=compile_s, settle=settle_rate, threads_2=threads_rate,
                    vibrating=vib_rate, vibrating_2=vib_threads_rate,
                    ke=ke_settled, mbytes=engine_bytes(e) / 1e6, pairs=int(e.counters[PAIR_COUNT]),
@@ -141,7 +151,7 @@ def effect_table(n, settle_budget, step_budget):
                        interactions=interactions, shape=shape)
         e = Engine(sc, effects=dataclasses.replace(sc.effects, **force) if force else None)
         e.advance(1)
-        return timed(e, steps)
+        return timed(e, steps=steps)[0]
 
     no_roll = {k: Interaction(i.restitution, i.friction, 0.0) for k, i in TABLE1.items()}
     no_fric = {k: Interaction(i.restitution, 0.0, 0.0) for k, i in TABLE1.items()}
