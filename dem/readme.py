@@ -56,26 +56,40 @@ def accuracy_block() -> str:
         f"{', '.join(within[~within].index)}."])
 
 
+def run_work(run) -> float:
+    """The scale of a run's cost: its spheres over its time step (sphere-steps per simulated
+    second; the runs of a campaign simulate about the same time)."""
+    from .shapes import unit_shape
+    scene = run.scene()
+    spheres = sum(len(unit_shape(name).offsets) for name in scene.all_particles("shape"))
+    return spheres / scene.dt
+
+
 def timings_block() -> str:
     """What computing each campaign from scratch costs: ``make reproduce``'s runs at the
-    default seeds (quick: CI's seeds 0 and 1), how many are shipped, and the CPU seconds the
-    shipped ones recorded (compile excluded), scaled up to the whole campaign on 2 cores."""
+    default seeds (quick: CI's seeds 0 and 1), how many are shipped, the CPU seconds the
+    shipped ones recorded (compile excluded), and the whole campaign on 2 cores: the shipped
+    runs' CPU plus each missing run's ``run_work`` at the shipped runs' median CPU per work."""
     import numpy as np
     import xarray as xr
     from . import accuracy
     rows = {}
     for fidelity, seeds in (("quick", [0, 1]), ("standard", campaign.DEFAULT_SEEDS)):
         runs = list(dict.fromkeys(campaign.paper_campaign(fidelity, seeds) + accuracy.runs(fidelity)))
-        cpu = []
+        cpu, per_work, missing = [], [], 0.0
         for run in runs:
             if run.path().exists():
                 with xr.open_dataset(run.path()) as ds:
                     cpu.append(float(ds.attrs["cpu_seconds"]))
+                per_work.append(cpu[-1] / run_work(run))
+            else:
+                missing += run_work(run)
         if cpu:
+            total = sum(cpu) + np.median(per_work) * missing
             rows[fidelity] = {"runs": len(runs), "shipped": len(cpu),
                               "CPU hours of the shipped": f"{sum(cpu) / 3600:.1f}",
                               "median run (CPU s)": f"{np.median(cpu):.0f}",
-                              "all runs on 2 cores (h, estimated)": f"{np.mean(cpu) * len(runs) / 2 / 3600:.1f}"}
+                              "all runs on 2 cores (h, estimated)": f"{total / 2 / 3600:.1f}"}
     df = pd.DataFrame(rows).T
     df.index.name = "campaign"
     return markdown(df)
