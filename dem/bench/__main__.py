@@ -109,7 +109,7 @@ def settle_table(sizes, settle_budget, step_budget, with_liggghts):
                 work = tempfile.mkdtemp(prefix="liggghts-")
                 try:
                     res = liggghts.run_settle(d, p, lo, (hi[0], hi[1], hi[2] + 0.02), DT, settle, steps, SKIN,
-                                              work, processes=procs)
+                                              work, processes=procs, rounds=ROUNDS)
                     row[key] = res["sphere_steps_per_s"]
                 finally:
                     shutil.rmtree(work, ignore_errors=True)

@@ -53,7 +53,7 @@ thermo_style    custom step atoms ke
 thermo          5000
 
 run             {settle_steps}
-run             {timed_steps}
+{timed_runs}
 """
 
 _LOOP = re.compile(r"^Loop time of (\S+) on (\d+) procs for (\d+) steps with (\d+) atoms", re.M)
@@ -87,8 +87,9 @@ def _write_data(path: Path, diameter: np.ndarray, position: np.ndarray, box_lowe
 
 
 def run_settle(diameter, position, box_lower, box_upper, dt, settle_steps, timed_steps, skin,
-               workdir, processes: int = 1) -> dict:
-    """Settle spheres onto the floor in LIGGGHTS and time a second run.
+               workdir, processes: int = 1, rounds: int = 1) -> dict:
+    """Settle spheres onto the floor in LIGGGHTS and time what follows, in ``rounds`` runs of
+    timed_steps / rounds steps each; the fastest counts (as ``dem.bench``'s own rounds).
 
     ``diameter`` (N,) and ``position`` (N, 3) in m; ``box_lower``/``box_upper`` 3-tuples in m
     (periodic in x, y; fixed in z with the frictional floor at z = box_lower[2]); ``dt`` in s;
@@ -96,7 +97,7 @@ def run_settle(diameter, position, box_lower, box_upper, dt, settle_steps, timed
     the neighbour-list skin in m; ``workdir`` a folder for the data, input and log files;
     ``processes`` MPI ranks (more than one through Open MPI's ``mpirun``).
 
-    Returns dict(seconds=T wall time of the timed run in s, steps, atoms,
+    Returns dict(seconds=T wall time of the fastest timed run in s, steps, atoms,
     sphere_steps_per_s=atoms·steps/T, version, log=path of the log file).
     Raises RuntimeError with the log's tail if LIGGGHTS fails or loses atoms.
     """
@@ -118,7 +119,8 @@ def run_settle(diameter, position, box_lower, box_upper, dt, settle_steps, timed
         nu_sand=_SAND["poisson"], nu_steel=_STEEL["poisson"],
         pair_e=_pair_matrix(_RESTITUTION), pair_mu=_pair_matrix(_FRICTION),
         pair_mur=_pair_matrix(_ROLLING), z_floor=float(box_lower[2]),
-        settle_steps=int(settle_steps), timed_steps=int(timed_steps)))
+        settle_steps=int(settle_steps),
+        timed_runs="\n".join([f"run             {max(1, int(timed_steps) // rounds)}"] * rounds)))
     launch = [] if processes == 1 else [shutil.which("mpirun") or "mpirun", "-np", str(processes),
                                         "--allow-run-as-root", "--bind-to", "core"]
     proc = subprocess.run(launch + [exe, "-in", script.name, "-log", log.name, "-screen", "none"],
@@ -130,9 +132,9 @@ def run_settle(diameter, position, box_lower, box_upper, dt, settle_steps, timed
         return RuntimeError(f"LIGGGHTS {why} (log {log}):\n{tail}")
 
     loops = _LOOP.findall(text)
-    if proc.returncode != 0 or len(loops) != 2:
+    if proc.returncode != 0 or len(loops) != 1 + rounds:
         raise fail(f"failed with exit code {proc.returncode}")
-    seconds, steps, atoms = float(loops[1][0]), int(loops[1][2]), int(loops[1][3])
+    seconds, _, steps, atoms = min(((float(t), n, int(s), int(a)) for t, n, s, a in loops[1:]))
     if atoms != len(diameter):
         raise fail(f"lost atoms: {atoms} of {len(diameter)} left")
     version = _VERSION.search(text)
