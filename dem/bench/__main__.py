@@ -201,7 +201,8 @@ def main(argv=None):
           f"(a ~10-layer lattice of 2000 collapsed in a preparation run, tiled 2 x 2 for larger N); "
           f"dt = {DT:g} s, skin = "
           f"{SKIN * 1e3:g} mm; each code runs {a.settle_sphere_steps:.0e} sphere-steps on it, then "
-          f"{a.sphere_steps:.0e} timed sphere-steps. One core: numba serial, LIGGGHTS one MPI rank; "
+          f"{a.sphere_steps:.0e} timed sphere-steps in {ROUNDS} rounds, each code's fastest round "
+          "counting (a virtual machine's neighbours slow some rounds). One core: numba serial, LIGGGHTS one MPI rank; "
           "the machine (2 cores): this engine's threaded step on 2 threads (how a single run uses "
           "the cores; the same results bit for bit), this engine as two beds in two processes at "
           "once (how a campaign runs), LIGGGHTS on two MPI ranks.\n")
