@@ -499,6 +499,39 @@ def wall_forces(t1, dt, overlap_limit, max_ratio, bodies, spheres, walls, materi
 
 
 @inline
+def free_wire_slots(i, ids, nc, mids, mhist):
+    """Free sphere i's history slots of the wires it no longer touches (``ids[:nc]``: those it
+    touches now)."""
+    for sl in range(MAX_WIRE_CONTACTS):
+        if mids[i, sl] >= 0:
+            touched = False
+            for c in range(nc):
+                if ids[c] == mids[i, sl]:
+                    touched = True
+            if not touched:
+                mids[i, sl] = -1
+                mhist[i, sl, 0] = 0.0
+                mhist[i, sl, 1] = 0.0
+                mhist[i, sl, 2] = 0.0
+
+
+@inline
+def wire_slot(i, wire, mids):
+    """Sphere i's history slot of ``wire``: the one it holds, else the first free one, taken."""
+    slot = -1
+    for sl in range(MAX_WIRE_CONTACTS):
+        if mids[i, sl] == wire:
+            slot = sl
+    if slot < 0:
+        for sl in range(MAX_WIRE_CONTACTS):
+            if mids[i, sl] < 0:
+                slot = sl
+                mids[i, sl] = wire
+                break
+    return slot
+
+
+@inline
 def mesh_forces(t1, dt, overlap_limit, max_ratio, mux, muy, muz, mvx, mvy, mvz, bodies, spheres,
                 mesh, materials, asph, nsa):
     """Stage 8: forces of the wires each active sphere touches (the screen displaced by mu,
@@ -514,18 +547,8 @@ def mesh_forces(t1, dt, overlap_limit, max_ratio, mux, muy, muz, mvx, mvy, mvz, 
                            mesh.origin, mesh.tangent, mesh.normal, mesh.length, mesh.par, cid, cgeo)
         if nc > 0 and math.isnan(bodies.landing[sbody[i]]):
             bodies.landing[sbody[i]] = t1
-        if FRICTION:    # free the history slots of wires no longer touched
-            for sl in range(MAX_WIRE_CONTACTS):
-                if mids[i, sl] >= 0:
-                    touched = False
-                    for c in range(nc):
-                        if cid[c] == mids[i, sl]:
-                            touched = True
-                    if not touched:
-                        mids[i, sl] = -1
-                        mhist[i, sl, 0] = 0.0
-                        mhist[i, sl, 1] = 0.0
-                        mhist[i, sl, 2] = 0.0
+        if FRICTION:
+            free_wire_slots(i, cid, nc, mids, mhist)
         for c in range(nc):
             delta = cgeo[c, 3]
             ratio = delta / srad[i]
@@ -536,15 +559,7 @@ def mesh_forces(t1, dt, overlap_limit, max_ratio, mux, muy, muz, mvx, mvy, mvz, 
             slot = -1
             h0, h1, h2 = 0.0, 0.0, 0.0
             if FRICTION:
-                for sl in range(MAX_WIRE_CONTACTS):
-                    if mids[i, sl] == cid[c]:
-                        slot = sl
-                if slot < 0:
-                    for sl in range(MAX_WIRE_CONTACTS):
-                        if mids[i, sl] < 0:
-                            slot = sl
-                            mids[i, sl] = cid[c]
-                            break
+                slot = wire_slot(i, cid[c], mids)
                 h0, h1, h2 = mhist[i, slot, 0], mhist[i, slot, 1], mhist[i, slot, 2]
             hx, hy, hz = flat_contact(i, cgeo[c, 0], cgeo[c, 1], cgeo[c, 2], delta, cgeo[c, 4],
                                       mvx, mvy, mvz, mesh.material, h0, h1, h2, dt, bodies, spheres,
@@ -715,17 +730,7 @@ def mesh_slots(t1, dt, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, mesh, mate
         if nc > 0 and math.isnan(bland[sbody[i]]):
             bland[sbody[i]] = t1             # every sphere of the body writes the same time
         if FRICTION:
-            for sl in range(MAX_WIRE_CONTACTS):
-                if mids[i, sl] >= 0:
-                    touched = False
-                    for c in range(nc):
-                        if ids[c] == mids[i, sl]:
-                            touched = True
-                    if not touched:
-                        mids[i, sl] = -1
-                        mhist[i, sl, 0] = 0.0
-                        mhist[i, sl, 1] = 0.0
-                        mhist[i, sl, 2] = 0.0
+            free_wire_slots(i, ids, nc, mids, mhist)
         m = 0.0
         for c in range(nc):
             delta = geo[c, 3]
@@ -734,15 +739,7 @@ def mesh_slots(t1, dt, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, mesh, mate
             sl_ = -1
             h0, h1, h2 = 0.0, 0.0, 0.0
             if FRICTION:
-                for sl in range(MAX_WIRE_CONTACTS):
-                    if mids[i, sl] == ids[c]:
-                        sl_ = sl
-                if sl_ < 0:
-                    for sl in range(MAX_WIRE_CONTACTS):
-                        if mids[i, sl] < 0:
-                            sl_ = sl
-                            mids[i, sl] = ids[c]
-                            break
+                sl_ = wire_slot(i, ids[c], mids)
                 h0, h1, h2 = mhist[i, sl_, 0], mhist[i, sl_, 1], mhist[i, sl_, 2]
             fx, fy, fz, tx, ty, tz, roll, hx, hy, hz = flat_force(
                 i, geo[c, 0], geo[c, 1], geo[c, 2], delta, geo[c, 4], mvx, mvy, mvz, mmat, h0, h1, h2, dt,
