@@ -453,21 +453,28 @@ def pair_forces(dt, overlap_limit, max_ratio, bodies, spheres, pairs, materials,
 
 
 @inline
+def wall_place(walls, w, t1):
+    """Plane w at time t1 (s): a point of it (m) and its velocity (m/s), moved by its vibration."""
+    px, py, pz = walls.point[w, 0], walls.point[w, 1], walls.point[w, 2]
+    uvx, uvy, uvz = 0.0, 0.0, 0.0
+    if MOVING:
+        om = walls.omega[w]
+        sn = math.sin(om * t1)
+        cs = om * math.cos(om * t1)
+        px += walls.amplitude[w, 0] * sn
+        py += walls.amplitude[w, 1] * sn
+        pz += walls.amplitude[w, 2] * sn
+        uvx, uvy, uvz = walls.amplitude[w, 0] * cs, walls.amplitude[w, 1] * cs, walls.amplitude[w, 2] * cs
+    return px, py, pz, uvx, uvy, uvz
+
+
+@inline
 def wall_forces(t1, dt, overlap_limit, max_ratio, bodies, spheres, walls, materials, asph, nsa):
     """Stage 7: forces of the planes (moving with their vibration at time t1, s) on the
     active spheres. Returns (status, sphere, largest overlap ratio) as ``pair_forces``."""
     sx, srad, sactive, whist = spheres.x, spheres.radius, spheres.active, walls.history
     for w in range(walls.point.shape[0]):
-        px, py, pz = walls.point[w, 0], walls.point[w, 1], walls.point[w, 2]
-        uvx, uvy, uvz = 0.0, 0.0, 0.0
-        if MOVING:
-            om = walls.omega[w]
-            sn = math.sin(om * t1)
-            cs = om * math.cos(om * t1)
-            px += walls.amplitude[w, 0] * sn
-            py += walls.amplitude[w, 1] * sn
-            pz += walls.amplitude[w, 2] * sn
-            uvx, uvy, uvz = walls.amplitude[w, 0] * cs, walls.amplitude[w, 1] * cs, walls.amplitude[w, 2] * cs
+        px, py, pz, uvx, uvy, uvz = wall_place(walls, w, t1)
         nx, ny, nz = walls.normal[w, 0], walls.normal[w, 1], walls.normal[w, 2]
         mw = walls.material[w]
         for ia in range(nsa):
@@ -668,16 +675,7 @@ def wall_slots(t1, dt, bodies, spheres, walls, materials, asph, nsa, touch, slot
     nw = walls.point.shape[0]
     place = np.empty((nw, 6))
     for w in range(nw):
-        px, py, pz = walls.point[w, 0], walls.point[w, 1], walls.point[w, 2]
-        uvx, uvy, uvz = 0.0, 0.0, 0.0
-        if MOVING:
-            om = walls.omega[w]
-            sn = math.sin(om * t1)
-            cs = om * math.cos(om * t1)
-            px += walls.amplitude[w, 0] * sn
-            py += walls.amplitude[w, 1] * sn
-            pz += walls.amplitude[w, 2] * sn
-            uvx, uvy, uvz = walls.amplitude[w, 0] * cs, walls.amplitude[w, 1] * cs, walls.amplitude[w, 2] * cs
+        px, py, pz, uvx, uvy, uvz = wall_place(walls, w, t1)
         place[w, 0], place[w, 1], place[w, 2], place[w, 3], place[w, 4], place[w, 5] = px, py, pz, uvx, uvy, uvz
     for ia in prange(nsa):
         i = asph[ia]
