@@ -25,10 +25,10 @@ test: setup
 	$(PY) -m pytest -q tests
 
 bench: setup
-	$(PY) -m dem.bench
+	$(PY) -m dem.faces.bench
 
 reproduce: setup
-	$(PY) -m dem.reproduce --fidelity $(FIDELITY) $(if $(SCHEDULER),--scheduler $(SCHEDULER)) $(if $(SEEDS),--seeds $(SEEDS))
+	$(PY) -m dem.faces.reproduce --fidelity $(FIDELITY) $(if $(SCHEDULER),--scheduler $(SCHEDULER)) $(if $(SEEDS),--seeds $(SEEDS))
 
 lab: setup
 	.venv/bin/jupyter lab notebooks $(ROOT_ARG) $(LAB_ARGS)

@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 
 import dem
-from dem import scenes
-from dem.io import write_run
+from dem.banana import presets as scenes
+from dem.core.io import write_run
 
 HERE = Path(__file__).resolve().parent / "golden"
 

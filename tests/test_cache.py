@@ -18,9 +18,9 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from dem import campaign
-from dem.io import read_run, write_run
-from dem.provenance import result_attrs
+from dem.study import campaign
+from dem.core.io import read_run, write_run
+from dem.core.provenance import result_attrs
 
 TINY = dict(fidelity="quick", count=12, time_limit=0.4)
 RUN = campaign.spec(20.0, 2.0, 45.0, seed=0, **TINY)
@@ -152,7 +152,7 @@ def test_runs_another_campaign_holds_are_waited_for_and_taken_over_if_it_gives_u
 CAMPAIGN = textwrap.dedent("""
     import json, os, sys, time
     from pathlib import Path
-    from dem import campaign
+    from dem.study import campaign
     root, me, peer = Path(sys.argv[1]), sys.argv[2], sys.argv[3]
     tiny = json.loads(sys.argv[4])
     runs = [campaign.spec(f, 2.0, 45.0, seed=0, **tiny) for f in (15.0, 20.0, 25.0, 30.0)]

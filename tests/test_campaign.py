@@ -8,9 +8,9 @@ import time
 
 import xarray as xr
 
-from dem import campaign
-from dem.io import read_run
-from dem.provenance import result_attrs
+from dem.study import campaign
+from dem.core.io import read_run
+from dem.core.provenance import result_attrs
 from dem.version import MODEL_VERSION
 
 TINY = dict(fidelity="quick", count=12, time_limit=0.4)
@@ -59,7 +59,7 @@ def test_cached_runs_are_skipped_and_local_equals_dask(tmp_path):
 def test_an_interrupted_campaign_leaves_no_partial_file_and_resumes(tmp_path):
     runs = [_tiny(f) for f in (15.0, 20.0, 25.0, 30.0)]
     script = textwrap.dedent(f"""
-        from dem import campaign
+        from dem.study import campaign
         runs = [campaign.spec(f, 2.0, 45.0, seed=0, **{TINY!r}) for f in (15.0, 20.0, 25.0, 30.0)]
         campaign.ensure(runs, root={str(tmp_path)!r}, workers=1, progress=False)
     """)

@@ -6,8 +6,8 @@ import warnings
 import pytest
 import xarray as xr
 
-from dem import scenes
-from dem.__main__ import UNFINISHED, main
+from dem.banana import presets as scenes
+from dem.faces.cli import UNFINISHED, main
 
 SETTING = ["run", "--frequency", "20", "--amplitude", "2", "--angle", "45", "--fidelity", "quick"]
 

@@ -10,7 +10,7 @@ SCRIPT = textwrap.dedent("""
     import json, sys
     sys.path.insert(0, "tests")
     from _dem_theory import SAND, wall_scene
-    from dem.engine import Engine
+    from dem.core.engine import Engine
     e = Engine(wall_scene(SAND, 1e-3, 0.6e-3, (0.0, 0.0, -0.5), e=0.5, mu=0.3, gravity=(0, 0, -9.81)))
     state = e.compile_state
     e.advance(2000)

@@ -17,10 +17,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import dem
-from dem.engine import Engine
-from dem.kernels.contact import normal_force
-from dem.shapes import unit_shape
-from dem.verification import gas_positions
+from dem.core.engine import Engine
+from dem.core.kernels.contact import normal_force
+from dem.model.shapes import unit_shape
+from dem.study.verification import gas_positions
 
 from _dem_theory import (G, SAND, STEEL, contact_time, crossing_duration, e_star, g_star,
                          hertz_energy, interactions, peak_overlap, random_rotation, sphere_mass,
@@ -296,7 +296,7 @@ def test_no_energy_drift_in_elastic_frictionless_gas():
 def test_linear_clump_mass_properties(name, centres):
     """Unit-sphere clumps in a line, centres one radius apart: the volume of the union
     (dimer closed form 2·4/3 π − π(4+d)(2−d)²/12, d = 1) and the principal moments
-    I_axis = ∫ π/2 ρ⁴ dx, I_perp = ∫ (π ρ² x² + π/4 ρ⁴) dx match dem.shapes.unit_shape
+    I_axis = ∫ π/2 ρ⁴ dx, I_perp = ∫ (π ρ² x² + π/4 ρ⁴) dx match dem.model.shapes.unit_shape
     within 0.1 %; the sphere offsets lie on the axis of the smallest moment."""
     vol, i_axis, i_perp = _linear_clump_integrals(centres)
     if name == "dimer":

@@ -12,11 +12,11 @@ import pytest
 import xarray as xr
 
 import dem
-from dem import scenes
-from dem.io import read_run
-from dem.products import run_screen
-from dem.provenance import result_attrs
-from dem.screening import LOST, UNDERSIZE
+from dem.banana import presets as scenes
+from dem.core.io import read_run
+from dem.banana.screen_run import run_screen
+from dem.core.provenance import result_attrs
+from dem.banana.sieving import LOST, UNDERSIZE
 
 TINY = dict(fidelity="quick", count=12, time_limit=0.3)
 #: the finest step the quick preset takes at 60 Hz × 6 mm (its default 0.2 is refused there)
@@ -149,9 +149,9 @@ def test_same_scene_and_seed_give_the_same_dataset():
 
 SCRIPT = textwrap.dedent("""
     import sys, numba
-    from dem import scenes
-    from dem.io import write_run
-    from dem.products import run_screen
+    from dem.banana import presets as scenes
+    from dem.core.io import write_run
+    from dem.banana.screen_run import run_screen
     assert numba.get_num_threads() == int(sys.argv[2])
     scene = scenes.banana_screen({f}, {a}, {ang}, seed=0, **{tiny!r})
     write_run(run_screen(scene, progress=False), sys.argv[1])

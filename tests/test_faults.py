@@ -7,7 +7,7 @@ Real processes, real SIGKILL, a real dask.distributed LocalCluster, real netCDF 
 none of them compiles it again (dask's workers too: multiprocessing-method ``fork``).
 ``make reproduce`` itself (about 4 min even at quick fidelity) is not run: its kill is checked
 on the two layers it writes through, each killed in its own process group at a random moment
-— ``campaign.ensure`` (the runs' .nc and their checkpoints) and ``dem.figures`` (figures and
+— ``campaign.ensure`` (the runs' .nc and their checkpoints) and ``dem.faces.figures`` (figures and
 tables; the notebooks write through nothing else). The random moments come from seeded
 generators (one fixed seed per test), so every run of the suite draws the same delays.
 """
@@ -24,12 +24,12 @@ import pandas as pd
 import pytest
 from matplotlib.figure import Figure
 
-from dem import campaign
-from dem.engine import ACTIVE, REMOVED, Engine
-from dem.figures import markdown, save_figure, save_table
-from dem.io import CHECKPOINT_SECONDS, read_checkpoint, read_run, write_run
-from dem.products import run_screen
-from dem.provenance import result_attrs
+from dem.study import campaign
+from dem.core.engine import ACTIVE, REMOVED, Engine
+from dem.faces.figures import markdown, save_figure, save_table
+from dem.core.io import CHECKPOINT_SECONDS, read_checkpoint, read_run, write_run
+from dem.banana.screen_run import run_screen
+from dem.core.provenance import result_attrs
 
 #: a tiny screen run: 20 particles, 0.6 s simulated in 60 output chunks (about 1 s of CPU); a
 #: step well inside the impact limit whatever the seed's smallest particle

@@ -9,8 +9,9 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
 
-from dem import campaign, plot, study  # noqa: E402
-from dem.figures import markdown, save_table  # noqa: E402
+from dem.study import campaign, findings as study  # noqa: E402
+from dem.faces import plot
+from dem.faces.figures import markdown, save_table  # noqa: E402
 
 
 def _cells(md: str) -> list:

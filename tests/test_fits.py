@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
-from dem import fits
+from dem.study import fits
 
-# Each equation written out as printed, independently of dem.fits, with hump-shaped
+# Each equation written out as printed, independently of dem.study.fits, with hump-shaped
 # coefficients (peak inside the sweep, 40-70 %/s) and the sweep levels of Table 1.
 CASES = {
     "frequency": (lambda x, a, b, c, d, p: (a + b * x + c * x**2 + d * x**3) * np.exp(-p * x),

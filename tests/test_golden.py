@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 
 import dem
-from dem.io import read_run
-from dem.provenance import SESSION_ATTRS
+from dem.core.io import read_run
+from dem.core.provenance import SESSION_ATTRS
 
 from _golden import GOLDEN, path_of
 

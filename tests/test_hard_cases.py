@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 import dem
-from dem.engine import Engine
-from dem.scene import IMPACT_STEP_FRACTION
+from dem.core.engine import Engine
+from dem.core.scene import IMPACT_STEP_FRACTION
 
 from _dem_theory import (G, GLASS, SAND, STEEL, contact_time, e_star, interactions, peak_overlap,
                          sphere_mass, static_overlap, wall_scene)

@@ -2,7 +2,7 @@
 import numpy as np
 
 import dem
-from dem.io import write_vtk
+from dem.core.io import write_vtk
 
 
 def test_design_interface_runs_as_written():

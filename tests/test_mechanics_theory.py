@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 
 import dem
-from dem.shapes import unit_shape
+from dem.model.shapes import unit_shape
 
 from _dem_theory import (G, SAND, STEEL, contact_time, e_star, g_star, interactions,
                          linear_clump_integrals, peak_overlap, quaternion_matrix, sphere_mass,
@@ -156,7 +156,7 @@ def test_stuck_contact_oscillates_at_mindlin_stiffness_with_eq6_damping():
 
 @pytest.mark.xfail(strict=True, reason=(
     "ENGINE BUG (found by this test, not fixed here): the implicit normal damping of "
-    "dem.kernels.contact.normal_force takes the end-of-step velocity as v_n + h F_n/m*, which "
+    "dem.core.kernels.contact.normal_force takes the end-of-step velocity as v_n + h F_n/m*, which "
     "leaves out gravity and the other contacts, so a contact at rest carries a damping force "
     "-damp sqrt(S_n m*) h F_n/m* and the elastic force exceeds the static load by the factor "
     "1 + damp*omega_n*dt/2: here 2.0 % (wall) and 2.8 % (pair), the overlaps 1.35 % and "
@@ -308,11 +308,11 @@ D_CLUMP = 5e-4        # m, virtual diameter
 
 
 def body_moments(name):
-    """Principal moments (unit spheres, ρ = 1) in the body frame of ``dem.shapes`` (the
+    """Principal moments (unit spheres, ρ = 1) in the body frame of ``dem.model.shapes`` (the
     frame the engine's orientations refer to). Dimer and trimer: from the exact 1-D integrals
     of ``_dem_theory.linear_clump_integrals``, the axis being the shape's smallest moment.
     Triangle, quad and tetrahedron have no closed form here: their moments are read from
-    ``dem.shapes.unit_shape``, whose union quadrature is checked against the closed forms of
+    ``dem.model.shapes.unit_shape``, whose union quadrature is checked against the closed forms of
     the linear clumps in test_contact_theory::test_linear_clump_mass_properties (and agrees
     with them to 1e-5)."""
     u = unit_shape(name)
@@ -376,7 +376,7 @@ def test_torque_free_clumps_conserve_energy_and_momentum_and_precess_at_euler_ra
     The bound 1e-4: a second-order rotation update with a bounded (not secular) error keeps
     these invariants to O((ω dt)²) = 1.6e-5 and the precession phase rate to the same order;
     the theory's moments (exact for the linear clumps, the engine's quadrature of
-    ``dem.shapes`` differing from them by ≤ 2e-5, and the quadrature's I1 ≠ I2 by ≤ 2e-6)
+    ``dem.model.shapes`` differing from them by ≤ 2e-5, and the quadrature's I1 ≠ I2 by ≤ 2e-6)
     add ≤ 2e-5. 1e-4 leaves a factor 5 over the sum. A first-order update (phase error
     ω dt = 4e-3 in the rate) or a secular drift (ω t (ω dt)² = 1.6e-3 over ω t = 100 rad)
     fail. Measured: invariants ≤ 8e-6 (the linear clumps' moments; triangle, quad,

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import nbformat
 
-from dem.parameters import ROOT
+from dem.faces.parameters import ROOT
 
 PAPERMILL = [sys.executable, "-m", "papermill", "-k", "banana-dem", "--no-progress-bar"]
 NOTEBOOK = str(ROOT / "notebooks" / "sieve_analysis.ipynb")

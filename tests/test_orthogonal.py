@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import scipy.stats
 
-from dem import orthogonal, paper
+from dem.study import orthogonal, paper
 
 # Printed numbers that do not reproduce from Table 4's published efficiencies, and why:
 EXPECTED_MISMATCHES = {

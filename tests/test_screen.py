@@ -6,12 +6,13 @@ import pytest
 import xarray as xr
 
 import dem
-from dem import plot, scenes
-from dem.engine import Engine
-from dem.io import read_run, write_run
-from dem.provenance import result_attrs
-from dem.screen import Screen, vibration_direction
-from dem.screening import LOST, OVERSIZE, UNDERSIZE, efficiency, efficiency_parts
+from dem.faces import plot
+from dem.banana import presets as scenes
+from dem.core.engine import Engine
+from dem.core.io import read_run, write_run
+from dem.core.provenance import result_attrs
+from dem.model.deck import Screen, vibration_direction
+from dem.banana.sieving import LOST, OVERSIZE, UNDERSIZE, efficiency, efficiency_parts
 
 SMALL = dict(fidelity="quick", count=30, time_limit=1.5)
 

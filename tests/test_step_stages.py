@@ -1,13 +1,13 @@
-"""The stages of the step on their own (dem.kernels.step, every effect on), on the arrays of the
+"""The stages of the step on their own (dem.core.kernels.step, every effect on), on the arrays of the
 golden screen scene: the active lists, the feed's blocked releases, removal through a closed
 side, and the non-finite check of the final kick."""
 import math
 
 import numpy as np
 
-from dem.engine import Engine
-from dem.kernels import step
-from dem.kernels.records import ACTIVE, FEED_BLOCKED, FEED_NEXT, FEED_RETRY, LOST, NAN, OK, REBUILD, REMOVED
+from dem.core.engine import Engine
+from dem.core.kernels import step
+from dem.core.kernels.records import ACTIVE, FEED_BLOCKED, FEED_NEXT, FEED_RETRY, LOST, NAN, OK, REBUILD, REMOVED
 
 from _golden import screen_scene
 

@@ -5,8 +5,8 @@ import pandas as pd
 import pytest
 import scipy.stats
 
-from dem import fits, orthogonal, paper, study
-from dem.analysis import FACTOR_COLUMNS, figure_data, level_samples, sweep_table
+from dem.study import fits, orthogonal, paper, findings as study
+from dem.study.tables import FACTOR_COLUMNS, figure_data, level_samples, sweep_table
 
 from test_fits import CASES
 
@@ -29,7 +29,7 @@ def test_peak_refuses_an_empty_range():
 @pytest.mark.parametrize("factor", CASES)
 def test_peak_of_a_fitted_equation_is_the_known_hump(factor):
     """Fitted to exact Eq. 11-13 values at Table 1's levels, the peak is the formula's maximum
-    (found here on a fine grid, independently of dem.fits.peak)."""
+    (found here on a fine grid, independently of dem.study.fits.peak)."""
     formula, coefficients, x = CASES[factor]
     dense = np.linspace(x.min(), x.max(), 200_001)
     true_x = dense[np.argmax(formula(dense, **coefficients))]

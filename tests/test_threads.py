@@ -11,17 +11,17 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from dem.kernels.jit import THREADING_LAYER
+from dem.core.kernels.jit import THREADING_LAYER
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = textwrap.dedent("""
     import sys
     import numba
-    import dem.engine
+    import dem.core.engine
     from dem import run
-    from dem.scenes import banana_screen
-    from dem.io import write_run
-    dem.engine.THREADED_MIN_SPHERES = 1          # the threaded step however few spheres are in
+    from dem.banana.presets import banana_screen
+    from dem.core.io import write_run
+    dem.core.engine.THREADED_MIN_SPHERES = 1          # the threaded step however few spheres are in
     scene = banana_screen(22.0, 2.2, 39.0, fidelity="quick", seed=3, count=30, time_limit=0.25)
     for threads in (1, 2, 4):
         write_run(run(scene, threads=threads), f"{sys.argv[1]}/screen_{threads}.nc")
@@ -52,7 +52,7 @@ def test_environment_txt_names_the_threading_layer():
 def test_a_thread_count_out_of_range_is_refused_by_name():
     import numba
     import pytest
-    from dem.engine import thread_count
+    from dem.core.engine import thread_count
     assert thread_count(None) == numba.config.NUMBA_NUM_THREADS
     for bad in (0, numba.config.NUMBA_NUM_THREADS + 1, 1.5, True):
         with pytest.raises(ValueError, match=r"threads = .*allowed: a whole number from 1 to"):

@@ -1,0 +1,187 @@
+"""Ready-made scenes. ``banana_screen``: the paper's five-panel screen under one vibration."""
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import asdict, dataclass, fields, replace
+
+import numpy as np
+
+from dem.errors import StepTooLargeError, check_range
+from dem.banana.feed import Feed, SizeDistribution
+from dem.model.geometry import Box, Plane, Vibration
+from dem.model.materials import Interaction, Material
+from dem.model.particles import Particles
+from dem.core.scene import Scene
+from dem.model.deck import PAPER_SLOPES_DEG, Screen, vibration_direction
+from dem.banana.sieving import CUT_SIZES, check_cut_size
+from dem.model.shapes import SHAPE_NAMES
+
+#: Table 1 of the paper
+PARTICLE = dict(density=2678.0, shear_modulus=23e6, poisson=0.3)
+DECK = dict(density=7861.0, shear_modulus=79.98e9, poisson=0.29)
+PARTICLE_PARTICLE = dict(restitution=0.1, friction=0.545, rolling_friction=0.01)
+PARTICLE_DECK = dict(restitution=0.2, friction=0.5, rolling_friction=0.01)
+PAPER_COUNT, PAPER_RATE, PAPER_WIDTH = 10_000, 1666.0, 30e-3
+#: below this peak screen acceleration (in g) a scene warns that its vibration lifts nothing
+LIFT_WARNING = 0.5
+
+
+@dataclass(frozen=True)
+class ScreenSetup:
+    """Every knob of the screen scene; a fidelity preset is one ScreenSetup.
+
+    width (m) of the screen or of its periodic slice; count of particles and rate
+    (particles/s), by default the paper's 10 000 and 1666/s scaled by width / 30 mm (the same
+    feed per unit width and the same 6 s of feeding); shear_modulus_scale multiplies the
+    particle's G; spheres_only replaces the clumps by spheres of the same d_v; rolling: keep
+    rolling friction; time_limit (s); output_interval (s) of the time series;
+    reference_slope_deg: the deck the vibration angle is measured from; size_means (m): the
+    means of the feed's equal-count size populations (one mean: a feed of that one only);
+    left_fraction: the run ends when this share of the fed mass has left the screen."""
+
+    width: float = PAPER_WIDTH
+    periodic: bool = False
+    count: int | None = None
+    rate: float | None = None
+    shear_modulus_scale: float = 1.0
+    dt_fraction: float = 0.2
+    spheres_only: bool = False
+    rolling: bool = True
+    time_limit: float = 12.0
+    output_interval: float = 0.01
+    snapshots: int = 6
+    reference_slope_deg: float = 14.0
+    size_means: tuple = SizeDistribution.means
+    left_fraction: float = 0.99
+
+    @property
+    def feed_rate(self) -> float:
+        """Particles per second."""
+        return self.rate if self.rate is not None else PAPER_RATE * self.width / PAPER_WIDTH
+
+    @property
+    def feed_count(self) -> int:
+        """Particles fed in all."""
+        return self.count if self.count is not None else round(PAPER_COUNT * self.width / PAPER_WIDTH)
+
+
+FIDELITY = {
+    "paper": ScreenSetup(),
+    "standard": ScreenSetup(width=4.2e-3, periodic=True, shear_modulus_scale=0.1),
+    "quick": ScreenSetup(width=2.8e-3, periodic=True, count=150, shear_modulus_scale=0.1,
+                         time_limit=8.0, left_fraction=0.9),
+}
+
+
+def setup_for(fidelity: str, **overrides) -> ScreenSetup:
+    """The preset ``fidelity`` with ``overrides`` (names of ScreenSetup fields) applied."""
+    if fidelity not in FIDELITY:
+        raise ValueError(f"fidelity = {fidelity!r} is not a preset; allowed: {', '.join(FIDELITY)}")
+    names = {f.name for f in fields(ScreenSetup)}
+    bad = sorted(set(overrides) - names)
+    if bad:
+        raise ValueError(f"banana_screen: unknown override {bad[0]!r}; allowed: {', '.join(sorted(names))}")
+    return replace(FIDELITY[fidelity], **overrides)
+
+
+def banana_screen(frequency_hz: float, amplitude_mm: float, angle_deg: float,
+                  fidelity: str = "standard", seed: int = 0, **overrides) -> Scene:
+    """The banana screen vibrating at ``frequency_hz`` (Hz), ``amplitude_mm`` (mm) and
+    ``angle_deg`` (° from the reference deck), fed by the factory of Table 1, as a Scene."""
+    check_range("frequency_hz", frequency_hz, 0.0, 100.0, "Hz", closed_low=True, closed_high=True)
+    check_range("amplitude_mm", amplitude_mm, 0.0, 10.0, "mm", closed_low=True, closed_high=True)
+    check_range("angle_deg", angle_deg, 0.0, 90.0, "°", closed_low=True, closed_high=True)
+    if int(seed) != seed or seed < 0:
+        raise ValueError(f"seed = {seed!r}: expected a whole number >= 0")
+    _warn_without_lift(frequency_hz, amplitude_mm)
+    s = setup_for(fidelity, **overrides)
+    sand = Material("sand", density=PARTICLE["density"], poisson=PARTICLE["poisson"],
+                    shear_modulus=PARTICLE["shear_modulus"] * s.shear_modulus_scale)
+    steel = Material("steel", **DECK)
+    roll = (lambda d: d) if s.rolling else (lambda d: {**d, "rolling_friction": 0.0})
+    interactions = {("sand", "sand"): Interaction(**roll(PARTICLE_PARTICLE)),
+                    ("sand", "steel"): Interaction(**roll(PARTICLE_DECK))}
+    motion = Vibration(frequency_hz, amplitude_mm * 1e-3,
+                       vibration_direction(angle_deg, s.reference_slope_deg))
+    screen = Screen("steel", PAPER_SLOPES_DEG, width=s.width, motion=motion)
+    top = screen.vertices()[0, 2]
+    walls = [Plane((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), "steel", motion=motion)]       # back wall
+    if not s.periodic:
+        walls += [Plane((0.0, 0.0, 0.0), (0.0, 1.0, 0.0), "steel", motion=motion),
+                  Plane((0.0, s.width, 0.0), (0.0, -1.0, 0.0), "steel", motion=motion)]
+    sizes = SizeDistribution(means=s.size_means)
+    r_max = 0.5 * sizes.range[1] * 1.3
+    y_lo, y_hi = (0.0, s.width) if s.periodic else (r_max, s.width - r_max)
+    x_lo = motion.amplitude * abs(motion.direction[0]) + r_max + 1e-3   # clear of the back wall's stroke
+    feed = Feed(s.feed_count, s.feed_rate, lower=(x_lo, y_lo, top + 4e-3),
+                upper=(x_lo + 20e-3, y_hi, top + 14e-3), sizes=sizes,
+                shapes=("sphere",) if s.spheres_only else SHAPE_NAMES)
+    check_range("left_fraction", s.left_fraction, 0.5, 1.0, "", closed_low=True, closed_high=True)
+    _check_feed_time(s)
+    rng = np.random.default_rng(seed)
+    drawn = feed.draw(rng)
+    _check_feed_sizes(drawn["diameter"], sizes, s, seed)
+    margin = 5e-3
+    domain = Box((-margin, 0.0 if s.periodic else -margin, -0.03),
+                 (screen.discharge_x + 0.03, s.width if s.periodic else s.width + margin, top + 0.03),
+                 periodic=(False, s.periodic, False))
+    parts = dict(
+        materials=[sand, steel], interactions=interactions,
+        particles=Particles("sand", drawn["diameter"], drawn["position"], shape=drawn["shape"],
+                            orientation=drawn["orientation"], release_time=drawn["release_time"]),
+        walls=walls, domain=domain, screen=screen, gravity=(0.0, 0.0, -9.81),
+        impact_speed=math.sqrt(2 * 9.81 * (feed.upper[2] - top)) + motion.peak_speed,
+        duration=s.time_limit, output_interval=s.output_interval, dt_fraction=s.dt_fraction,
+        origin={"function": "dem.scenes.banana_screen",
+                "kwargs": dict(frequency_hz=float(frequency_hz), amplitude_mm=float(amplitude_mm),
+                               angle_deg=float(angle_deg), fidelity=fidelity, seed=int(seed),
+                               **overrides)},
+    )
+    try:
+        scene = Scene(**parts)
+    except StepTooLargeError as err:
+        raise StepTooLargeError(
+            f"banana_screen: dt_fraction = {s.dt_fraction:g} is too coarse for this scene (the screen "
+            f"moves at up to {motion.peak_speed:.3g} m/s at frequency_hz = {frequency_hz:g}, amplitude_mm = "
+            f"{amplitude_mm:g}): {err}") from None
+    object.__setattr__(scene, "setup", s)
+    return scene
+
+
+def _warn_without_lift(frequency_hz: float, amplitude_mm: float):
+    """Warn when Γ = Aω²/g is well below 1: the deck cannot throw a particle, the material
+    only creeps (the paper's settings have Γ = 1.4–7.3)."""
+    gamma = amplitude_mm * 1e-3 * (2.0 * math.pi * frequency_hz) ** 2 / 9.81
+    if gamma >= LIFT_WARNING:
+        return
+    slip = (" amplitude_mm is in millimetres: was it given in metres?" if 0.0 < amplitude_mm < 0.1
+            else " frequency_hz is in Hz: was it given in kHz?" if 0.0 < frequency_hz < 1.0 else "")
+    warnings.warn(f"banana_screen: frequency_hz = {frequency_hz:g} Hz and amplitude_mm = {amplitude_mm:g} mm "
+                  f"give a peak deck acceleration Γ = Aω²/g = {gamma:.3g}, well below 1: the vibration "
+                  f"cannot lift a particle off the deck.{slip}", stacklevel=3)
+
+
+def _check_feed_sizes(diameter, sizes: SizeDistribution, s: ScreenSetup, seed: int):
+    """Refuse a drawn feed (diameters in m) without particles on both sides of a cut size."""
+    cuts = ", ".join(f"{c * 1e3:g}" for c in CUT_SIZES)
+    for cut in CUT_SIZES:
+        check_cut_size(cut, diameter, f"Eq. 10 needs particles finer and coarser than every cut size "
+                       f"({cuts} mm): change size_means = {sizes.means} m or count = {s.feed_count} "
+                       f"(seed = {seed})")
+
+
+def _check_feed_time(s: ScreenSetup):
+    """Refuse a feed whose first particle would come after the time limit (no sieving time)."""
+    first = 1.0 / s.feed_rate
+    if first >= s.time_limit:
+        raise ValueError(f"rate = {s.feed_rate:g} particles/s releases the first particle at {first:g} s, "
+                         f"not before time_limit = {s.time_limit:g} s; allowed: rate > "
+                         f"{1.0 / s.time_limit:g} particles/s (or a longer time_limit)")
+
+
+def describe(fidelity: str) -> dict:
+    """A preset's knobs as a plain dict (README tables)."""
+    return asdict(FIDELITY[fidelity])
+
+

@@ -1,0 +1,237 @@
+"""``make bench``: throughput (sphere-steps per second) and memory of the engine, beside LIGGGHTS.
+
+Tables: the settle scene at 2 000, 8 000, 32 000 spheres; the same beds on a plane vibrating at
+20 Hz, 2 mm, 45°; the cost of each effect switched on and off; and, when Debian's ``liggghts``
+is installed, the settle scene run by LIGGGHTS on the same particles, dt and skin.
+Numba compile time is reported apart from run time, and the step's compile in a new process
+with an empty kernel cache (cold) and in a second one that loads it (warm).
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import resource
+import shutil
+import tempfile
+import time
+
+import numpy as np
+
+from dem.faces import readme
+from dem.core.engine import Engine
+from dem.faces import plot
+from dem.faces.figures import save_figure, save_text
+from dem.core.kernels.records import PAIR_COUNT
+from . import liggghts
+from .compile import compile_times
+from .beds import DT, SKIN, TABLE1, Interaction, bed_scene, settled_bed
+
+SETTLE_SPHERE_STEPS = 10_000_000   # sphere-steps of each code on the prepared bed before timing
+TIMED_SPHERE_STEPS = 40_000_000    # sphere-steps timed per bed (fewer steps for a larger bed)
+
+
+def steps_for(n: int, sphere_steps: int, least: int = 200) -> int:
+    """Steps of a bed of n spheres for a budget of sphere-steps (at least ``least``)."""
+    return max(least, sphere_steps // n)
+
+
+def engine_bytes(e: Engine) -> int:
+    """Bytes held in the engine's arrays."""
+    return sum(v.nbytes for v in vars(e).values() if isinstance(v, np.ndarray))
+
+
+def twin(e: Engine, threads: int) -> Engine:
+    """An engine of e's scene in e's state, stepping on ``threads`` threads."""
+    other = Engine(e.scene, effects=e.effects, threads=threads)
+    other.restore(e.state())
+    return other
+
+
+ROUNDS = 3                         # timed rounds per engine; the fastest counts
+
+
+def timed(*engines: Engine, steps: int) -> list:
+    """Sphere-steps per second of each engine over ``steps`` steps, timed in ROUNDS rounds
+    that take turns between the engines; each engine's fastest round counts (a virtual
+    machine's neighbours slow some rounds, never speed one up)."""
+    best = [0.0] * len(engines)
+    per_round = max(1, steps // ROUNDS)
+    for _ in range(ROUNDS):
+        for k, e in enumerate(engines):
+            t = time.perf_counter()
+            e.advance(per_round)
+            best[k] = max(best[k], e.srad.size * per_round / (time.perf_counter() - t))
+    return best
+
+
+def bed_rate(n: int, settle: int, steps: int) -> float:
+    """Sphere-steps per second of one settle bed of n spheres (a process of ``machine_rate``)."""
+    d, p, lo, hi = settled_bed(n)
+    e = Engine(bed_scene(d, p, lo, hi))
+    e.advance(settle)
+    return timed(e, steps=steps)[0]
+
+
+def machine_rate(n: int, settle: int, steps: int, processes: int) -> float:
+    """Sphere-steps per second of the machine: ``processes`` beds at once, one per process
+    (how a campaign uses the cores), summed."""
+    from concurrent.futures import ProcessPoolExecutor
+    with ProcessPoolExecutor(processes) as pool:
+        return sum(pool.map(bed_rate, [n] * processes, [settle] * processes, [steps] * processes))
+
+
+def settle_table(sizes, settle_budget, step_budget, with_liggghts):
+    rows = []
+    for n in sizes:
+        settle, steps = steps_for(n, settle_budget), steps_for(n, step_budget)
+        d, p, lo, hi = settled_bed(n)
+        e = Engine(bed_scene(d, p, lo, hi))
+        t = time.perf_counter()
+        e.advance(1)
+        compile_s = time.perf_counter() - t
+        e.advance(settle - 1)
+        ke_settled = e.kinetic_energy() / n
+        threaded = twin(e, 2)
+        threaded.advance(1)                      # compiles the threaded step
+        settle_rate, threads_rate = timed(e, threaded, steps=steps)
+        vib = Engine(bed_scene(d, e.bx.copy(), lo, hi, velocity=e.bv.copy(),
+                               angular_velocity=e.bw.copy(), vibrating=True))
+        vib.advance(1)
+        vib_threaded = twin(vib, 2)
+        vib_threaded.advance(1)
+        vib_rate, vib_threads_rate = timed(vib, vib_threaded, steps=steps)
+        row = dict(n=n, steps=steps, compile_s=compile_s, settle=settle_rate, threads_2=threads_rate,
+                   vibrating=vib_rate, vibrating_2=vib_threads_rate,
+                   ke=ke_settled, mbytes=engine_bytes(e) / 1e6, pairs=int(e.counters[PAIR_COUNT]),
+                   settle_2=machine_rate(n, settle, steps, 2))
+        if with_liggghts:
+            for procs, key in ((1, "liggghts"), (2, "liggghts_2")):
+                work = tempfile.mkdtemp(prefix="liggghts-")
+                try:
+                    res = liggghts.run_settle(d, p, lo, (hi[0], hi[1], hi[2] + 0.02), DT, settle, steps, SKIN,
+                                              work, processes=procs, rounds=ROUNDS)
+                    row[key] = res["sphere_steps_per_s"]
+                finally:
+                    shutil.rmtree(work, ignore_errors=True)
+        rows.append(row)
+        print_row(row, with_liggghts)
+    return rows
+
+
+LINES: list = []
+
+
+def out(line: str = ""):
+    """Print a line of the report and keep it for figures/bench.md."""
+    print(line, flush=True)
+    LINES.append(line)
+
+
+def print_row(r, with_liggghts):
+    line = (f"| {r['n']:>6} | {r['steps']:>6} | {r['ke']:.1e} | {r['settle'] / 1e6:8.2f} | "
+            f"{r['threads_2'] / 1e6:8.2f} | {r['threads_2'] / r['settle']:5.2f} | "
+            f"{r['vibrating'] / 1e6:8.2f} | {r['vibrating_2'] / 1e6:8.2f} | {r['vibrating_2'] / r['vibrating']:5.2f} | "
+            f"{r['settle_2'] / 1e6:8.2f} | {r['mbytes']:7.1f} | {r['pairs']:>7} | {r['compile_s']:6.1f} |")
+    if with_liggghts:
+        line += (f" {r['liggghts'] / 1e6:8.2f} | {r['liggghts_2'] / 1e6:8.2f} | {r['settle'] / r['liggghts']:5.2f} | "
+                 f"{r['threads_2'] / r['liggghts_2']:5.2f} | {r['settle_2'] / r['liggghts_2']:5.2f} |")
+    out(line)
+
+
+def effect_table(n, settle_budget, step_budget):
+    """Each effect on and off in one scene, from the same bed at rest."""
+    settle, steps = steps_for(n, settle_budget), steps_for(n, step_budget)
+    d, p, lo, hi = settled_bed(n)
+    base = Engine(bed_scene(d, p, lo, hi))
+    base.advance(settle)
+    x, v, w = base.bx.copy(), base.bv.copy(), base.bw.copy()
+
+    def rate(interactions=TABLE1, vibrating=False, shape=None, force=None):
+        sc = bed_scene(d, x, lo, hi, velocity=v, angular_velocity=w, vibrating=vibrating,
+                       interactions=interactions, shape=shape)
+        e = Engine(sc, effects=dataclasses.replace(sc.effects, **force) if force else None)
+        e.advance(1)
+        return timed(e, steps=steps)[0]
+
+    no_roll = {k: Interaction(i.restitution, i.friction, 0.0) for k, i in TABLE1.items()}
+    no_fric = {k: Interaction(i.restitution, 0.0, 0.0) for k, i in TABLE1.items()}
+    r_nofric, r_noroll, r_full = rate(no_fric), rate(no_roll), rate()
+    rows = [
+        ("tangential friction (Table 1's μ_s)", r_nofric, r_noroll),
+        ("tangential-friction code, μ_s = 0 (idle)", r_nofric, rate(no_fric, force={"friction": True})),
+        ("rolling friction (Table 1's μ_r)", r_noroll, r_full),
+        ("rolling-friction code, μ_r = 0 (idle)", r_noroll, rate(no_roll, force={"rolling": True})),
+        ("moving-wall code, amplitude 0 (idle)", r_full, rate(force={"moving_walls": True})),
+        ("clump code, every clump one sphere (idle)", r_full, rate(force={"clumps": True})),
+    ]
+    out(f"\nCost of each effect ({n} spheres, {steps} steps, M sphere-steps/s; cost = extra time; "
+        "'idle': the effect's code compiled in with the physics unchanged)\n")
+    out("| effect | off | on | cost |")
+    out("|---|---:|---:|---:|")
+    for name, off, on in rows:
+        out(f"| {name} | {off / 1e6:.2f} | {on / 1e6:.2f} | {100 * (off / on - 1):+.0f} % |")
+    return rows
+
+
+def screen_run(fidelity: str):
+    """Wall time and throughput of one screen run at the orthogonal optimum, on every core."""
+    from dem.core.engine import thread_count
+    from dem.banana.screen_run import run_screen
+    from dem.banana.presets import banana_screen
+    ds = run_screen(banana_screen(22.0, 2.2, 39.0, fidelity=fidelity), progress=False)
+    eta = ", ".join(f"{v:.2f}" for v in ds["efficiency"].sel(reading="residence").values)
+    out(f"| {fidelity} | {thread_count(None)} | {ds.attrs['wall_seconds']:.1f} | {ds.attrs['compile_seconds']:.1f} | "
+        f"{ds.attrs['sphere_steps_per_second'] / 1e6:.2f} | {float(ds.sieving_time.sel(reading='residence')):.2f} | {eta} |")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python -m dem.faces.bench", description=__doc__)
+    ap.add_argument("--sizes", type=int, nargs="+", default=[2000, 8000, 32000, 128000],
+                    help="beds of 2000 × 4^k spheres")
+    ap.add_argument("--settle-sphere-steps", type=int, default=SETTLE_SPHERE_STEPS)
+    ap.add_argument("--sphere-steps", type=int, default=TIMED_SPHERE_STEPS,
+                    help="sphere-steps timed per bed (steps = this / N, at least 200)")
+    ap.add_argument("--effects-size", type=int, default=2000)
+    ap.add_argument("--no-liggghts", action="store_true")
+    ap.add_argument("--screens", nargs="*", default=["quick", "standard", "paper"],
+                    help="fidelities of the screen-run benchmark")
+    a = ap.parse_args(argv)
+    with_l = not a.no_liggghts and shutil.which("liggghts") is not None
+    out(f"Settle scene: polydisperse sand 0.4–1.2 mm on steel, periodic x, y, a bed at rest "
+          f"(a ~10-layer lattice of 2000 collapsed in a preparation run, tiled 2 x 2 for larger N); "
+          f"dt = {DT:g} s, skin = "
+          f"{SKIN * 1e3:g} mm; each code runs {a.settle_sphere_steps:.0e} sphere-steps on it, then "
+          f"{a.sphere_steps:.0e} timed sphere-steps in {ROUNDS} rounds, each code's fastest round "
+          "counting (a virtual machine's neighbours slow some rounds). One core: numba serial, LIGGGHTS one MPI rank; "
+          "the machine (2 cores): this engine's threaded step on 2 threads (how a single run uses "
+          "the cores; the same results bit for bit), this engine as two beds in two processes at "
+          "once (how a campaign runs), LIGGGHTS on two MPI ranks.\n")
+    head = ("|      N | steps | KE/particle settled (J) | settle M/s | settle 2 threads M/s | ×2 threads | "
+            "vibrating M/s | vibrating 2 threads M/s | ×2 threads | 2 processes M/s | MB arrays | pairs | compile s |")
+    if with_l:
+        head += (" LIGGGHTS M/s | LIGGGHTS 2 ranks M/s | ratio per core | ratio per machine, 2 threads | "
+                 "ratio per machine, 2 processes |")
+    out(head)
+    out("|" + "|".join("---:" for _ in range(head.count("|") - 1)) + "|")
+    rows = settle_table(a.sizes, a.settle_sphere_steps, a.sphere_steps, with_l)
+    save_figure(plot.bench(rows), "bench")
+    if shutil.which("liggghts") is None:
+        out("\n(LIGGGHTS not installed: `apt-get install liggghts` adds the peer column)")
+    effect_table(a.effects_size, a.settle_sphere_steps, a.sphere_steps)
+    out("\nThe step's compile, the quick screen scene's effects, in new processes (s)\n")
+    out("| kernel cache | state | compile wall | compile CPU | process start to first step |")
+    out("|---|---|---:|---:|---:|")
+    for name, c in zip(("empty (cold)", "filled by the first (warm)"), compile_times()):
+        out(f"| {name} | {c['state']} | {c['wall']:.2f} | {c['cpu']:.2f} | {c['process']:.2f} |")
+    out("\nOne screen run at 22 Hz, 2.2 mm, 39° (wall time includes the compile)\n")
+    out("| fidelity | threads | wall s | compile s | M sphere-steps/s | mean residence t (s) | η at 0.6, 0.7 mm (%/s) |")
+    out("|---|---:|---:|---:|---:|---:|---|")
+    for fid in a.screens:
+        screen_run(fid)
+    out(f"\npeak resident memory of this process: {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
+    save_text("\n".join(LINES), "bench.md")
+    readme.update(with_pictures=False)
+
+
+if __name__ == "__main__":
+    main()

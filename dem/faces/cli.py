@@ -1,0 +1,89 @@
+"""Command line: ``python -m dem run --frequency 22 --amplitude 2.2 --angle 39 -o run.nc``."""
+from __future__ import annotations
+
+import argparse
+import difflib
+import sys
+import warnings
+
+from dem.core.io import write_run
+from dem.banana.screen_run import run_screen
+from dem.banana.presets import FIDELITY, banana_screen
+from dem.banana.sieving import CUT_SIZES, READINGS, unfinished
+
+#: exit status of a run that ended at its time limit (without --keep-unfinished)
+UNFINISHED = 3
+REQUIRED = ("--frequency", "--amplitude", "--angle", "--output")
+
+
+def parser() -> tuple:
+    """The parser and its ``run`` subcommand's parser."""
+    ap = argparse.ArgumentParser(prog="python -m dem", description="banana-screen DEM runs")
+    sub = ap.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("run", help="simulate one vibration setting and write its dataset",
+                       description="Simulate the banana screen at one vibration setting and write its "
+                                   "run dataset (netCDF). Exits 3 when the run ends at its time limit "
+                                   "with particles on the screen (the file is written all the same).")
+    r.add_argument("--frequency", type=float, help="Hz (required)")
+    r.add_argument("--amplitude", type=float, help="mm (required)")
+    r.add_argument("--angle", type=float, help="degrees from the reference deck (required)")
+    r.add_argument("--fidelity", choices=sorted(FIDELITY), default="standard")
+    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--threads", type=int, default=None,
+                   help="threads of the step (default: every core; any count gives the same results)")
+    r.add_argument("--time-limit", type=float, default=None,
+                   help="s of simulated time before the run stops unfinished (default: the preset's)")
+    r.add_argument("-o", "--output", help="netCDF file to write (required)")
+    r.add_argument("--keep-unfinished", action="store_true",
+                   help="exit 0 for a run that ended at its time limit (its η is NaN)")
+    bar = r.add_mutually_exclusive_group()
+    bar.add_argument("--progress", dest="progress", action="store_true", default=None,
+                     help="show a progress bar even when not on a terminal")
+    bar.add_argument("--no-progress", dest="progress", action="store_false")
+    return ap, r
+
+
+def _arguments(ap, r, argv):
+    """Parse; unknown flags are reported as unknown (with the closest flag), then missing ones,
+    both under the subcommand's usage."""
+    a, extra = ap.parse_known_args(argv)
+    if extra:
+        flags = [s for action in r._actions for s in action.option_strings]
+        close = difflib.get_close_matches(extra[0].split("=")[0], flags, n=1)
+        r.error(f"unrecognized argument {extra[0]!r}" + (f" (did you mean {close[0]}?)" if close else ""))
+    missing = [f for f in REQUIRED if getattr(a, f[2:]) is None]
+    if missing:
+        r.error(f"the following arguments are required: {', '.join(missing)}")
+    return a
+
+
+def main(argv=None) -> int:
+    with warnings.catch_warnings():          # warnings as plain lines, not source excerpts
+        warnings.showwarning = lambda message, *_, **__: print(f"warning: {message}", file=sys.stderr)
+        return _main(argv)
+
+
+def _main(argv) -> int:
+    ap, r = parser()
+    a = _arguments(ap, r, argv)
+    try:
+        limit = {} if a.time_limit is None else {"time_limit": a.time_limit}
+        scene = banana_screen(a.frequency, a.amplitude, a.angle, fidelity=a.fidelity, seed=a.seed, **limit)
+    except ValueError as err:
+        r.error(str(err))
+    try:
+        ds = run_screen(scene, progress=a.progress, threads=a.threads)
+    except ValueError as err:            # a thread count out of range
+        r.error(str(err))
+    write_run(ds, a.output)
+    note = unfinished(ds)
+    if note is not None:
+        print(f"{a.output}: UNFINISHED: {note}. Written all the same; a longer "
+              "--time-limit lets it finish.", file=sys.stderr)
+        return 0 if a.keep_unfinished else UNFINISHED
+    eta = ds["efficiency"].sel(reading=READINGS[0]).values
+    eta = ", ".join(f"η({c * 1e3:.1f} mm) = {v:.2f} %/s" for c, v in zip(CUT_SIZES, eta))
+    print(f"{a.output}: {eta}; mean residence time {float(ds.sieving_time.sel(reading=READINGS[0])):.2f} s; "
+          f"wall {ds.attrs['wall_seconds']:.1f} s", file=sys.stderr)
+    return 0
+

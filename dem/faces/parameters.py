@@ -1,0 +1,162 @@
+"""The notebooks' parameters, checked before any work: ``check(fidelity=..., seeds=..., ...)``.
+
+Values come as a notebook's parameters cell sets them, as papermill's ``-p`` passes them
+(``-p seeds "[0, 1]"`` and ``-p seeds 0,1`` arrive as text) or as ``-y`` YAML gives them.
+Relative folders are taken from the project's root, wherever the notebook runs."""
+from __future__ import annotations
+
+import ast
+import difflib
+import math
+import numbers
+import os
+import re
+import tempfile
+from pathlib import Path
+
+from dem.study.campaign import SWEEPS
+from dem.errors import check_range
+from dem.banana.presets import FIDELITY
+from dem.banana.sieving import CUT_SIZES, READINGS
+from dem.paths import ROOT
+
+_TCP = re.compile(r"tcp://[^\s:/]+:(\d+)")
+#: the project's root: relative ``figures_dir`` values are resolved against it
+#: the first line of the cell in which papermill injects the parameters it is given
+INJECTED = "# Parameters"
+
+
+def fidelity(value) -> str:
+    """One of the presets (quick | standard | paper)."""
+    if not isinstance(value, str) or value not in FIDELITY:
+        raise ValueError(f"fidelity = {value!r} is not a preset; allowed: {', '.join(FIDELITY)}")
+    return value
+
+
+def seeds(value) -> list:
+    """A non-empty list of whole numbers >= 0; text as typed after ``-p seeds`` ("[0, 1]",
+    "0,1", "0 1") and a single whole number are read as that list."""
+    allowed = 'allowed: a non-empty list of whole numbers >= 0, e.g. [0, 1, 2], "[0, 1]" or "0,1"'
+    if isinstance(value, str):
+        value = _number_list(value)
+    elif isinstance(value, numbers.Integral) and not isinstance(value, bool):
+        value = [value]
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) == 0:
+        raise ValueError(f"seeds = {value!r} is not a list of seeds; {allowed}")
+    for s in value:
+        if isinstance(s, bool) or not isinstance(s, numbers.Real) or not math.isfinite(s) \
+                or s != int(s) or s < 0:
+            raise ValueError(f"seeds = {value!r}: {s!r} is not a whole number >= 0; {allowed}")
+    return [int(s) for s in value]
+
+
+def _number_list(text: str):
+    """ "[0, 1]", "0,1" or "0 1" as a list of the numbers written; other text unchanged."""
+    body = text.strip()
+    if body.startswith("[") and body.endswith("]"):
+        body = body[1:-1]
+    try:
+        items = [ast.literal_eval(t) for t in re.split(r"[,\s]+", body.strip()) if t]
+    except (ValueError, SyntaxError):
+        return text
+    return items if items and all(isinstance(v, numbers.Real) for v in items) else text
+
+
+def figures_dir(value) -> Path:
+    """A folder that exists and is writable, or that can be made in a writable folder;
+    a relative path is taken from the project's root (returned absolute)."""
+    if not isinstance(value, (str, os.PathLike)) or str(value) == "":
+        raise ValueError(f"figures_dir = {value!r}: expected a folder path")
+    path = Path(value)
+    path = path if path.is_absolute() else ROOT / path
+    if path.exists() and not path.is_dir():
+        raise ValueError(f"figures_dir = {value!r} is a file, not a folder; allowed: a writable folder")
+    parent = next(p for p in [path, *path.absolute().parents] if p.exists())
+    try:
+        tempfile.NamedTemporaryFile(dir=parent).close()
+    except OSError as err:
+        raise ValueError(f"figures_dir = {value!r} is not writable ({parent}: {err.strerror}); "
+                         "allowed: a writable folder") from None
+    return path
+
+
+def scheduler(value):
+    """None (local processes), "local" (a dask LocalCluster) or "tcp://host:port"."""
+    allowed = 'allowed: None, "local" or "tcp://host:port" (port 1–65535)'
+    if value is None or value == "local":
+        return value
+    match = _TCP.fullmatch(value) if isinstance(value, str) else None
+    if match is None or not 1 <= int(match.group(1)) <= 65535:
+        raise ValueError(f"scheduler = {value!r} is not a scheduler address; {allowed}")
+    return value
+
+
+def factor(value) -> str:
+    """A swept factor: frequency | amplitude | angle."""
+    if not isinstance(value, str) or value not in SWEEPS:
+        raise ValueError(f"factor = {value!r} is not one of {', '.join(SWEEPS)}")
+    return value
+
+
+def cut_size_mm(value) -> float:
+    """One of the paper's cut sizes (mm): 0.6 or 0.7."""
+    allowed = [round(c * 1e3, 6) for c in CUT_SIZES]
+    v = check_range("cut_size_mm", value, 0.0, math.inf, "mm")
+    if round(v, 6) not in allowed:
+        raise ValueError(f"cut_size_mm = {value!r} is not a cut size of the paper; allowed: "
+                         f"{' or '.join(f'{c:g}' for c in allowed)} mm")
+    return v
+
+
+def reading(value) -> str:
+    """A reading of Eq. 10's t (dem.screening.READINGS: residence | process)."""
+    if not isinstance(value, str) or value not in READINGS:
+        raise ValueError(f"reading = {value!r} is not a reading of Eq. 10's t; allowed: {', '.join(READINGS)}")
+    return value
+
+
+CHECKS = {f.__name__: f for f in (fidelity, seeds, figures_dir, scheduler, factor, cut_size_mm, reading)}
+
+
+def check(**params) -> dict:
+    """Check each notebook parameter given (name=value); return them normalised (seeds as ints,
+    figures_dir as an absolute Path, cut_size_mm as a float) or raise ValueError naming the
+    parameter, its value and what is allowed.
+
+    In a notebook executed by papermill, a parameter it injected (``-p name value``) that is
+    not among ``params`` (a misspelt or foreign name) is an error naming the notebook's
+    parameters. A checked ``figures_dir`` is printed, so a rerun says where it writes."""
+    wrong = sorted(set(params) - set(CHECKS))
+    if wrong:
+        raise ValueError(_unknown(wrong[0], CHECKS, "allowed"))
+    injected = _injected()
+    foreign = sorted(set(injected or ()) - set(params))
+    if foreign:
+        raise ValueError(_unknown(foreign[0], params, "this notebook's parameters"))
+    out = {name: CHECKS[name](value) for name, value in params.items()}
+    if "figures_dir" in out and injected is not None:
+        print(f"figures and tables go to {out['figures_dir']}")
+    return out
+
+
+def _unknown(name, allowed, what) -> str:
+    close = difflib.get_close_matches(name, list(allowed), n=1)
+    hint = f" (did you mean {close[0]!r}?)" if close else ""
+    return f"unknown notebook parameter {name!r}{hint}; {what}: {', '.join(allowed)}"
+
+
+def _injected():
+    """Names papermill injected into the running IPython kernel (None outside IPython)."""
+    try:
+        from IPython import get_ipython
+    except ImportError:
+        return None
+    shell = get_ipython()
+    if shell is None:
+        return None
+    names = []
+    for source in shell.user_ns.get("In", []):
+        if source.lstrip().startswith(INJECTED):
+            names += [t.id for node in ast.parse(source).body if isinstance(node, ast.Assign)
+                      for t in node.targets if isinstance(t, ast.Name)]
+    return names

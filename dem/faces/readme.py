@@ -1,0 +1,141 @@
+"""Fill the generated blocks of README.md (numbers printed by the code, never typed).
+
+A block is the text between ``<!-- BEGIN name -->`` and ``<!-- END name -->``; ``make
+reproduce`` and ``make bench`` call this after they have written figures/.
+"""
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pandas as pd
+
+from dem.study import campaign
+from dem.faces import plot
+from dem.faces.figures import FIGURES, markdown, save_figure
+from dem.core.io import atomic_write
+from dem.banana.presets import FIDELITY, PAPER_WIDTH, describe
+from dem.paths import ROOT
+
+README = ROOT / "README.md"
+
+
+def presets_block() -> str:
+    rows = {}
+    for name in FIDELITY:
+        d = describe(name)
+        s = FIDELITY[name]
+        rows[name] = {
+            "width (mm)": f"{d['width'] * 1e3:g}" + (" periodic" if d["periodic"] else " walls"),
+            "particles": s.feed_count, "feed (1/s)": f"{s.feed_rate:.0f}",
+            "G scale": f"{d['shear_modulus_scale']:g}", "dt / T_R": f"{d['dt_fraction']:g}",
+            "shapes": "spheres" if d["spheres_only"] else "6 clumps",
+            "rolling friction": "on" if d["rolling"] else "off", "time limit (s)": f"{d['time_limit']:g}"}
+    df = pd.DataFrame(rows).T
+    df.index.name = "preset"
+    return markdown(df) + f"\n\n(The paper's screen is {PAPER_WIDTH * 1e3:g} mm wide.)"
+
+
+def accuracy_block() -> str:
+    """The preset table of the accuracy study with its reference and seed noise."""
+    from dem.study import accuracy
+    missing = [r for r in accuracy.runs("standard") if not r.path().exists()]
+    if missing:
+        return (f"(the standard accuracy study is not computed yet: {len(missing)} of its "
+                f"{len(accuracy.runs('standard'))} runs are missing; `make reproduce` computes them)")
+    s = accuracy.study("standard")
+    noise = accuracy.seed_noise("standard")
+    within = accuracy.within_noise(accuracy.table("standard"), noise)
+    return "\n\n".join([
+        file_block("tableA1_presets.md"),
+        f"Reference: the standard preset with {accuracy.label(s.reference)}, at "
+        "{:g} Hz, {:g} mm, {:g}°, seed 0. Seed noise of the standard preset there "
+        "({} seeds):".format(*accuracy.CONDITION, len(s.seeds)),
+        markdown(noise),
+        f"Seed noise alone makes two runs differ by up to {accuracy.noise_band(noise):.1f} % (2 sd). "
+        f"Within that of the reference: {', '.join(within[within].index)}; beyond it: "
+        f"{', '.join(within[~within].index)}."])
+
+
+def run_work(run) -> float:
+    """The scale of a run's cost: its spheres over its time step (sphere-steps per simulated
+    second; the runs of a campaign simulate about the same time)."""
+    from dem.model.shapes import unit_shape
+    scene = run.scene()
+    spheres = sum(len(unit_shape(name).offsets) for name in scene.all_particles("shape"))
+    return spheres / scene.dt
+
+
+def timings_block() -> str:
+    """What computing each campaign from scratch costs: ``make reproduce``'s runs at the
+    default seeds (quick: CI's seeds 0 and 1), how many are shipped, the CPU seconds the
+    shipped ones recorded (compile excluded), and the whole campaign on 2 cores: the shipped
+    runs' CPU plus each missing run's ``run_work`` at the shipped runs' median CPU per work."""
+    import numpy as np
+    import xarray as xr
+    from dem.study import accuracy
+    rows = {}
+    for fidelity, seeds in (("quick", [0, 1]), ("standard", campaign.DEFAULT_SEEDS)):
+        runs = list(dict.fromkeys(campaign.paper_campaign(fidelity, seeds) + accuracy.runs(fidelity)))
+        cpu, per_work, missing = [], [], 0.0
+        for run in runs:
+            if run.path().exists():
+                with xr.open_dataset(run.path()) as ds:
+                    cpu.append(float(ds.attrs["cpu_seconds"]))
+                per_work.append(cpu[-1] / run_work(run))
+            else:
+                missing += run_work(run)
+        if cpu:
+            total = sum(cpu) + np.median(per_work) * missing
+            rows[fidelity] = {"runs": len(runs), "shipped": len(cpu),
+                              "CPU hours of the shipped": f"{sum(cpu) / 3600:.1f}",
+                              "median run (CPU s)": f"{np.median(cpu):.0f}",
+                              "all runs on 2 cores (h, estimated)": f"{total / 2 / 3600:.1f}"}
+    df = pd.DataFrame(rows).T
+    df.index.name = "campaign"
+    return markdown(df)
+
+
+def headline_block() -> str:
+    """figures/headline.md, once every run of the standard campaign at make reproduce's seeds
+    is cached (else how many are)."""
+    runs = campaign.paper_campaign("standard", campaign.DEFAULT_SEEDS)
+    done = sum(r.path().exists() for r in runs)
+    if done < len(runs):
+        return (f"(the replicated standard campaign is {done} of {len(runs)} runs computed under "
+                "this model version; the table appears when `make reproduce` has completed it, and until "
+                "then the figures below are those of the last complete campaign, made under the "
+                "former reading of Eq. 10's t)")
+    return file_block("headline.md")
+
+
+def file_block(name: str) -> str:
+    path = FIGURES / name
+    return path.read_text().strip() if path.exists() else f"(run the make target that writes figures/{name})"
+
+
+def pictures():
+    """The README's pictures: the clump shapes and one quick run (snapshot, products)."""
+    save_figure(plot.shapes(), "readme_shapes")
+    run = campaign.spec(22.0, 2.2, 39.0, "quick", 0)
+    campaign.ensure([run], progress=False)
+    ds = campaign.load([run])[0]
+    save_figure(plot.snapshot(ds, index=len(ds.snapshot) // 2), "readme_snapshot")
+    save_figure(plot.products(ds).figure, "readme_products")
+
+
+def update(path=README, with_pictures: bool = True):
+    """Rewrite every generated block of the README in place."""
+    if with_pictures:
+        pictures()
+    blocks = {"presets": presets_block, "headline": headline_block, "accuracy": accuracy_block,
+              "timings": timings_block, "bench": lambda: file_block("bench.md")}
+    text = Path(path).read_text()
+    for name, make in blocks.items():
+        text = re.sub(rf"(<!-- BEGIN {name} -->\n).*?(\n<!-- END {name} -->)",
+                      lambda m: m.group(1) + make() + m.group(2), text, flags=re.S)
+    atomic_write(path, lambda tmp: Path(tmp).write_text(text))
+
+
+if __name__ == "__main__":
+    update()

@@ -1,0 +1,1 @@
+"""The study: the paper's published values, the campaign and its executors, efficiency tables, fits (Eqs. 11-13), the orthogonal analysis, the findings (peaks, optimum, ANOVA, headline), the accuracy study and the verification sweep."""
