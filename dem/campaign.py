@@ -276,10 +276,6 @@ def simulate(run: RunSpec, root: Path = RUNS, checkpoint_every: float = CHECKPOI
                       checkpoint_every=checkpoint_every, threads=threads)
 
 
-def _init_worker(threads: int):
-    os.environ["NUMBA_NUM_THREADS"] = str(threads)
-
-
 def ensure(runs, root: Path = RUNS, workers: int | None = None, scheduler=None,
            progress: bool | None = None, checkpoint_every: float = CHECKPOINT_SECONDS,
            recompute_damaged: bool = True, poll: float = POLL_SECONDS) -> list:
@@ -344,7 +340,7 @@ def ensure(runs, root: Path = RUNS, workers: int | None = None, scheduler=None,
     # accuracy study's) is that of one core
     task = partial(simulate, root=Path(root), checkpoint_every=checkpoint_every, threads=1)
     limit = len(pending) if scheduler not in (None, "local") else workers
-    done = _execute(task, take, lambda: bool(pending), workers, limit, 1, scheduler, poll)
+    done = _execute(task, take, lambda: bool(pending), workers, limit, scheduler, poll)
     try:
         for run, ds in done:
             write_run(ds, paths[run])
@@ -379,14 +375,16 @@ def _drive(submit, first_done, take, more, limit, poll):
             yield futures.pop(fut), fut
 
 
-def _execute(task, take, more, workers, limit, threads, scheduler, poll):
+def _execute(task, take, more, workers, limit, scheduler, poll):
     """Yield (run, task(run)) as runs finish, for the runs ``take()`` gives. On dask, a run
     whose worker dies is given to another worker (or the restarted one), which resumes from
-    the run's checkpoint."""
+    the run's checkpoint. A local worker keeps the NUMBA_NUM_THREADS it inherits (numba was
+    imported before the fork, and a value changed under it stops its next compile); the
+    task's own thread count (one, ``simulate``) decides what the step uses."""
     if scheduler is None:
         def first_done(futures, timeout):
             return wait(futures, timeout=timeout, return_when=FIRST_COMPLETED).done
-        with ProcessPoolExecutor(workers, initializer=_init_worker, initargs=(threads,)) as pool:
+        with ProcessPoolExecutor(workers) as pool:
             for run, fut in _drive(partial(pool.submit, task), first_done, take, more, limit, poll):
                 try:
                     yield run, fut.result()
@@ -399,7 +397,7 @@ def _execute(task, take, more, workers, limit, threads, scheduler, poll):
     cluster = None
     if scheduler == "local":
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               env={"NUMBA_NUM_THREADS": str(threads)}, dashboard_address=None)
+                               env={"NUMBA_NUM_THREADS": "1"}, dashboard_address=None)
 
     def first_done(futures, timeout):
         try:

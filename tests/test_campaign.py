@@ -6,6 +6,7 @@ import sys
 import textwrap
 import time
 
+import numba
 import xarray as xr
 
 from dem import campaign
@@ -77,3 +78,19 @@ def test_an_interrupted_campaign_leaves_no_partial_file_and_resumes(tmp_path):
     paths = campaign.ensure(runs, root=tmp_path, workers=2, progress=False)
     assert all(p.exists() for p in paths)
     assert not [p for p in folder.iterdir() if p.suffix != ".nc"]
+
+
+def _compile_in_worker(k):
+    """What a campaign worker does at a step variant it has not compiled yet (the accuracy
+    study's full-width run): set the step's thread count, then compile."""
+    numba.set_num_threads(1)
+    return numba.njit(lambda x: x + k)(1)
+
+
+def test_a_local_worker_compiles_what_it_has_not_yet():
+    """The local pool leaves numba's thread count as its workers inherit it: a compile in a
+    worker after the thread pool has started does not stop on a changed NUMBA_NUM_THREADS."""
+    pending = [1, 2, 3]
+    done = campaign._execute(_compile_in_worker, lambda: pending.pop() if pending else None,
+                             lambda: False, 2, 2, None, 0.1)
+    assert dict(done) == {1: 2, 2: 3, 3: 4}
