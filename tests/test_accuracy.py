@@ -6,8 +6,8 @@ from dataclasses import asdict
 import numpy as np
 import pytest
 
-from dem.study import accuracy, verification
 from dem.banana.presets import FIDELITY, setup_for
+from dem.study import accuracy, verification
 
 
 @pytest.mark.parametrize("fidelity", list(accuracy.STUDIES))

@@ -18,9 +18,9 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from dem.study import campaign
 from dem.core.io import read_run, write_run
 from dem.core.provenance import result_attrs
+from dem.study import campaign
 
 TINY = dict(fidelity="quick", count=12, time_limit=0.4)
 RUN = campaign.spec(20.0, 2.0, 45.0, seed=0, **TINY)

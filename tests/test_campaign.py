@@ -9,9 +9,9 @@ import time
 import numba
 import xarray as xr
 
-from dem.study import campaign
 from dem.core.io import read_run
 from dem.core.provenance import result_attrs
+from dem.study import campaign
 from dem.version import MODEL_VERSION
 
 TINY = dict(fidelity="quick", count=12, time_limit=0.4)

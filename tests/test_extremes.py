@@ -13,10 +13,10 @@ import xarray as xr
 
 import dem
 from dem.banana import presets as scenes
-from dem.core.io import read_run
 from dem.banana.screen_run import run_screen
-from dem.core.provenance import result_attrs
 from dem.banana.sieving import LOST, UNDERSIZE
+from dem.core.io import read_run
+from dem.core.provenance import result_attrs
 
 TINY = dict(fidelity="quick", count=12, time_limit=0.3)
 #: the finest step the quick preset takes at 60 Hz × 6 mm (its default 0.2 is refused there)

@@ -24,12 +24,12 @@ import pandas as pd
 import pytest
 from matplotlib.figure import Figure
 
-from dem.study import campaign
-from dem.core.engine import ACTIVE, REMOVED, Engine
-from dem.faces.figures import markdown, save_figure, save_table
-from dem.core.io import CHECKPOINT_SECONDS, read_checkpoint, read_run, write_run
 from dem.banana.screen_run import run_screen
+from dem.core.engine import ACTIVE, REMOVED, Engine
+from dem.core.io import CHECKPOINT_SECONDS, read_checkpoint, read_run, write_run
 from dem.core.provenance import result_attrs
+from dem.faces.figures import markdown, save_figure, save_table
+from dem.study import campaign
 
 #: a tiny screen run: 20 particles, 0.6 s simulated in 60 output chunks (about 1 s of CPU); a
 #: step well inside the impact limit whatever the seed's smallest particle

@@ -7,9 +7,9 @@ import pytest
 import xarray as xr
 
 import dem
-from dem.study import tables as analysis, campaign
-from dem.faces import parameters
 from dem.banana.sieving import OVERSIZE, READINGS, UNDERSIZE, efficiency, sieving_time
+from dem.faces import parameters
+from dem.study import tables as analysis, campaign
 
 # Four particles (kg, s): released at 0.1, 0.2, 0.3, 0.4; the first two land 0.2 s after
 # release and leave (undersize at 1.0, oversize at 2.5), the third falls through untouched

@@ -2,8 +2,8 @@
 over its time step."""
 import pytest
 
-from dem.study import campaign
 from dem.faces.readme import run_work
+from dem.study import campaign
 
 
 def test_a_run_with_a_tenth_of_the_time_step_or_twice_the_particles_is_that_much_more_work():

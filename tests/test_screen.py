@@ -6,13 +6,13 @@ import pytest
 import xarray as xr
 
 import dem
-from dem.faces import plot
 from dem.banana import presets as scenes
+from dem.banana.sieving import LOST, OVERSIZE, UNDERSIZE, efficiency, efficiency_parts
 from dem.core.engine import Engine
 from dem.core.io import read_run, write_run
 from dem.core.provenance import result_attrs
+from dem.faces import plot
 from dem.model.deck import Screen, vibration_direction
-from dem.banana.sieving import LOST, OVERSIZE, UNDERSIZE, efficiency, efficiency_parts
 
 SMALL = dict(fidelity="quick", count=30, time_limit=1.5)
 

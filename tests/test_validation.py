@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 import dem
-from dem.study import campaign
-from dem.faces import parameters
 from dem.banana import presets as scenes
 from dem.banana.sieving import efficiency_parts
+from dem.faces import parameters
+from dem.study import campaign
 
 SAND = dem.Material("sand", 2678, 23e6, 0.3)
 STEEL = dem.Material("steel", 7861, 79.98e9, 0.29)

@@ -7,14 +7,14 @@ from dataclasses import asdict, dataclass, fields, replace
 
 import numpy as np
 
-from dem.errors import StepTooLargeError, check_range
 from dem.banana.feed import Feed, SizeDistribution
+from dem.banana.sieving import CUT_SIZES, check_cut_size
+from dem.core.scene import Scene
+from dem.errors import StepTooLargeError, check_range
+from dem.model.deck import PAPER_SLOPES_DEG, Screen, vibration_direction
 from dem.model.geometry import Box, Plane, Vibration
 from dem.model.materials import Interaction, Material
 from dem.model.particles import Particles
-from dem.core.scene import Scene
-from dem.model.deck import PAPER_SLOPES_DEG, Screen, vibration_direction
-from dem.banana.sieving import CUT_SIZES, check_cut_size
 from dem.model.shapes import SHAPE_NAMES
 
 #: Table 1 of the paper

@@ -9,10 +9,10 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from dem.banana.sieving import CUT_SIZES, LOST, OVERSIZE, READINGS, UNDERSIZE, efficiency_parts, sieving_times
 from dem.core.engine import ACTIVE, REMOVED, Engine
 from dem.core.io import CHECKPOINT_SECONDS, read_checkpoint, write_checkpoint
 from dem.core.provenance import digest, run_attrs
-from dem.banana.sieving import CUT_SIZES, LOST, OVERSIZE, READINGS, UNDERSIZE, efficiency_parts, sieving_times
 from dem.version import MODEL_VERSION
 
 LEFT_FRACTION = 0.99   # the run ends when this share of the fed mass has left the screen (default)

@@ -10,10 +10,10 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from dem.errors import StepTooLargeError, check_range
+from dem.model.deck import Screen
 from dem.model.geometry import Box, Plane, Vibration
 from dem.model.materials import Interaction, Material, effective_youngs, hertz_contact_time, rayleigh_time
 from dem.model.particles import Particles
-from dem.model.deck import Screen
 
 #: initial overlaps up to this fraction of the smaller radius are tolerated
 START_OVERLAP_TOLERANCE = 0.05

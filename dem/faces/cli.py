@@ -6,10 +6,10 @@ import difflib
 import sys
 import warnings
 
-from dem.core.io import write_run
-from dem.banana.screen_run import run_screen
 from dem.banana.presets import FIDELITY, banana_screen
+from dem.banana.screen_run import run_screen
 from dem.banana.sieving import CUT_SIZES, READINGS, unfinished
+from dem.core.io import write_run
 
 #: exit status of a run that ended at its time limit (without --keep-unfinished)
 UNFINISHED = 3

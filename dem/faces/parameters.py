@@ -14,11 +14,11 @@ import re
 import tempfile
 from pathlib import Path
 
-from dem.study.campaign import SWEEPS
-from dem.errors import check_range
 from dem.banana.presets import FIDELITY
 from dem.banana.sieving import CUT_SIZES, READINGS
+from dem.errors import check_range
 from dem.paths import ROOT
+from dem.study.campaign import SWEEPS
 
 _TCP = re.compile(r"tcp://[^\s:/]+:(\d+)")
 #: the project's root: relative ``figures_dir`` values are resolved against it

@@ -10,12 +10,12 @@ from pathlib import Path
 
 import pandas as pd
 
-from dem.study import campaign
+from dem.banana.presets import FIDELITY, PAPER_WIDTH, describe
+from dem.core.io import atomic_write
 from dem.faces import plot
 from dem.faces.figures import FIGURES, markdown, save_figure
-from dem.core.io import atomic_write
-from dem.banana.presets import FIDELITY, PAPER_WIDTH, describe
 from dem.paths import ROOT
+from dem.study import campaign
 
 README = ROOT / "README.md"
 

@@ -8,9 +8,9 @@ import argparse
 import time
 from pathlib import Path
 
-from dem.study import accuracy, campaign
 from dem.faces import readme
 from dem.paths import ROOT
+from dem.study import accuracy, campaign
 
 NOTEBOOKS = ROOT / "notebooks"
 KERNEL = "banana-dem"

@@ -13,9 +13,9 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import pandas as pd
 
-from dem.study.campaign import RUNS, load, paper_campaign, spec
-from dem.banana.sieving import CUT_SIZES, READINGS
 from dem.banana.presets import FIDELITY, setup_for
+from dem.banana.sieving import CUT_SIZES, READINGS
+from dem.study.campaign import RUNS, load, paper_campaign, spec
 
 #: the vibration of every study run: the paper's optimum A3B3C4 (Hz, mm, °)
 CONDITION = (22.0, 2.2, 39.0)

@@ -40,11 +40,11 @@ from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
 
-from dem.study import orthogonal as orthogonal_design
+from dem.banana.presets import banana_screen
 from dem.core.io import CHECKPOINT_SECONDS, read_run, write_run
 from dem.core.provenance import digest
-from dem.banana.presets import banana_screen
 from dem.paths import DATA
+from dem.study import orthogonal as orthogonal_design
 from dem.version import MODEL_VERSION
 
 RUNS = DATA / "runs"

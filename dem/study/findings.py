@@ -12,9 +12,9 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from dem.banana.sieving import CUT_SIZES, READINGS
 from dem.study import fits, orthogonal, paper
 from dem.study.tables import FACTOR_COLUMNS, eta_column, level_samples
-from dem.banana.sieving import CUT_SIZES, READINGS
 
 #: bootstrap resamples of the seeds, and the numpy generator seed that draws them
 RESAMPLES = 100

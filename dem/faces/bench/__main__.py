@@ -17,11 +17,11 @@ import time
 
 import numpy as np
 
-from dem.faces import readme
 from dem.core.engine import Engine
-from dem.faces import plot
-from dem.faces.figures import save_figure, save_text
 from dem.core.kernels.records import PAIR_COUNT
+from dem.faces import plot
+from dem.faces import readme
+from dem.faces.figures import save_figure, save_text
 from . import liggghts
 from .compile import compile_times
 from .beds import DT, SKIN, TABLE1, Interaction, bed_scene, settled_bed

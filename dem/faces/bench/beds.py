@@ -5,8 +5,11 @@ import math
 
 import numpy as np
 
-from dem import Box, Interaction, Material, Particles, Plane, Scene, Vibration
 from dem.core.engine import Engine
+from dem.core.scene import Scene
+from dem.model.geometry import Box, Plane, Vibration
+from dem.model.materials import Interaction, Material
+from dem.model.particles import Particles
 from dem.paths import BUILD
 from dem.version import MODEL_VERSION
 

@@ -11,8 +11,8 @@ import tempfile
 CHILD = """
 import json, time
 t = time.perf_counter()
-from dem.core.engine import Engine
 from dem.banana.presets import banana_screen
+from dem.core.engine import Engine
 e = Engine(banana_screen(22.0, 2.2, 39.0, fidelity="quick"))
 state = e.compile_state
 e.advance(1)
