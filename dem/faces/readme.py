@@ -15,7 +15,7 @@ from dem.core.io import atomic_write
 from dem.faces import plot
 from dem.faces.figures import FIGURES, markdown, save_figure
 from dem.paths import ROOT
-from dem.study import campaign
+from dem.study import accuracy, campaign
 
 README = ROOT / "README.md"
 
@@ -38,7 +38,6 @@ def presets_block() -> str:
 
 def accuracy_block() -> str:
     """The preset table of the accuracy study with its reference and seed noise."""
-    from dem.study import accuracy
     missing = [r for r in accuracy.runs("standard") if not r.path().exists()]
     if missing:
         return (f"(the standard accuracy study is not computed yet: {len(missing)} of its "
@@ -73,7 +72,6 @@ def timings_block() -> str:
     runs' CPU plus each missing run's ``run_work`` at the shipped runs' median CPU per work."""
     import numpy as np
     import xarray as xr
-    from dem.study import accuracy
     rows = {}
     for fidelity, seeds in (("quick", [0, 1]), ("standard", campaign.DEFAULT_SEEDS)):
         runs = list(dict.fromkeys(campaign.paper_campaign(fidelity, seeds) + accuracy.runs(fidelity)))
@@ -97,15 +95,16 @@ def timings_block() -> str:
 
 
 def headline_block() -> str:
-    """figures/headline.md, once every run of the standard campaign at make reproduce's seeds
-    is cached (else how many are)."""
+    """figures/headline.md, once ``make reproduce`` has run on the whole standard campaign at
+    its seeds (else how much of the campaign and of its accuracy study is computed)."""
     runs = campaign.paper_campaign("standard", campaign.DEFAULT_SEEDS)
-    done = sum(r.path().exists() for r in runs)
-    if done < len(runs):
+    study = accuracy.runs("standard")
+    done, studied = sum(r.path().exists() for r in runs), sum(r.path().exists() for r in study)
+    if done < len(runs) or studied < len(study) or not (FIGURES / "headline.md").exists():
         return (f"(the replicated standard campaign is {done} of {len(runs)} runs computed under "
-                "this model version; the table appears when `make reproduce` has completed it, and until "
-                "then the figures below are those of the last complete campaign, made under the "
-                "former reading of Eq. 10's t)")
+                f"this model version, its accuracy study {studied} of {len(study)}; the table appears "
+                "when `make reproduce` has completed both, and until then the figures below are those "
+                "of the last complete campaign, made under the former reading of Eq. 10's t)")
     return file_block("headline.md")
 
 
