@@ -63,3 +63,13 @@ def test_no_import_cycle():
     for m in graph:
         if m not in state:
             visit(m, [m])
+
+
+def test_the_generic_run_loop_sends_a_screen_scene_to_dem_run():
+    """``dem.run`` is the one place that dispatches; the trajectory loop refuses a deck by name."""
+    import pytest
+
+    from dem.core.trajectory import run
+    scene = dem.scenes.banana_screen(22.0, 2.2, 39.0, fidelity="quick", seed=0)
+    with pytest.raises(ValueError, match=r"Scene.screen: .*dem.run\(scene\)"):
+        run(scene)
