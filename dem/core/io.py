@@ -36,16 +36,29 @@ def atomic_write(path, write) -> Path:
 
 
 def write_run(ds: xr.Dataset, path, compress: bool = True) -> Path:
-    """Write ``ds`` to netCDF at ``path`` atomically (zlib-compressed numeric variables)."""
-    encoding = {name: {"zlib": True, "complevel": 4} for name, var in ds.variables.items()
-                if compress and var.dtype.kind in "fiub"}
+    """Write ``ds`` to netCDF at ``path`` atomically. With ``compress``, every variable is
+    zlib-compressed, strings too: they are stored as fixed-width character arrays (netCDF's
+    variable-length strings cannot be compressed; a full-width run's 10 000 shape names
+    would take half its file) and read back as the same strings."""
+    encoding = {}
+    for name, var in ds.variables.items():
+        if compress and var.dtype.kind in "fiub":
+            encoding[name] = {"zlib": True, "complevel": 4}
+        elif compress and var.dtype.kind in "UO":
+            encoding[name] = {"zlib": True, "complevel": 4, "dtype": "S1"}
     return atomic_write(path, lambda tmp: ds.to_netcdf(tmp, engine="netcdf4", encoding=encoding))
 
 
 def read_run(path) -> xr.Dataset:
-    """Open a run dataset fully into memory (the file is closed on return)."""
+    """Open a run dataset fully into memory (the file is closed on return). Strings come
+    back as numpy unicode arrays however they were stored (``write_run``'s character
+    arrays decode to Python objects)."""
     with xr.open_dataset(path, engine="netcdf4") as ds:
-        return ds.load()
+        ds = ds.load()
+    strings = {name: var.astype(str) for name, var in ds.variables.items()
+               if var.dtype.kind == "O"}
+    return ds.assign_coords({k: v for k, v in strings.items() if k in ds.coords}).assign(
+        {k: v for k, v in strings.items() if k not in ds.coords})
 
 
 def write_checkpoint(path, arrays: dict) -> Path:
