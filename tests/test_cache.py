@@ -104,6 +104,20 @@ def test_a_whole_cache_file_is_used_as_it_is(tmp_path, fresh):
     _assert_same_run(campaign.load([RUN], root=tmp_path)[0], read_run(fresh))
 
 
+def test_a_run_file_read_before_is_read_again_once_it_changes(tmp_path, fresh):
+    """``read_whole`` keeps what it has read (``ensure`` reads every file, ``load`` again):
+    a file rewritten since is read anew, and a caller changing its copy changes nothing kept."""
+    path = RUN.path(tmp_path)
+    path.parent.mkdir(parents=True)
+    path.write_bytes(fresh.read_bytes())
+    first = campaign.read_whole(path)
+    first["mass"][:] = -1.0                                     # the caller's own copy
+    again = campaign.read_whole(path)
+    assert (again["mass"] > 0).all()
+    write_run(again.assign(mass=again["mass"] * 2.0), path)    # a new file (atomic rename)
+    assert np.array_equal(campaign.read_whole(path)["mass"], again["mass"] * 2.0)
+
+
 HOLD = textwrap.dedent("""
     import fcntl, os, sys, time
     locks, staged, target, hold = sys.argv[1].split(","), sys.argv[2], sys.argv[3], float(sys.argv[4])

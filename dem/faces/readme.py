@@ -6,6 +6,7 @@ reproduce`` and ``make bench`` call this after they have written figures/.
 from __future__ import annotations
 
 import re
+from functools import lru_cache
 from pathlib import Path
 
 import pandas as pd
@@ -56,6 +57,7 @@ def accuracy_block() -> str:
         f"{', '.join(within[~within].index)}."])
 
 
+@lru_cache(maxsize=None)
 def run_work(run) -> float:
     """The scale of a run's cost: its spheres over its time step (sphere-steps per simulated
     second; the runs of a campaign simulate about the same time)."""
@@ -70,16 +72,16 @@ def timings_block() -> str:
     default seeds (quick: CI's seeds 0 and 1), how many are shipped, the CPU seconds the
     shipped ones recorded (compile excluded), and the whole campaign on 2 cores: the shipped
     runs' CPU plus each missing run's ``run_work`` at the shipped runs' median CPU per work."""
+    import netCDF4
     import numpy as np
-    import xarray as xr
     rows = {}
     for fidelity, seeds in (("quick", [0, 1]), ("standard", campaign.DEFAULT_SEEDS)):
         runs = list(dict.fromkeys(campaign.paper_campaign(fidelity, seeds) + accuracy.runs(fidelity)))
         cpu, per_work, missing = [], [], 0.0
         for run in runs:
             if run.path().exists():
-                with xr.open_dataset(run.path()) as ds:
-                    cpu.append(float(ds.attrs["cpu_seconds"]))
+                with netCDF4.Dataset(run.path()) as nc:      # the attrs alone, not the data
+                    cpu.append(float(nc.getncattr("cpu_seconds")))
                 per_work.append(cpu[-1] / run_work(run))
             else:
                 missing += run_work(run)

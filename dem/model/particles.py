@@ -79,7 +79,10 @@ class Particles:
 
     def sphere_radius(self) -> np.ndarray:
         """(N,) m: radius of the spheres each particle is glued from."""
-        return np.array([d / unit_shape(s).virtual_diameter for d, s in zip(self.diameter, self.shape)])
+        virtual = np.empty(self.diameter.shape)
+        for name in np.unique(self.shape):
+            virtual[self.shape == name] = unit_shape(name).virtual_diameter
+        return self.diameter / virtual
 
     def to_dict(self) -> dict:
         """Plain lists, for the run's attrs."""

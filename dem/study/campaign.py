@@ -37,7 +37,8 @@ import time
 import warnings
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
-from functools import partial
+from collections import OrderedDict
+from functools import lru_cache, partial
 from pathlib import Path
 
 from dem.banana.presets import banana_screen
@@ -84,11 +85,16 @@ class RunSpec:
     @property
     def key(self) -> str:
         """sha256 over the scene description, the seed and MODEL_VERSION (first 16 hex)."""
-        return digest({"scene": self.scene().to_dict(), "seed": self.seed,
-                       "model_version": MODEL_VERSION})[:16]
+        return _key_of(self)
 
     def path(self, root: Path = RUNS) -> Path:
         return Path(root) / self.fidelity / f"{self.key}.nc"
+
+
+@lru_cache(maxsize=None)
+def _key_of(run: RunSpec) -> str:
+    """``run.key``, computed once per process (building the scene to hash it takes ~10 ms)."""
+    return digest({"scene": run.scene().to_dict(), "seed": run.seed, "model_version": MODEL_VERSION})[:16]
 
 
 def spec(frequency_hz, amplitude_mm, angle_deg, fidelity="standard", seed=0, **overrides) -> RunSpec:
@@ -170,13 +176,27 @@ def lock_of(path: Path) -> Path:
     return path.with_name(f".{path.stem}.lock")
 
 
+#: the run files this process has read whole, (path, inode, size, mtime) → dataset, newest
+#: last: ``ensure`` checks each file by reading it, and ``load`` then reads none again
+_READ: OrderedDict = OrderedDict()
+_READ_KEPT = 128
+
+
 def read_whole(path: Path):
     """The run dataset at ``path``, read fully; FileNotFoundError if there is none,
-    DamagedRunError (naming the file) if it cannot be read whole or is not a run dataset."""
+    DamagedRunError (naming the file) if it cannot be read whole or is not a run dataset.
+    A file read before and unchanged since (same inode, size and mtime) is not read again:
+    the caller gets its own deep copy."""
     import netCDF4  # noqa: F401  (a missing library is not a damaged file: let it raise)
     path = Path(path)
-    if not path.exists():
-        raise FileNotFoundError(f"{path}: not cached (call dem.campaign.ensure first)")
+    try:
+        st = path.stat()
+    except FileNotFoundError:
+        raise FileNotFoundError(f"{path}: not cached (call dem.campaign.ensure first)") from None
+    seen = (str(path.resolve()), st.st_ino, st.st_size, st.st_mtime_ns)
+    if seen in _READ:
+        _READ.move_to_end(seen)
+        return _READ[seen].copy(deep=True)
     try:
         ds = read_run(path)
     except Exception as err:                      # OSError, RuntimeError, ValueError, ...
@@ -185,7 +205,10 @@ def read_whole(path: Path):
               [f"attr {a}" for a in RUN_ATTRS if a not in ds.attrs]
     if missing:
         raise DamagedRunError(path, f"not a run dataset: no {', '.join(missing)}")
-    return ds
+    _READ[seen] = ds
+    while len(_READ) > _READ_KEPT:
+        _READ.popitem(last=False)
+    return ds.copy(deep=True)
 
 
 def _state(path: Path):

@@ -235,5 +235,5 @@ def headline(peaks: pd.DataFrame, designs: pd.DataFrame, tables5: dict, cut_size
         name = "default" if reading == READINGS[0] else "former"
         columns[f"this project, t = {reading} ({name})"] = col
     out = pd.DataFrame(columns)
-    out.index.name = f"claim (orthogonal design at {c:g} mm)"
+    out.index.name = f"claim (optima: the single-factor sweeps; the rest: the L16 design at {c:g} mm)"
     return out
