@@ -37,6 +37,13 @@ class Equation:
         return (self.basis(x.ravel(), coefficients[self.nonlinear]) @ theta).reshape(x.shape)
 
 
+def _eq12_basis(x, b):
+    """Eq. 12's basis columns [x^-3 exp(-b / x^3), 1]. A trial b far below 0 overflows the
+    exponential to inf, which the fit then rejects: that is expected, not warned about."""
+    with np.errstate(over="ignore"):
+        return np.stack(np.broadcast_arrays(x ** -3.0 * np.exp(-b / x ** 3), 1.0), axis=-1)
+
+
 EQUATIONS = {
     # Eq. 11: y = (a + b x + c x^2 + d x^3) exp(-p x)
     "frequency": Equation(11, "frequency (Hz)", ("a", "b", "c", "d", "p"), "p",
@@ -45,8 +52,7 @@ EQUATIONS = {
     # Eq. 12: y = a / x^3 exp(-b / x^3) + c
     "amplitude": Equation(12, "amplitude (mm)", ("a", "b", "c"), "b",
                           lambda x: x ** -3.0,
-                          lambda x, b: np.stack(np.broadcast_arrays(x ** -3.0 * np.exp(-b / x ** 3), 1.0),
-                                                axis=-1)),
+                          lambda x, b: _eq12_basis(x, b)),
     # Eq. 13: y = (a + b / x^2) exp(-c / x)
     "angle": Equation(13, "vibration direction angle (deg)", ("a", "b", "c"), "c",
                       lambda x: 1.0 / x,
