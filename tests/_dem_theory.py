@@ -1,7 +1,8 @@
 """Closed-form contact mechanics and small scene builders for the physics tests.
 
-Everything here is written from the formulas (DESIGN.md, Eqs. 1–8, Hertz 1882, Johnson 1985),
-not taken from ``dem``, so that the tests compare the engine against theory. SI units.
+Everything here is written from the formulas (the paper's Eqs. 1–8 as the README states
+them, Hertz 1882, Johnson 1985), not taken from ``dem``, so that the tests compare the
+engine against theory. SI units.
 """
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""The public interface of DESIGN.md, run exactly as written there, and the VTK export."""
+"""The public interface (``dem.Material``, ..., ``dem.run`` and the datasets it gives), used as
+a user would, and the VTK export."""
 import numpy as np
 
 import dem

@@ -13,7 +13,7 @@ from dem.model.shapes import SHAPE_NAMES
 @dataclass(frozen=True)
 class SizeDistribution:
     """Equal-count normal populations of virtual diameter (m), each truncated at ±``cap_sd``
-    standard deviations and at ``minimum`` (DESIGN.md's reading of "Mean 0.5 and 1.0 mm")."""
+    standard deviations and at ``minimum`` (the README's reading of "Mean 0.5 and 1.0 mm")."""
 
     means: tuple = (0.5e-3, 1.0e-3)
     sd: float = 0.1e-3

@@ -59,7 +59,7 @@ SWEEPS = {
     "amplitude": ((1.5, 2.0, 2.5, 3.0, 3.5, 4.0, 4.5), 20.0, None, 45.0),
     "angle": ((25.0, 30.0, 35.0, 40.0, 45.0, 50.0, 55.0), 20.0, 2.0, None),
 }
-#: Table 2's experimental groups (read as DESIGN.md says: 2.0 mm and 20 Hz)
+#: Table 2's experimental groups (read as the README says: 2.0 mm and 20 Hz)
 TABLE2 = {
     "frequency": ((15.0, 20.0, 25.0, 30.0, 35.0), None, 2.0, 45.0),
     "amplitude": ((1.5, 2.0, 2.5, 3.0, 3.5), 20.0, None, 45.0),
