@@ -35,9 +35,9 @@ import os
 import threading
 import time
 import warnings
+from collections import OrderedDict
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
-from collections import OrderedDict
 from functools import lru_cache, partial
 from pathlib import Path
 

@@ -52,7 +52,7 @@ EQUATIONS = {
     # Eq. 12: y = a / x^3 exp(-b / x^3) + c
     "amplitude": Equation(12, "amplitude (mm)", ("a", "b", "c"), "b",
                           lambda x: x ** -3.0,
-                          lambda x, b: _eq12_basis(x, b)),
+                          _eq12_basis),
     # Eq. 13: y = (a + b / x^2) exp(-c / x)
     "angle": Equation(13, "vibration direction angle (deg)", ("a", "b", "c"), "c",
                       lambda x: 1.0 / x,
