@@ -55,10 +55,9 @@ def read_run(path) -> xr.Dataset:
     arrays decode to Python objects)."""
     with xr.open_dataset(path, engine="netcdf4") as ds:
         ds = ds.load()
-    strings = {name: var.astype(str) for name, var in ds.variables.items()
-               if var.dtype.kind == "O"}
-    return ds.assign_coords({k: v for k, v in strings.items() if k in ds.coords}).assign(
-        {k: v for k, v in strings.items() if k not in ds.coords})
+    for name in [name for name, var in ds.variables.items() if var.dtype.kind == "O"]:
+        ds[name] = ds[name].astype(str)
+    return ds
 
 
 def write_checkpoint(path, arrays: dict) -> Path:
