@@ -3,9 +3,14 @@ them, and recomputed by the suite bit for bit (``test_golden.py``).
 
 Regenerate them only together with a raised ``dem.MODEL_VERSION``, or when a golden scene itself
 changes (the screen uses the quick preset): ``.venv/bin/python tests/_golden.py``.
+
+A CPU type whose numpy and LAPACK compute the clump shapes' mass constants in other last bits
+(``dem.model.shapes.constants_digest``) has golden runs of its own, ``<name>.<digest>.nc``,
+made by the same model version with ``.venv/bin/python tests/_golden.py --platform``.
 """
 from __future__ import annotations
 
+import argparse
 import math
 import sys
 from pathlib import Path
@@ -15,6 +20,7 @@ import numpy as np
 import dem
 from dem.banana import presets as scenes
 from dem.core.io import write_run
+from dem.model.shapes import constants_digest
 
 HERE = Path(__file__).resolve().parent / "golden"
 
@@ -52,15 +58,26 @@ def box_scene():
 GOLDEN = {"screen": screen_scene, "box": box_scene}
 
 
-def path_of(name: str) -> Path:
-    return HERE / f"{name}.nc"
+def path_of(name: str, platform: str | None = None) -> Path:
+    """The golden run ``name``: the reference, or the one of the shape constants ``platform``."""
+    return HERE / (f"{name}.nc" if platform is None else f"{name}.{platform}.nc")
 
 
-def main():
+def golden_path(name: str) -> Path:
+    """The golden run of ``name`` for this machine: its own where there is one, else the reference."""
+    own = path_of(name, constants_digest())
+    return own if own.exists() else path_of(name)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--platform", action="store_true",
+                    help="write this machine's golden runs (<name>.<digest>.nc), not the reference")
+    platform = constants_digest() if ap.parse_args(argv).platform else None
     for name, make in GOLDEN.items():
         ds = dem.run(make())
-        write_run(ds, path_of(name))
-        print(f"{path_of(name)}: MODEL_VERSION {ds.attrs['model_version']}, {ds.attrs['steps']} steps")
+        write_run(ds, path_of(name, platform))
+        print(f"{path_of(name, platform)}: MODEL_VERSION {ds.attrs['model_version']}, {ds.attrs['steps']} steps")
 
 
 if __name__ == "__main__":

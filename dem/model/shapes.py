@@ -6,6 +6,7 @@ spheres (overlaps counted once); the clump's size is its virtual diameter (Eq. 9
 """
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -106,3 +107,16 @@ def unit_shape(name: str) -> UnitShape:
     offsets = (c - com) @ axes                          # into the principal frame
     offsets[np.abs(offsets) < 1e-12] = 0.0
     return UnitShape(name, offsets, float(vol), moments)
+
+
+def constants_digest() -> str:
+    """12 hex digits of the mass constants of every shape as this machine computes them.
+
+    The grid sums and the eigen-decomposition above run on numpy's and LAPACK's code paths
+    for the machine's CPU, so their last bits (and with them a run's trajectories, bit for
+    bit) can differ between CPU types; machines with the same digest compute the same bits."""
+    h = hashlib.sha256()
+    for name in SHAPE_NAMES:
+        u = unit_shape(name)
+        h.update(name.encode() + np.float64(u.volume).tobytes() + u.inertia.tobytes() + u.offsets.tobytes())
+    return h.hexdigest()[:12]

@@ -3,10 +3,12 @@ code cached on disk (numba's cache, beside each module in __pycache__), and the 
 layer of the threaded step.
 
 The threaded step runs on OpenMP (numba's ``omp`` layer, GNU libgomp; environment.txt names
-it), whose threads wait passively between parallel loops: on a quiet machine it splits a step
-best of numba's layers, and a threaded run that shares its cores with other processes (a
-campaign's workers) does not spin against them. NUMBA_THREADING_LAYER and OMP_WAIT_POLICY,
-where set, win."""
+it). Between its parallel loops (several per step) a thread spins GOMP_SPINCOUNT times, about
+tens of microseconds, then sleeps (OMP_WAIT_POLICY passive): waking a sleeping thread for
+every loop cost a third of the threaded throughput (``make bench`` measures both), and a run
+that shares its cores with other processes (a campaign's workers) still does not spin
+against them for long. NUMBA_THREADING_LAYER, OMP_WAIT_POLICY and GOMP_SPINCOUNT, where set,
+win."""
 import os
 from functools import partial
 
@@ -17,7 +19,10 @@ from numba import njit
 THREADING_LAYER = "omp"
 numba.config.THREADING_LAYER_PRIORITY = [THREADING_LAYER] + [
     layer for layer in numba.config.THREADING_LAYER_PRIORITY if layer != THREADING_LAYER]
+#: spins of an idle thread before it sleeps (libgomp's GOMP_SPINCOUNT; 0 would sleep at once)
+SPIN_COUNT = 20_000
 os.environ.setdefault("OMP_WAIT_POLICY", "passive")   # read by libgomp when numba first loads it
+os.environ.setdefault("GOMP_SPINCOUNT", str(SPIN_COUNT))
 
 #: a compiled kernel
 kernel = partial(njit, error_model="numpy", cache=True)

@@ -7,8 +7,11 @@ from .jit import inline, kernel
 
 @inline
 def min_image(d, length, periodic):
-    """Shortest periodic image of the separation d along one axis of ``length`` (m)."""
-    if periodic:
+    """Shortest periodic image of the separation d along one axis of ``length`` (m).
+
+    A separation under 0.49 ``length`` is its own shortest image: it is returned as it is,
+    without the division (the same number the division would give, d − length · 0 = d)."""
+    if periodic and not abs(d) < 0.49 * length:
         d -= length * math.floor(d / length + 0.5)
     return d
 

@@ -63,6 +63,12 @@ def active_lists(bodies, spheres, abody, asph):
 
 
 @inline
+def body_of(sbody, s):
+    """The body of sphere s: without clumps every body is one sphere, its own index."""
+    return sbody[s] if CLUMPS else s
+
+
+@inline
 def kick(b, h, gx, gy, gz, bv, bw, bq, bmass, binertia, bforce, btorque, broll):
     """Half kick (h = dt/2, s) of body b. Rolling friction (capacity ``broll[b]`` = Σ μ_r F_n R,
     N m) opposes the resulting spin and may stop it, never reverse it."""
@@ -101,7 +107,7 @@ def flat_force(i, nx, ny, nz, delta, arm, uvx, uvy, uvz, mw, h0, h1, h2, dt, bx,
     moving at (uvx, uvy, uvz) m/s; unit normal n towards the sphere, ``arm`` = distance (m)
     from the sphere's centre to the contact point. Returns the force (N) and torque (N m) on
     the body, its rolling-torque capacity (N m) and the new tangential spring (m)."""
-    bi = sbody[i]
+    bi = body_of(sbody, i)
     mi = smat[i]
     ri_ = arm + delta
     aix, aiy, aiz = -arm * nx, -arm * ny, -arm * nz
@@ -124,7 +130,7 @@ def flat_force(i, nx, ny, nz, delta, arm, uvx, uvy, uvz, mw, h0, h1, h2, dt, bx,
 def flat_contact(i, nx, ny, nz, delta, arm, uvx, uvy, uvz, mw, h0, h1, h2, dt, bodies, spheres,
                  materials):
     """``flat_force`` added to the body of sphere i; returns the new tangential spring (m)."""
-    bi = spheres.body[i]
+    bi = body_of(spheres.body, i)
     fx, fy, fz, tx, ty, tz, roll, hx, hy, hz = flat_force(
         i, nx, ny, nz, delta, arm, uvx, uvy, uvz, mw, h0, h1, h2, dt, bodies.x, bodies.v, bodies.w,
         bodies.mass, spheres.x, spheres.body, spheres.material, materials.estar, materials.gstar,
@@ -371,7 +377,7 @@ def pair_contact(i, j, dt, length0, length1, length2, per0, per1, per2, bx, bv, 
         nx, ny, nz = 0.0, 0.0, 1.0
     delta = rs - dist
     ratio = delta / min(ri, rj)
-    bi, bj = sbody[i], sbody[j]
+    bi, bj = body_of(sbody, i), body_of(sbody, j)
     mi, mj = smat[i], smat[j]
     li = ri - 0.5 * delta
     lj = rj - 0.5 * delta
@@ -414,7 +420,7 @@ def pair_forces(dt, overlap_limit, max_ratio, bodies, spheres, pairs, materials,
         i = asph[ia]
         if not sactive[i]:
             continue
-        bi = sbody[i]
+        bi = body_of(sbody, i)
         for p in range(pstart[i], pstart[i + 1]):
             j = pj[p]
             if not sactive[j]:
@@ -433,7 +439,7 @@ def pair_forces(dt, overlap_limit, max_ratio, bodies, spheres, pairs, materials,
                 phist[p, 0], phist[p, 1], phist[p, 2] = hx, hy, hz
             if not touch:
                 continue
-            bj = sbody[j]
+            bj = body_of(sbody, j)
             bforce[bi, 0] += fx
             bforce[bi, 1] += fy
             bforce[bi, 2] += fz

@@ -24,6 +24,7 @@ from dem.faces import readme
 from dem.faces.figures import save_figure, save_text
 from . import liggghts
 from .compile import compile_times
+from .waiting import spin_rates
 from .beds import DT, SKIN, TABLE1, Interaction, bed_scene, settled_bed
 
 SETTLE_SPHERE_STEPS = 10_000_000   # sphere-steps of each code on the prepared bed before timing
@@ -192,6 +193,7 @@ def main(argv=None):
     ap.add_argument("--sphere-steps", type=int, default=TIMED_SPHERE_STEPS,
                     help="sphere-steps timed per bed (steps = this / N, at least 200)")
     ap.add_argument("--effects-size", type=int, default=2000)
+    ap.add_argument("--spin-size", type=int, default=8000, help="bed of the idle-thread table")
     ap.add_argument("--no-liggghts", action="store_true")
     ap.add_argument("--screens", nargs="*", default=["quick", "standard", "paper"],
                     help="fidelities of the screen-run benchmark")
@@ -218,6 +220,13 @@ def main(argv=None):
     if shutil.which("liggghts") is None:
         out("\n(LIGGGHTS not installed: `apt-get install liggghts` adds the peer column)")
     effect_table(a.effects_size, a.settle_sphere_steps, a.sphere_steps)
+    n = a.spin_size
+    rates = spin_rates(n, steps_for(n, a.settle_sphere_steps), steps_for(n, a.sphere_steps))
+    out(f"\nThe threaded step's idle threads ({n} spheres, 2 threads, M sphere-steps/s, each in a new process)\n")
+    out("| GOMP_SPINCOUNT | idle thread | M sphere-steps/s |")
+    out("|---:|---|---:|")
+    for spins, rate in rates.items():
+        out(f"| {spins} | {'sleeps at once' if spins == 0 else 'spins, then sleeps (default)'} | {rate / 1e6:.2f} |")
     out("\nThe step's compile, the quick screen scene's effects, in new processes (s)\n")
     out("| kernel cache | state | compile wall | compile CPU | process start to first step |")
     out("|---|---|---:|---:|---:|")
