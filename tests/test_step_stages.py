@@ -60,8 +60,7 @@ def test_a_body_beyond_a_closed_side_is_lost_there():
     e.bx[b] = [e.lo[0] - 1e-3, 0.5 * (e.lo[1] + e.hi[1]), 0.5 * (e.lo[2] + e.hi[2])]   # behind x = lo
     e.bv[b] = 0.0
     abody, _ = _lists(bodies, spheres)
-    assert step.move(0.25, 1e-6, 0.0, 0.0, -9.81, 0.0, 0.0, 0.0, bodies, mesh, run, abody, abody.size,
-                     np.empty((e.bstate.size, 4)))
+    assert step.move(0.25, 1e-6, 0.0, 0.0, -9.81, 0.0, 0.0, 0.0, bodies, mesh, run, abody, abody.size)
     assert e.bstate[b] == REMOVED and e.bfate[b] == LOST and e.bexit_t[b] == 0.25
     np.testing.assert_array_equal(e.bexit_x[b], e.bx[b])
 

@@ -11,6 +11,12 @@ One step (velocity Verlet) is a sequence of stages, each a function of its own: 
 velocity, which keeps the restitution of short, strongly damped contacts accurate. Every
 loop visits the active bodies and spheres in ascending order (``active_lists``), so that
 forces are summed in one fixed order and a run is deterministic.
+
+A helper inlined into a loop reads the arrays it is given before its first branch and writes
+them after its last (``kick``, ``pair_contact``), or takes scalars (``dem.core.kernels.rigid``):
+numba counts a reference to each array argument of an inlined call, and where an array is
+touched inside a branch those counts stay in the loop as atomic operations at every call (they
+cost the serial step on a dense bed about a fifth of its throughput).
 """
 import math
 
@@ -24,7 +30,7 @@ from dem.core.kernels.neighbours import build_pairs, min_image
 from dem.core.kernels.records import (ACTIVE, FEED_BLOCKED, FEED_NEXT, FEED_RETRY, LOST, MOTION_OMEGA,
                                  MOTION_X, MOTION_Y, MOTION_Z, NAN, OK, OVERFLOW, OVERLAP, PAIR_COUNT,
                                  REBUILD, REBUILDS, REMOVED)
-from dem.core.kernels.rigid import inverse_inertia_apply, midpoint_rotation, rotate
+from dem.core.kernels.rigid import inverse_inertia_apply, midpoint_rotation, turn
 
 #: the effect switches (dem.core.scene.Effects): frozen constants of each generated copy
 PAIRS = True
@@ -71,32 +77,41 @@ def body_of(sbody, s):
 @inline
 def kick(b, h, gx, gy, gz, bv, bw, bq, bmass, binertia, bforce, btorque, broll):
     """Half kick (h = dt/2, s) of body b. Rolling friction (capacity ``broll[b]`` = Σ μ_r F_n R,
-    N m) opposes the resulting spin and may stop it, never reverse it."""
+    N m) opposes the resulting spin and may stop it, never reverse it. The body's numbers are
+    read first and written last: no array is touched inside a branch (module docstring)."""
     inv_m = 1.0 / bmass[b]
-    bv[b, 0] += h * (bforce[b, 0] * inv_m + gx)
-    bv[b, 1] += h * (bforce[b, 1] * inv_m + gy)
-    bv[b, 2] += h * (bforce[b, 2] * inv_m + gz)
+    vx = bv[b, 0] + h * (bforce[b, 0] * inv_m + gx)
+    vy = bv[b, 1] + h * (bforce[b, 1] * inv_m + gy)
+    vz = bv[b, 2] + h * (bforce[b, 2] * inv_m + gz)
+    tx, ty, tz = btorque[b, 0], btorque[b, 1], btorque[b, 2]
+    i0 = binertia[b, 0]
+    i1, i2, qw, qx, qy, qz = i0, i0, 1.0, 0.0, 0.0, 0.0
     if CLUMPS:
-        dwx, dwy, dwz = inverse_inertia_apply(bq[b], binertia[b], h * btorque[b, 0],
-                                              h * btorque[b, 1], h * btorque[b, 2])
+        i1, i2 = binertia[b, 1], binertia[b, 2]
+        qw, qx, qy, qz = bq[b, 0], bq[b, 1], bq[b, 2], bq[b, 3]
+    roll = broll[b] if ROLLING else 0.0
+    w0, w1, w2 = bw[b, 0], bw[b, 1], bw[b, 2]
+    if CLUMPS:
+        dwx, dwy, dwz = inverse_inertia_apply(qw, qx, qy, qz, i0, i1, i2, h * tx, h * ty, h * tz)
     else:
-        k = h / binertia[b, 0]
-        dwx, dwy, dwz = k * btorque[b, 0], k * btorque[b, 1], k * btorque[b, 2]
-    wx, wy, wz = bw[b, 0] + dwx, bw[b, 1] + dwy, bw[b, 2] + dwz
-    if ROLLING and broll[b] > 0.0:
+        k = h / i0
+        dwx, dwy, dwz = k * tx, k * ty, k * tz
+    wx, wy, wz = w0 + dwx, w1 + dwy, w2 + dwz
+    if ROLLING and roll > 0.0:
         wn = math.sqrt(wx * wx + wy * wy + wz * wz)
         if wn > 0.0:
-            m = h * broll[b] / wn          # torque impulse per unit ω, along −ω̂
+            m = h * roll / wn          # torque impulse per unit ω, along −ω̂
             if CLUMPS:
-                ex, ey, ez = inverse_inertia_apply(bq[b], binertia[b], -m * wx, -m * wy, -m * wz)
+                ex, ey, ez = inverse_inertia_apply(qw, qx, qy, qz, i0, i1, i2, -m * wx, -m * wy, -m * wz)
             else:
-                k = m / binertia[b, 0]
+                k = m / i0
                 ex, ey, ez = -k * wx, -k * wy, -k * wz
             dc = (ex * wx + ey * wy + ez * wz) / wn
             if wn + dc <= 0.0:
                 wx, wy, wz = 0.0, 0.0, 0.0
             else:
                 wx, wy, wz = wx + ex, wy + ey, wz + ez
+    bv[b, 0], bv[b, 1], bv[b, 2] = vx, vy, vz
     bw[b, 0], bw[b, 1], bw[b, 2] = wx, wy, wz
 
 
@@ -168,10 +183,10 @@ def leave(b, t, fate, bx, bstate, bexit_t, bfate, bexit_x):
 
 
 @inline
-def move(t1, dt, gx, gy, gz, mux, muy, muz, bodies, mesh, run, abody, na, quaternions):
+def move(t1, dt, gx, gy, gz, mux, muy, muz, bodies, mesh, run, abody, na):
     """Stage 1: first half kick, drift and rotation of each active body; a body outside a
     closed side of the domain is lost, one below a panel's mesh is undersize, one past the
-    discharge end oversize (``classify``). ``quaternions`` (bodies, 4): scratch. Returns
+    discharge end oversize (``classify``). Returns
     whether a body left. Bodies are independent: a parallel loop."""
     h = 0.5 * dt
     bx, bv, bw, bq, bstate, bmass, binertia = (bodies.x, bodies.v, bodies.w, bodies.q, bodies.state,
@@ -191,8 +206,10 @@ def move(t1, dt, gx, gy, gz, mux, muy, muz, bodies, mesh, run, abody, na, quater
         bx[b, 1] += dt * bv[b, 1]
         bx[b, 2] += dt * bv[b, 2]
         if CLUMPS:
-            wx, wy, wz = midpoint_rotation(bq[b], binertia[b], bw[b, 0], bw[b, 1], bw[b, 2], dt,
-                                           quaternions[b])
+            qw, qx, qy, qz, wx, wy, wz = midpoint_rotation(
+                bq[b, 0], bq[b, 1], bq[b, 2], bq[b, 3], binertia[b, 0], binertia[b, 1], binertia[b, 2],
+                bw[b, 0], bw[b, 1], bw[b, 2], dt)
+            bq[b, 0], bq[b, 1], bq[b, 2], bq[b, 3] = qw, qx, qy, qz
             bw[b, 0], bw[b, 1], bw[b, 2] = wx, wy, wz
         if CLOSED:
             for k in range(3):
@@ -214,7 +231,7 @@ def move(t1, dt, gx, gy, gz, mux, muy, muz, bodies, mesh, run, abody, na, quater
 @inline
 def sphere_at(s, b, bx, bq, soff, sx):
     """Put sphere s of body b at the body's centre plus its rotated offset."""
-    ox, oy, oz = rotate(bq[b], soff[s, 0], soff[s, 1], soff[s, 2])
+    ox, oy, oz = turn(bq[b, 0], bq[b, 1], bq[b, 2], bq[b, 3], soff[s, 0], soff[s, 1], soff[s, 2])
     sx[s, 0] = bx[b, 0] + ox
     sx[s, 1] = bx[b, 1] + oy
     sx[s, 2] = bx[b, 2] + oz
@@ -287,15 +304,16 @@ def neighbour_list(skin, bodies, spheres, pairs, run, asph, nsa):
     half_skin2 = 0.25 * skin * skin
     rebuild = counters[REBUILD] != 0
     if not rebuild:
-        for ia in range(nsa):
+        moved = 0
+        for ia in prange(nsa):
             s = asph[ia]
             if sactive[s]:
                 dx = sx[s, 0] - sx0[s, 0]
                 dy = sx[s, 1] - sx0[s, 1]
                 dz = sx[s, 2] - sx0[s, 2]
                 if dx * dx + dy * dy + dz * dz > half_skin2:
-                    rebuild = True
-                    break
+                    moved += 1
+        rebuild = moved > 0
     if not rebuild:
         return OK, 0
     ns = sx.shape[0]
@@ -353,23 +371,42 @@ def clear_forces(bodies, abody, na):
 
 
 @inline
-def pair_contact(i, j, dt, length0, length1, length2, per0, per1, per2, bx, bv, bw, bmass, sx, srad,
-                 sbody, smat, estar, gstar, damp, mu, mur, h0, h1, h2):
-    """The contact of listed spheres i and j: (touching, overlap / smaller radius, force on i
-    (N), torque on i's body and the torque to subtract from j's (N m), rolling capacities of
-    both (N m), new spring (m)); not touching: zeros."""
+def separation(i, j, sx, srad, length0, length1, length2, per0, per1, per2):
+    """Listed spheres i and j: x_i − x_j (m, the shortest periodic image), its square (m²) and
+    the sum of their radii (m); they touch where r2 < rs²."""
     dx = sx[i, 0] - sx[j, 0]
     dy = sx[i, 1] - sx[j, 1]
     dz = sx[i, 2] - sx[j, 2]
+    rs = srad[i] + srad[j]
     if PERIODIC:
         dx = min_image(dx, length0, per0)
         dy = min_image(dy, length1, per1)
         dz = min_image(dz, length2, per2)
+    return dx, dy, dz, dx * dx + dy * dy + dz * dz, rs
+
+
+@inline
+def pair_contact(i, j, dx, dy, dz, r2, dt, bx, bv, bw, bmass, sx, srad, sbody, smat, estar, gstar,
+                 damp, mu, mur, h0, h1, h2):
+    """The contact of touching spheres i and j at separation (dx, dy, dz), r2 (``separation``):
+    (overlap / smaller radius, force on i (N), torque on i's body and the torque to subtract
+    from j's (N m), rolling capacities of both (N m), new spring (m)). Every number is read
+    before the first branch: no array is touched inside one (module docstring)."""
     ri, rj = srad[i], srad[j]
+    bi, bj = body_of(sbody, i), body_of(sbody, j)
+    mi, mj = smat[i], smat[j]
+    cix = ciy = ciz = cjx = cjy = cjz = 0.0
+    if CLUMPS:
+        cix, ciy, ciz = sx[i, 0] - bx[bi, 0], sx[i, 1] - bx[bi, 1], sx[i, 2] - bx[bi, 2]
+        cjx, cjy, cjz = sx[j, 0] - bx[bj, 0], sx[j, 1] - bx[bj, 1], sx[j, 2] - bx[bj, 2]
+    wix, wiy, wiz = bw[bi, 0], bw[bi, 1], bw[bi, 2]
+    wjx, wjy, wjz = bw[bj, 0], bw[bj, 1], bw[bj, 2]
+    vix, viy, viz = bv[bi, 0], bv[bi, 1], bv[bi, 2]
+    vjx, vjy, vjz = bv[bj, 0], bv[bj, 1], bv[bj, 2]
+    mass_i, mass_j = bmass[bi], bmass[bj]
+    e_star, g_star, damping, mu_s = estar[mi, mj], gstar[mi, mj], damp[mi, mj], mu[mi, mj]
+    mu_r = mur[mi, mj] if ROLLING else 0.0
     rs = ri + rj
-    r2 = dx * dx + dy * dy + dz * dz
-    if r2 >= rs * rs:
-        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     dist = math.sqrt(r2)
     if dist > 1e-9 * rs:
         nx, ny, nz = dx / dist, dy / dist, dz / dist
@@ -377,30 +414,26 @@ def pair_contact(i, j, dt, length0, length1, length2, per0, per1, per2, bx, bv, 
         nx, ny, nz = 0.0, 0.0, 1.0
     delta = rs - dist
     ratio = delta / min(ri, rj)
-    bi, bj = body_of(sbody, i), body_of(sbody, j)
-    mi, mj = smat[i], smat[j]
     li = ri - 0.5 * delta
     lj = rj - 0.5 * delta
     aix, aiy, aiz = -li * nx, -li * ny, -li * nz
     ajx, ajy, ajz = lj * nx, lj * ny, lj * nz
     if CLUMPS:
-        aix += sx[i, 0] - bx[bi, 0]
-        aiy += sx[i, 1] - bx[bi, 1]
-        aiz += sx[i, 2] - bx[bi, 2]
-        ajx += sx[j, 0] - bx[bj, 0]
-        ajy += sx[j, 1] - bx[bj, 1]
-        ajz += sx[j, 2] - bx[bj, 2]
-    wix, wiy, wiz = bw[bi, 0], bw[bi, 1], bw[bi, 2]
-    wjx, wjy, wjz = bw[bj, 0], bw[bj, 1], bw[bj, 2]
-    vx = (bv[bi, 0] + wiy * aiz - wiz * aiy) - (bv[bj, 0] + wjy * ajz - wjz * ajy)
-    vy = (bv[bi, 1] + wiz * aix - wix * aiz) - (bv[bj, 1] + wjz * ajx - wjx * ajz)
-    vz = (bv[bi, 2] + wix * aiy - wiy * aix) - (bv[bj, 2] + wjx * ajy - wjy * ajx)
+        aix += cix
+        aiy += ciy
+        aiz += ciz
+        ajx += cjx
+        ajy += cjy
+        ajz += cjz
+    vx = (vix + wiy * aiz - wiz * aiy) - (vjx + wjy * ajz - wjz * ajy)
+    vy = (viy + wiz * aix - wix * aiz) - (vjy + wjz * ajx - wjx * ajz)
+    vz = (viz + wix * aiy - wiy * aix) - (vjz + wjx * ajy - wjy * ajx)
     fn, fx, fy, fz, hx, hy, hz = hertz_mindlin(
-        delta, nx, ny, nz, vx, vy, vz, ri * rj / rs, bmass[bi] * bmass[bj] / (bmass[bi] + bmass[bj]),
-        estar[mi, mj], gstar[mi, mj], damp[mi, mj], mu[mi, mj], FRICTION, h0, h1, h2, dt)
-    roll_i = mur[mi, mj] * fn * li if ROLLING else 0.0    # |T| = μ_r F_n R on each (Eq. 7)
-    roll_j = mur[mi, mj] * fn * lj if ROLLING else 0.0
-    return (True, ratio, fx, fy, fz, aiy * fz - aiz * fy, aiz * fx - aix * fz, aix * fy - aiy * fx,
+        delta, nx, ny, nz, vx, vy, vz, ri * rj / rs, mass_i * mass_j / (mass_i + mass_j),
+        e_star, g_star, damping, mu_s, FRICTION, h0, h1, h2, dt)
+    roll_i = mu_r * fn * li if ROLLING else 0.0    # |T| = μ_r F_n R on each (Eq. 7)
+    roll_j = mu_r * fn * lj if ROLLING else 0.0
+    return (ratio, fx, fy, fz, aiy * fz - aiz * fy, aiz * fx - aix * fz, aix * fy - aiy * fx,
             ajy * fz - ajz * fy, ajz * fx - ajx * fz, ajx * fy - ajy * fx, roll_i, roll_j, hx, hy, hz)
 
 
@@ -425,20 +458,23 @@ def pair_forces(dt, overlap_limit, max_ratio, bodies, spheres, pairs, materials,
             j = pj[p]
             if not sactive[j]:
                 continue
+            dx, dy, dz, r2, rs = separation(i, j, sx, srad, length0, length1, length2, per0, per1, per2)
+            if r2 >= rs * rs:
+                if FRICTION:
+                    phist[p, 0], phist[p, 1], phist[p, 2] = 0.0, 0.0, 0.0
+                continue
             h0, h1, h2 = 0.0, 0.0, 0.0
             if FRICTION:
                 h0, h1, h2 = phist[p, 0], phist[p, 1], phist[p, 2]
-            touch, ratio, fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, roll_i, roll_j, hx, hy, hz = pair_contact(
-                i, j, dt, length0, length1, length2, per0, per1, per2, bx, bv, bw, bmass, sx, srad,
-                sbody, smat, estar, gstar, damp, mu, mur, h0, h1, h2)
-            if touch and ratio > max_ratio:
+            ratio, fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, roll_i, roll_j, hx, hy, hz = pair_contact(
+                i, j, dx, dy, dz, r2, dt, bx, bv, bw, bmass, sx, srad, sbody, smat, estar, gstar, damp,
+                mu, mur, h0, h1, h2)
+            if ratio > max_ratio:
                 max_ratio = ratio
                 if ratio > overlap_limit:
                     return OVERLAP, i, max_ratio
             if FRICTION:
                 phist[p, 0], phist[p, 1], phist[p, 2] = hx, hy, hz
-            if not touch:
-                continue
             bj = body_of(sbody, j)
             bforce[bi, 0] += fx
             bforce[bi, 1] += fy
@@ -651,22 +687,26 @@ def pair_slots(dt, bodies, spheres, pairs, materials, run, asph, nsa, touch, slo
             touch[p] = False
             if not sactive[j]:
                 continue
+            dx, dy, dz, r2, rs = separation(i, j, sx, srad, length0, length1, length2, per0, per1, per2)
+            if r2 >= rs * rs:
+                if FRICTION:
+                    phist[p, 0], phist[p, 1], phist[p, 2] = 0.0, 0.0, 0.0
+                continue
             h0, h1, h2 = 0.0, 0.0, 0.0
             if FRICTION:
                 h0, h1, h2 = phist[p, 0], phist[p, 1], phist[p, 2]
-            t, r, fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, roll_i, roll_j, hx, hy, hz = pair_contact(
-                i, j, dt, length0, length1, length2, per0, per1, per2, bx, bv, bw, bmass, sx, srad,
-                sbody, smat, estar, gstar, damp, mu, mur, h0, h1, h2)
+            r, fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, roll_i, roll_j, hx, hy, hz = pair_contact(
+                i, j, dx, dy, dz, r2, dt, bx, bv, bw, bmass, sx, srad, sbody, smat, estar, gstar, damp,
+                mu, mur, h0, h1, h2)
             if FRICTION:
                 phist[p, 0], phist[p, 1], phist[p, 2] = hx, hy, hz
-            if t:
-                touch[p] = True
-                ratio[p] = r
-                m = max(m, r)
-                slot[p, 0], slot[p, 1], slot[p, 2] = fx, fy, fz
-                slot[p, 3], slot[p, 4], slot[p, 5] = tix, tiy, tiz
-                slot[p, 6], slot[p, 7], slot[p, 8] = tjx, tjy, tjz
-                slot[p, 9], slot[p, 10] = roll_i, roll_j
+            touch[p] = True
+            ratio[p] = r
+            m = max(m, r)
+            slot[p, 0], slot[p, 1], slot[p, 2] = fx, fy, fz
+            slot[p, 3], slot[p, 4], slot[p, 5] = tix, tiy, tiz
+            slot[p, 6], slot[p, 7], slot[p, 8] = tjx, tjy, tjz
+            slot[p, 9], slot[p, 10] = roll_i, roll_j
         top[ia] = m
 
 
@@ -823,6 +863,15 @@ step_kernel = parallel_kernel if PARALLEL else kernel
 
 
 @inline
+def largest(top, n):
+    """The largest of top[:n] (0 when n = 0), a parallel reduction (a maximum: any order)."""
+    m = 0.0
+    for k in prange(n):
+        m = max(m, top[k])
+    return m
+
+
+@inline
 def first_over(limit, asph, nsa, pstart, ptouch, pratio):
     """The first active sphere (in the serial order of the pair stage) with a pair whose overlap
     ratio exceeds ``limit``, and that ratio."""
@@ -848,7 +897,6 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, bodies, spheres, pairs,
     abody = np.empty(nb, np.int64)
     asph = np.empty(ns, np.int64)
     na, nsa = active_lists(bodies, spheres, abody, asph)
-    quaternions = np.empty((nb, 4))
     finite = np.empty(nb, np.bool_)
     # the slots of the threaded force stages (tiny when PARALLEL is off)
     pn, sn = (cap, ns) if PARALLEL else (1, 1)
@@ -865,7 +913,7 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, bodies, spheres, pairs,
         if MESH:
             mux, muy, muz, mvx, mvy, mvz = screen_motion(mesh, t1)
         if not (resume and step == 0):
-            changed = move(t1, dt, gx, gy, gz, mux, muy, muz, bodies, mesh, run, abody, na, quaternions)
+            changed = move(t1, dt, gx, gy, gz, mux, muy, muz, bodies, mesh, run, abody, na)
             if CLUMPS or CLOSED or MESH:
                 place_spheres(bodies, spheres, asph, nsa)
             if FEED:
@@ -882,14 +930,14 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, bodies, spheres, pairs,
         if PARALLEL:
             if PAIRS:
                 pair_slots(dt, bodies, spheres, pairs, materials, run, asph, nsa, ptouch, pslot, pratio, top)
-                m = top[:nsa].max() if nsa > 0 else 0.0
+                m = largest(top, nsa)
                 if m > overlap_limit:
                     i, r = first_over(overlap_limit, asph, nsa, pairs.start, ptouch, pratio)
                     return OVERLAP, i, step, r
                 max_ratio = max(max_ratio, m)
             if WALLS:
                 wall_slots(t1, dt, bodies, spheres, walls, materials, asph, nsa, wtouch, wslot, wratio, top)
-                m = top[:nsa].max() if nsa > 0 else 0.0
+                m = largest(top, nsa)
                 if m > overlap_limit:
                     for w in range(nw):
                         for ia in range(nsa):
@@ -899,7 +947,7 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, bodies, spheres, pairs,
             if MESH:
                 mesh_slots(t1, dt, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, mesh, materials, asph,
                            nsa, mcount, mslot, mratio, top, cid, cgeo)
-                m = top[:nsa].max() if nsa > 0 else 0.0
+                m = largest(top, nsa)
                 if m > overlap_limit:
                     for ia in range(nsa):
                         for c in range(mcount[asph[ia]]):
