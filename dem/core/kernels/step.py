@@ -15,8 +15,8 @@ forces are summed in one fixed order and a run is deterministic.
 A helper inlined into a loop reads the arrays it is given before its first branch and writes
 them after its last (``kick``, ``pair_contact``), or takes scalars (``dem.core.kernels.rigid``):
 numba counts a reference to each array argument of an inlined call, and where an array is
-touched inside a branch those counts stay in the loop as atomic operations at every call (they
-cost the serial step on a dense bed about a fifth of its throughput).
+touched inside a branch those counts stay in the loop as atomic operations at every call (on
+a dense bed they took about a third of the serial step's time).
 """
 import math
 
