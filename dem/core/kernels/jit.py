@@ -5,7 +5,7 @@ layer of the threaded step.
 The threaded step runs on OpenMP (numba's ``omp`` layer, GNU libgomp; environment.txt names
 it). Between its parallel loops (several per step) a thread spins GOMP_SPINCOUNT times, about
 tens of microseconds, then sleeps (OMP_WAIT_POLICY passive): waking a sleeping thread for
-every loop cost a third of the threaded throughput (``make bench`` measures both), and a run
+every loop costs much of the threaded throughput (``make bench`` measures both), and a run
 that shares its cores with other processes (a campaign's workers) still does not spin
 against them for long. NUMBA_THREADING_LAYER, OMP_WAIT_POLICY and GOMP_SPINCOUNT, where set,
 win."""
