@@ -36,6 +36,24 @@ def git_commit() -> str:
         return "unknown"
 
 
+#: significant digits of the numbers a run key hashes: enough to tell any two settings apart,
+#: few enough that a derived number's last bits do not change the key (the time step derives
+#: from the particles' masses, which numpy and LAPACK compute on CPU-specific code paths)
+KEY_DIGITS = 12
+
+
+def described(obj):
+    """``obj`` (a scene's ``to_dict`` or any JSON-like value) with every float rounded to
+    KEY_DIGITS significant digits, so that runs of one description share a key on every CPU."""
+    if isinstance(obj, float):
+        return float(f"{obj:.{KEY_DIGITS}g}")
+    if isinstance(obj, dict):
+        return {k: described(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [described(v) for v in obj]
+    return obj
+
+
 def digest(obj) -> str:
     """sha256 (hex) of ``obj`` as canonical JSON: the identity of a run's description."""
     return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()

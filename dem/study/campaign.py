@@ -43,7 +43,7 @@ from pathlib import Path
 
 from dem.banana.presets import banana_screen
 from dem.core.io import CHECKPOINT_SECONDS, read_run, write_run
-from dem.core.provenance import digest
+from dem.core.provenance import described, digest
 from dem.paths import DATA
 from dem.study import orthogonal as orthogonal_design
 from dem.version import MODEL_VERSION
@@ -84,7 +84,8 @@ class RunSpec:
 
     @property
     def key(self) -> str:
-        """sha256 over the scene description, the seed and MODEL_VERSION (first 16 hex)."""
+        """sha256 over the scene description (its numbers to ``dem.core.provenance.KEY_DIGITS``
+        significant digits), the seed and MODEL_VERSION (first 16 hex)."""
         return _key_of(self)
 
     def path(self, root: Path = RUNS) -> Path:
@@ -94,7 +95,8 @@ class RunSpec:
 @lru_cache(maxsize=None)
 def _key_of(run: RunSpec) -> str:
     """``run.key``, computed once per process (building the scene to hash it takes ~10 ms)."""
-    return digest({"scene": run.scene().to_dict(), "seed": run.seed, "model_version": MODEL_VERSION})[:16]
+    return digest({"scene": described(run.scene().to_dict()), "seed": run.seed,
+                   "model_version": MODEL_VERSION})[:16]
 
 
 def spec(frequency_hz, amplitude_mm, angle_deg, fidelity="standard", seed=0, **overrides) -> RunSpec:
