@@ -7,10 +7,11 @@ import textwrap
 import time
 
 import numba
+import numpy as np
 import xarray as xr
 
 from dem.core.io import read_run
-from dem.core.provenance import result_attrs
+from dem.core.provenance import KEY_DIGITS, described, digest, result_attrs
 from dem.study import campaign
 from dem.version import MODEL_VERSION
 
@@ -38,6 +39,18 @@ def test_key_depends_on_scene_seed_and_model_version_only():
     assert _tiny(25.0).key != a.key
     assert campaign.spec(20.0, 2.0, 45.0, seed=0, **{**TINY, "count": 13}).key != a.key
     assert len(MODEL_VERSION) > 0
+
+
+def test_a_time_step_that_differs_in_its_last_bits_keeps_the_key():
+    """Another CPU type computes the masses, and so dt, in other last bits (README): the key
+    hashes the scene's numbers to KEY_DIGITS significant digits, so it stays, while a setting
+    that differs in its KEY_DIGITS-th digit does not."""
+    scene = _tiny(20.0).scene().to_dict()
+    dt = float(scene["dt"])
+    key = digest(described(scene))
+    for bits in (np.nextafter(dt, 0.0), np.nextafter(dt, 1.0), dt * (1 + 4e-16)):
+        assert digest(described({**scene, "dt": float(bits)})) == key
+    assert digest(described({**scene, "dt": dt * (1 + 10.0 ** -(KEY_DIGITS - 1))})) != key
 
 
 def _volatile_free(ds):
