@@ -186,8 +186,8 @@ def leave(b, t, fate, bx, bstate, bexit_t, bfate, bexit_x):
 def move(t1, dt, gx, gy, gz, mux, muy, muz, bodies, mesh, run, abody, na):
     """Stage 1: first half kick, drift and rotation of each active body; a body outside a
     closed side of the domain is lost, one below a panel's mesh is undersize, one past the
-    discharge end oversize (``classify``). Returns
-    whether a body left. Bodies are independent: a parallel loop."""
+    discharge end oversize (``classify``). Returns whether a body left. Bodies are
+    independent: a parallel loop."""
     h = 0.5 * dt
     bx, bv, bw, bq, bstate, bmass, binertia = (bodies.x, bodies.v, bodies.w, bodies.q, bodies.state,
                                                bodies.mass, bodies.inertia)
