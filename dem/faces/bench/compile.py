@@ -2,11 +2,9 @@
 it; a second new process with the same cache loads it (``dem.core.kernels.compiled``)."""
 from __future__ import annotations
 
-import json
-import os
-import subprocess
-import sys
 import tempfile
+
+from .child import child_result
 
 CHILD = """
 import json, time
@@ -25,7 +23,4 @@ def compile_times() -> list:
     """[cold, warm] dicts: state before the first step, compile wall and CPU seconds, and the
     seconds from the process's start to its first step, for the quick screen scene."""
     with tempfile.TemporaryDirectory(prefix="dem-kernels-") as cache:
-        env = {**os.environ, "DEM_KERNEL_CACHE": cache}
-        return [json.loads(subprocess.run([sys.executable, "-c", CHILD], env=env, check=True,
-                                          capture_output=True, text=True).stdout.splitlines()[-1])
-                for _ in range(2)]
+        return [child_result(CHILD, DEM_KERNEL_CACHE=cache) for _ in range(2)]

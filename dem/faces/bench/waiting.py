@@ -2,12 +2,9 @@
 at once, each in a new process (libgomp reads GOMP_SPINCOUNT when it loads)."""
 from __future__ import annotations
 
-import json
-import os
-import subprocess
-import sys
-
 from dem.core.kernels.jit import SPIN_COUNT
+
+from .child import child_result
 
 CHILD = """
 import json, sys
@@ -27,10 +24,5 @@ print(json.dumps(timed(threaded, steps=steps)[0]))
 def spin_rates(n: int, settle: int, steps: int) -> dict:
     """Sphere-steps per second of the settle bed of n spheres on 2 threads, per GOMP_SPINCOUNT
     (0: an idle thread sleeps at once; SPIN_COUNT: this project's default)."""
-    out = {}
-    for spins in (0, SPIN_COUNT):
-        env = {**os.environ, "GOMP_SPINCOUNT": str(spins)}
-        run = subprocess.run([sys.executable, "-c", CHILD, str(n), str(settle), str(steps)], env=env,
-                             check=True, capture_output=True, text=True)
-        out[spins] = json.loads(run.stdout.splitlines()[-1])
-    return out
+    return {spins: child_result(CHILD, n, settle, steps, GOMP_SPINCOUNT=str(spins))
+            for spins in (0, SPIN_COUNT)}
