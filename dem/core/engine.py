@@ -170,8 +170,6 @@ class Engine:
         reach = np.linalg.norm(self.soff, axis=1) + self.srad
         self.bbound = np.zeros(nb)
         np.maximum.at(self.bbound, self.sbody, reach)
-        self.cid = np.zeros(MAX_WIRE_CONTACTS, np.int64)
-        self.cgeo = np.zeros((MAX_WIRE_CONTACTS, 5))
         if scr is None:
             self.mesh_org = self.mesh_tan = self.mesh_nrm = np.zeros((0, 3))
             self.mesh_len = np.zeros(0)
@@ -255,7 +253,7 @@ class Engine:
             Pairs(self.pstart, self.pj, self.phist, self.nstart, self.nj, self.nhist),
             Walls(self.wp0, self.wn, self.wmat, self.wamp, self.womega, self.whist),
             Mesh(self.mesh_org, self.mesh_tan, self.mesh_nrm, self.mesh_len, self.mesh_par,
-                 self.mesh_motion, self.mesh_mat, self.mids, self.mhist, self.cid, self.cgeo),
+                 self.mesh_motion, self.mesh_mat, self.mids, self.mhist),
             Materials(self.estar, self.gstar, self.damp, self.mu, self.mur),
             Run(self.lo, self.hi, self.periodic, self.gravity, self.feed_order, self.counters))
 

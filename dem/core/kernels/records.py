@@ -33,9 +33,9 @@ Pairs = namedtuple("Pairs", ["start", "j", "history", "new_start", "new_j", "new
 Walls = namedtuple("Walls", ["point", "normal", "material", "amplitude", "omega", "history"])
 #: the woven-wire deck (dem.core.kernels.mesh): panels' origin, tangent, normal, length (m), the
 #: wire pattern ``par``, the screen's ``motion``, its material, per sphere the wire ids and
-#: springs of its contacts, and scratch for one sphere's contacts (cid, cgeo)
+#: springs of its contacts
 Mesh = namedtuple("Mesh", ["origin", "tangent", "normal", "length", "par", "motion", "material", "ids",
-                           "history", "cid", "cgeo"])
+                           "history"])
 #: per pair of materials: E*, G* (Pa), damping factor, sliding and rolling friction
 Materials = namedtuple("Materials", ["estar", "gstar", "damp", "mu", "mur"])
 #: the domain (lo, hi in m, periodic per axis), gravity (m/s²), the feed order and the counters

@@ -6,11 +6,17 @@ on disk. Imports are absolute, so that a copy outside the package imports the sa
 
 One step (velocity Verlet) is a sequence of stages, each a function of its own: ``move``
 (first half kick, drift, rotation, removal), ``place_spheres``, ``release`` (the feed),
-``neighbour_list``, ``clear_forces``, ``pair_forces``, ``wall_forces``, ``mesh_forces`` and
-``final_kick``. The normal damping of each contact is implicit in the end-of-step normal
-velocity, which keeps the restitution of short, strongly damped contacts accurate. Every
-loop visits the active bodies and spheres in ascending order (``active_lists``), so that
-forces are summed in one fixed order and a run is deterministic.
+``neighbour_list`` (with ``split_pairs`` after a rebuild), ``clear_forces``, ``pair_forces``,
+``body_forces`` (planes and wires) and ``final_kick``. The normal damping of each contact is
+implicit in the end-of-step normal velocity, which keeps the restitution of short, strongly
+damped contacts accurate.
+
+Every force on a body is summed in one fixed order, whatever the number of threads: its pair
+forces in ascending pair order, then the planes', then the wires'. ``pair_forces`` runs the
+pair list in one chunk per thread and adds a force in place wherever that chunk holds the
+body's first pair; the few other sides (bodies whose pairs span two chunks) wait in per-pair
+slots that ``body_forces`` adds in order. Planes and wires are summed per body. So a run is
+deterministic and bit-identical on 1 and on any number of threads.
 
 A helper inlined into a loop reads the arrays it is given before its first branch and writes
 them after its last (``kick``, ``pair_contact``), or takes scalars (``dem.core.kernels.rigid``):
@@ -20,6 +26,7 @@ a dense bed they took about a third of the serial step's time).
 """
 import math
 
+import numba
 import numpy as np
 from numba import prange
 
@@ -43,8 +50,8 @@ PERIODIC = True
 CLOSED = True
 FEED = True
 MESH = True
-#: forces summed per body from per-contact slots (threads > 1) instead of added in place; the
-#: same sums in the same order either way
+#: the threaded copy (threads > 1): its loops are parallel and the pair list has one chunk
+#: per thread; the same sums in the same order either way
 PARALLEL = True
 #: each switch and the dem.core.scene.Effects field it is set from
 SWITCHES = {"PAIRS": "pairs", "WALLS": "walls", "FRICTION": "friction", "ROLLING": "rolling",
@@ -139,26 +146,6 @@ def flat_force(i, nx, ny, nz, delta, arm, uvx, uvy, uvz, mw, h0, h1, h2, dt, bx,
         mu[mi, mw], FRICTION, h0, h1, h2, dt)
     roll = mur[mi, mw] * fn * arm if ROLLING else 0.0    # |T| = μ_r F_n R_i (Eq. 7)
     return fx, fy, fz, aiy * fz - aiz * fy, aiz * fx - aix * fz, aix * fy - aiy * fx, roll, hx, hy, hz
-
-
-@inline
-def flat_contact(i, nx, ny, nz, delta, arm, uvx, uvy, uvz, mw, h0, h1, h2, dt, bodies, spheres,
-                 materials):
-    """``flat_force`` added to the body of sphere i; returns the new tangential spring (m)."""
-    bi = body_of(spheres.body, i)
-    fx, fy, fz, tx, ty, tz, roll, hx, hy, hz = flat_force(
-        i, nx, ny, nz, delta, arm, uvx, uvy, uvz, mw, h0, h1, h2, dt, bodies.x, bodies.v, bodies.w,
-        bodies.mass, spheres.x, spheres.body, spheres.material, materials.estar, materials.gstar,
-        materials.damp, materials.mu, materials.mur)
-    bodies.force[bi, 0] += fx
-    bodies.force[bi, 1] += fy
-    bodies.force[bi, 2] += fz
-    bodies.torque[bi, 0] += tx
-    bodies.torque[bi, 1] += ty
-    bodies.torque[bi, 2] += tz
-    if ROLLING:
-        bodies.roll[bi] += roll
-    return hx, hy, hz
 
 
 @inline
@@ -358,16 +345,69 @@ def neighbour_list(skin, bodies, spheres, pairs, run, asph, nsa):
 
 
 @inline
+def split_pairs(sbody, pstart, pj, nb, nchunks, cfirst, low, pside, powner, bstart, bentry):
+    """After each rebuild: the rows of the pair list in ``nchunks`` chunks of about equal pair
+    counts (chunk c: the pairs of spheres cfirst[c]:cfirst[c + 1]), and who sums what.
+
+    A body's pair forces are summed in ascending pair order. Chunk c adds a pair's force in
+    place to a body whose first listed pair is in chunk c (low[b]); every other side of a pair
+    (pside[p]: bit 0 its first sphere's, bit 1 its second's) goes to the pair's slot and is
+    added afterwards, per body in ascending pair order, from the entries 2p (first sphere) or
+    2p + 1 (second) in bentry[bstart[b]:bstart[b + 1]] (``body_forces``). The sums are the same
+    for any number of chunks. powner[p]: the first sphere of pair p."""
+    ns = pstart.shape[0] - 1
+    npairs = pstart[ns]
+    cfirst[0] = 0
+    for c in range(1, nchunks):
+        cfirst[c] = np.searchsorted(pstart, (c * npairs) // nchunks)
+    cfirst[nchunks] = ns
+    for b in range(nb):
+        low[b] = -1
+        bstart[b + 1] = 0
+    bstart[0] = 0
+    for c in range(nchunks):
+        for i in range(cfirst[c], cfirst[c + 1]):
+            for p in range(pstart[i], pstart[i + 1]):
+                powner[p] = i
+                bi, bj = sbody[i], sbody[pj[p]]
+                if low[bi] < 0:
+                    low[bi] = c
+                if low[bj] < 0:
+                    low[bj] = c
+                side = 0
+                if low[bi] != c:
+                    side |= 1
+                    bstart[bi + 1] += 1
+                if low[bj] != c:
+                    side |= 2
+                    bstart[bj + 1] += 1
+                pside[p] = side
+    for b in range(nb):
+        bstart[b + 1] += bstart[b]
+    fill = bstart[:nb].copy()
+    for p in range(npairs):
+        if pside[p] & 1:
+            b = sbody[powner[p]]
+            bentry[fill[b]] = 2 * p
+            fill[b] += 1
+        if pside[p] & 2:
+            b = sbody[pj[p]]
+            bentry[fill[b]] = 2 * p + 1
+            fill[b] += 1
+
+
+@inline
 def clear_forces(bodies, abody, na):
-    """Stage 5: zero the force, torque and rolling capacity of the active bodies."""
-    for ia in range(na):
+    """Stage 5: zero the force, torque and rolling capacity of the active bodies (a parallel
+    loop)."""
+    bforce, btorque, broll, bstate = bodies.force, bodies.torque, bodies.roll, bodies.state
+    for ia in prange(na):
         b = abody[ia]
-        if bodies.state[b] == ACTIVE:
-            for k in range(3):
-                bodies.force[b, k] = 0.0
-                bodies.torque[b, k] = 0.0
+        if bstate[b] == ACTIVE:
+            bforce[b, 0], bforce[b, 1], bforce[b, 2] = 0.0, 0.0, 0.0
+            btorque[b, 0], btorque[b, 1], btorque[b, 2] = 0.0, 0.0, 0.0
             if ROLLING:
-                bodies.roll[b] = 0.0
+                broll[b] = 0.0
 
 
 @inline
@@ -383,6 +423,7 @@ def separation(i, j, sx, srad, length0, length1, length2, per0, per1, per2):
         dy = min_image(dy, length1, per1)
         dz = min_image(dz, length2, per2)
     return dx, dy, dz, dx * dx + dy * dy + dz * dz, rs
+
 
 
 @inline
@@ -438,10 +479,15 @@ def pair_contact(i, j, dx, dy, dz, r2, dt, bx, bv, bw, bmass, sx, srad, sbody, s
 
 
 @inline
-def pair_forces(dt, overlap_limit, max_ratio, bodies, spheres, pairs, materials, run, asph, nsa):
-    """Stage 6: Hertz–Mindlin forces of the listed sphere pairs in contact, added to both
-    bodies; the spring of a pair apart is reset. Returns (status, sphere, largest overlap
-    ratio): OVERLAP when an overlap exceeds ``overlap_limit`` of the smaller radius."""
+def pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, nchunks, cfirst, pside,
+                ptouch, pslot, cmax, cover):
+    """Stage 6: Hertz–Mindlin forces of the listed sphere pairs in contact, chunk by chunk (a
+    parallel loop over the chunks of ``split_pairs``): added in place to the bodies the chunk
+    sums, the other sides written to the pair's slot (ptouch[p]; pslot[p]: force on the first
+    sphere, its torque, the torque to subtract from the second's body, both rolling
+    capacities); the spring of a pair apart is reset. cmax[c]: the largest overlap / smaller
+    radius in chunk c; cover[c]: the first sphere of chunk c whose overlap exceeds
+    ``overlap_limit`` (the chunk stops there), else −1."""
     bx, bv, bw, bmass = bodies.x, bodies.v, bodies.w, bodies.mass
     bforce, btorque, broll = bodies.force, bodies.torque, bodies.roll
     sx, srad, sbody, smat, sactive = spheres.x, spheres.radius, spheres.body, spheres.material, spheres.active
@@ -449,49 +495,73 @@ def pair_forces(dt, overlap_limit, max_ratio, bodies, spheres, pairs, materials,
     estar, gstar, damp, mu, mur = materials.estar, materials.gstar, materials.damp, materials.mu, materials.mur
     length0, length1, length2 = run.hi[0] - run.lo[0], run.hi[1] - run.lo[1], run.hi[2] - run.lo[2]
     per0, per1, per2 = run.periodic[0], run.periodic[1], run.periodic[2]
-    for ia in range(nsa):
-        i = asph[ia]
-        if not sactive[i]:
-            continue
-        bi = body_of(sbody, i)
-        for p in range(pstart[i], pstart[i + 1]):
-            j = pj[p]
-            if not sactive[j]:
+    for c in prange(nchunks):
+        m = 0.0
+        over = -1
+        for i in range(cfirst[c], cfirst[c + 1]):
+            if over >= 0:
+                break
+            if not sactive[i]:
                 continue
-            dx, dy, dz, r2, rs = separation(i, j, sx, srad, length0, length1, length2, per0, per1, per2)
-            if r2 >= rs * rs:
+            bi = body_of(sbody, i)
+            for p in range(pstart[i], pstart[i + 1]):
+                j = pj[p]
+                side = pside[p] if PARALLEL else 0       # one chunk: every side in place
+                if side != 0:
+                    ptouch[p] = False
+                if not sactive[j]:
+                    continue
+                dx, dy, dz, r2, rs = separation(i, j, sx, srad, length0, length1, length2, per0, per1, per2)
+                if r2 >= rs * rs:
+                    if FRICTION:
+                        phist[p, 0], phist[p, 1], phist[p, 2] = 0.0, 0.0, 0.0
+                    continue
+                h0, h1, h2 = 0.0, 0.0, 0.0
                 if FRICTION:
-                    phist[p, 0], phist[p, 1], phist[p, 2] = 0.0, 0.0, 0.0
-                continue
-            h0, h1, h2 = 0.0, 0.0, 0.0
-            if FRICTION:
-                h0, h1, h2 = phist[p, 0], phist[p, 1], phist[p, 2]
-            ratio, fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, roll_i, roll_j, hx, hy, hz = pair_contact(
-                i, j, dx, dy, dz, r2, dt, bx, bv, bw, bmass, sx, srad, sbody, smat, estar, gstar, damp,
-                mu, mur, h0, h1, h2)
-            if ratio > max_ratio:
-                max_ratio = ratio
-                if ratio > overlap_limit:
-                    return OVERLAP, i, max_ratio
-            if FRICTION:
-                phist[p, 0], phist[p, 1], phist[p, 2] = hx, hy, hz
-            bj = body_of(sbody, j)
-            bforce[bi, 0] += fx
-            bforce[bi, 1] += fy
-            bforce[bi, 2] += fz
-            bforce[bj, 0] -= fx
-            bforce[bj, 1] -= fy
-            bforce[bj, 2] -= fz
-            btorque[bi, 0] += tix
-            btorque[bi, 1] += tiy
-            btorque[bi, 2] += tiz
-            btorque[bj, 0] -= tjx
-            btorque[bj, 1] -= tjy
-            btorque[bj, 2] -= tjz
-            if ROLLING:
-                broll[bi] += roll_i
-                broll[bj] += roll_j
-    return OK, -1, max_ratio
+                    h0, h1, h2 = phist[p, 0], phist[p, 1], phist[p, 2]
+                ratio, fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, roll_i, roll_j, hx, hy, hz = pair_contact(
+                    i, j, dx, dy, dz, r2, dt, bx, bv, bw, bmass, sx, srad, sbody, smat, estar, gstar,
+                    damp, mu, mur, h0, h1, h2)
+                if ratio > m:
+                    m = ratio
+                    if ratio > overlap_limit:
+                        over = i
+                        break
+                if FRICTION:
+                    phist[p, 0], phist[p, 1], phist[p, 2] = hx, hy, hz
+                bj = body_of(sbody, j)
+                if side & 1 == 0:
+                    bforce[bi, 0] += fx
+                    bforce[bi, 1] += fy
+                    bforce[bi, 2] += fz
+                    btorque[bi, 0] += tix
+                    btorque[bi, 1] += tiy
+                    btorque[bi, 2] += tiz
+                    if ROLLING:
+                        broll[bi] += roll_i
+                if side & 2 == 0:
+                    bforce[bj, 0] -= fx
+                    bforce[bj, 1] -= fy
+                    bforce[bj, 2] -= fz
+                    btorque[bj, 0] -= tjx
+                    btorque[bj, 1] -= tjy
+                    btorque[bj, 2] -= tjz
+                    if ROLLING:
+                        broll[bj] += roll_j
+                if side != 0:
+                    ptouch[p] = True
+                    pslot[p, 0], pslot[p, 1], pslot[p, 2] = fx, fy, fz
+                    pslot[p, 3], pslot[p, 4], pslot[p, 5] = tix, tiy, tiz
+                    pslot[p, 6], pslot[p, 7], pslot[p, 8] = tjx, tjy, tjz
+                    pslot[p, 9], pslot[p, 10] = roll_i, roll_j
+        cmax[c] = m
+        cover[c] = over
+
+
+@inline
+def spheres_of(first, b):
+    """The spheres of body b, first to last + 1: without clumps, the body's own index."""
+    return (first[b], first[b + 1]) if CLUMPS else (b, b + 1)
 
 
 @inline
@@ -511,40 +581,18 @@ def wall_place(walls, w, t1):
 
 
 @inline
-def wall_forces(t1, dt, overlap_limit, max_ratio, bodies, spheres, walls, materials, asph, nsa):
-    """Stage 7: forces of the planes (moving with their vibration at time t1, s) on the
-    active spheres. Returns (status, sphere, largest overlap ratio) as ``pair_forces``."""
-    sx, srad, sactive, whist = spheres.x, spheres.radius, spheres.active, walls.history
+def wall_places(walls, t1, place):
+    """place[w]: plane w at time t1 (s), its point (m) and velocity (m/s) (``wall_place``)."""
     for w in range(walls.point.shape[0]):
         px, py, pz, uvx, uvy, uvz = wall_place(walls, w, t1)
-        nx, ny, nz = walls.normal[w, 0], walls.normal[w, 1], walls.normal[w, 2]
-        mw = walls.material[w]
-        for ia in range(nsa):
-            i = asph[ia]
-            if not sactive[i]:
-                continue
-            ri = srad[i]
-            d = (sx[i, 0] - px) * nx + (sx[i, 1] - py) * ny + (sx[i, 2] - pz) * nz
-            if d >= ri or d <= -ri:
-                if FRICTION:
-                    whist[i, w, 0] = 0.0
-                    whist[i, w, 1] = 0.0
-                    whist[i, w, 2] = 0.0
-                continue
-            delta = ri - d
-            ratio = delta / ri
-            if ratio > max_ratio:
-                max_ratio = ratio
-                if ratio > overlap_limit:
-                    return OVERLAP, i, max_ratio
-            h0, h1, h2 = 0.0, 0.0, 0.0
-            if FRICTION:
-                h0, h1, h2 = whist[i, w, 0], whist[i, w, 1], whist[i, w, 2]
-            hx, hy, hz = flat_contact(i, nx, ny, nz, delta, d, uvx, uvy, uvz, mw, h0, h1, h2, dt,
-                                      bodies, spheres, materials)
-            if FRICTION:
-                whist[i, w, 0], whist[i, w, 1], whist[i, w, 2] = hx, hy, hz
-    return OK, -1, max_ratio
+        place[w, 0], place[w, 1], place[w, 2], place[w, 3], place[w, 4], place[w, 5] = px, py, pz, uvx, uvy, uvz
+
+
+@inline
+def wall_gap(i, w, sx, place, wn):
+    """Signed distance (m) of sphere i's centre from plane w at ``place[w]``."""
+    return ((sx[i, 0] - place[w, 0]) * wn[w, 0] + (sx[i, 1] - place[w, 1]) * wn[w, 1]
+            + (sx[i, 2] - place[w, 2]) * wn[w, 2])
 
 
 @inline
@@ -581,46 +629,154 @@ def wire_slot(i, wire, mids):
 
 
 @inline
-def mesh_forces(t1, dt, overlap_limit, max_ratio, mux, muy, muz, mvx, mvy, mvz, bodies, spheres,
-                mesh, materials, asph, nsa):
-    """Stage 8: forces of the wires each active sphere touches (the screen displaced by mu,
-    moving at mv); the first touch sets the body's landing time; the spring of a wire no
-    longer touched is freed. Returns (status, sphere, largest overlap ratio)."""
-    sx, srad, sbody, sactive = spheres.x, spheres.radius, spheres.body, spheres.active
-    mids, mhist, cid, cgeo = mesh.ids, mesh.history, mesh.cid, mesh.cgeo
+def body_forces(t1, dt, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls, mesh, materials,
+                abody, na, bstart, bentry, powner, ptouch, pslot, place, cid, cgeo):
+    """Stage 7, per body (a parallel loop): added in place to the pair forces the chunks added,
+    the pair sides in slots (ascending pair order, ``split_pairs``), then the planes' forces
+    (at ``place``; plane by plane, sphere by sphere), then the wires' (the screen displaced by
+    mu, moving at mv; sphere by sphere, contact by contact): every force in the order of one
+    chunk and one thread. The first touch of a wire sets the body's landing time; the spring of
+    a plane or wire no longer touched is reset or freed. Returns the largest overlap / radius
+    on a plane and on a wire; cid, cgeo: scratch per thread."""
+    bx, bv, bw, bmass, bstate, bland = bodies.x, bodies.v, bodies.w, bodies.mass, bodies.state, bodies.landing
+    bforce, btorque, broll = bodies.force, bodies.torque, bodies.roll
+    first, sx, srad, sbody, smat, sactive = (spheres.first, spheres.x, spheres.radius, spheres.body,
+                                             spheres.material, spheres.active)
+    estar, gstar, damp, mu, mur = materials.estar, materials.gstar, materials.damp, materials.mu, materials.mur
+    whist, wmat, wn = walls.history, walls.material, walls.normal
+    mids, mhist, mmat = mesh.ids, mesh.history, mesh.material
+    org, tan, nrm, length, par = mesh.origin, mesh.tangent, mesh.normal, mesh.length, mesh.par
+    nw = place.shape[0]
+    wtop = 0.0
+    mtop = 0.0
+    for ia in prange(na):
+        b = abody[ia]
+        if bstate[b] != ACTIVE:
+            continue
+        s0, s1 = spheres_of(first, b)
+        if PAIRS and PARALLEL:
+            for e in range(bstart[b], bstart[b + 1]):
+                p = bentry[e] >> 1
+                if not (ptouch[p] and sactive[powner[p]]):
+                    continue
+                if bentry[e] & 1 == 0:
+                    bforce[b, 0] += pslot[p, 0]
+                    bforce[b, 1] += pslot[p, 1]
+                    bforce[b, 2] += pslot[p, 2]
+                    btorque[b, 0] += pslot[p, 3]
+                    btorque[b, 1] += pslot[p, 4]
+                    btorque[b, 2] += pslot[p, 5]
+                    if ROLLING:
+                        broll[b] += pslot[p, 9]
+                else:
+                    bforce[b, 0] -= pslot[p, 0]
+                    bforce[b, 1] -= pslot[p, 1]
+                    bforce[b, 2] -= pslot[p, 2]
+                    btorque[b, 0] -= pslot[p, 6]
+                    btorque[b, 1] -= pslot[p, 7]
+                    btorque[b, 2] -= pslot[p, 8]
+                    if ROLLING:
+                        broll[b] += pslot[p, 10]
+        if WALLS:
+            for w in range(nw):
+                for s in range(s0, s1):
+                    if not sactive[s]:
+                        continue
+                    rad = srad[s]
+                    d = wall_gap(s, w, sx, place, wn)
+                    if d >= rad or d <= -rad:
+                        if FRICTION:
+                            whist[s, w, 0], whist[s, w, 1], whist[s, w, 2] = 0.0, 0.0, 0.0
+                        continue
+                    delta = rad - d
+                    wtop = max(wtop, delta / rad)
+                    h0, h1, h2 = 0.0, 0.0, 0.0
+                    if FRICTION:
+                        h0, h1, h2 = whist[s, w, 0], whist[s, w, 1], whist[s, w, 2]
+                    fx, fy, fz, tx, ty, tz, roll, hx, hy, hz = flat_force(
+                        s, wn[w, 0], wn[w, 1], wn[w, 2], delta, d, place[w, 3], place[w, 4], place[w, 5],
+                        wmat[w], h0, h1, h2, dt, bx, bv, bw, bmass, sx, sbody, smat, estar, gstar, damp,
+                        mu, mur)
+                    if FRICTION:
+                        whist[s, w, 0], whist[s, w, 1], whist[s, w, 2] = hx, hy, hz
+                    bforce[b, 0] += fx
+                    bforce[b, 1] += fy
+                    bforce[b, 2] += fz
+                    btorque[b, 0] += tx
+                    btorque[b, 1] += ty
+                    btorque[b, 2] += tz
+                    if ROLLING:
+                        broll[b] += roll
+        if MESH:
+            thread = numba.get_thread_id()
+            ids, geo = cid[thread], cgeo[thread]
+            for s in range(s0, s1):
+                if not sactive[s]:
+                    continue
+                nc = wire_contacts(sx[s, 0] - mux, sx[s, 1] - muy, sx[s, 2] - muz, srad[s], org, tan,
+                                   nrm, length, par, ids, geo)
+                if nc > 0 and math.isnan(bland[b]):
+                    bland[b] = t1
+                if FRICTION:
+                    free_wire_slots(s, ids, nc, mids, mhist)
+                for c in range(nc):
+                    delta = geo[c, 3]
+                    mtop = max(mtop, delta / srad[s])
+                    sl_ = -1
+                    h0, h1, h2 = 0.0, 0.0, 0.0
+                    if FRICTION:
+                        sl_ = wire_slot(s, ids[c], mids)
+                        h0, h1, h2 = mhist[s, sl_, 0], mhist[s, sl_, 1], mhist[s, sl_, 2]
+                    fx, fy, fz, tx, ty, tz, roll, hx, hy, hz = flat_force(
+                        s, geo[c, 0], geo[c, 1], geo[c, 2], delta, geo[c, 4], mvx, mvy, mvz, mmat, h0, h1,
+                        h2, dt, bx, bv, bw, bmass, sx, sbody, smat, estar, gstar, damp, mu, mur)
+                    if FRICTION:
+                        mhist[s, sl_, 0], mhist[s, sl_, 1], mhist[s, sl_, 2] = hx, hy, hz
+                    bforce[b, 0] += fx
+                    bforce[b, 1] += fy
+                    bforce[b, 2] += fz
+                    btorque[b, 0] += tx
+                    btorque[b, 1] += ty
+                    btorque[b, 2] += tz
+                    if ROLLING:
+                        broll[b] += roll
+    return wtop, mtop
+
+
+@inline
+def first_wall_over(limit, spheres, place, wn, asph, nsa):
+    """The first active sphere, plane by plane and sphere by sphere (the order of the serial
+    sums), whose overlap with a plane exceeds ``limit`` of its radius, and that ratio."""
+    sx, srad, sactive = spheres.x, spheres.radius, spheres.active
+    for w in range(place.shape[0]):
+        for ia in range(nsa):
+            i = asph[ia]
+            d = wall_gap(i, w, sx, place, wn)
+            if sactive[i] and -srad[i] < d < srad[i] and (srad[i] - d) / srad[i] > limit:
+                return i, (srad[i] - d) / srad[i]
+    return -1, 0.0
+
+
+@inline
+def first_wire_over(limit, mux, muy, muz, spheres, mesh, asph, nsa, ids, geo):
+    """The first active sphere (contact by contact) whose overlap with a wire of the screen
+    displaced by mu exceeds ``limit`` of its radius, and that ratio; ids, geo: scratch."""
+    sx, srad, sactive = spheres.x, spheres.radius, spheres.active
     for ia in range(nsa):
         i = asph[ia]
         if not sactive[i]:
             continue
-        nc = wire_contacts(sx[i, 0] - mux, sx[i, 1] - muy, sx[i, 2] - muz, srad[i],
-                           mesh.origin, mesh.tangent, mesh.normal, mesh.length, mesh.par, cid, cgeo)
-        if nc > 0 and math.isnan(bodies.landing[sbody[i]]):
-            bodies.landing[sbody[i]] = t1
-        if FRICTION:
-            free_wire_slots(i, cid, nc, mids, mhist)
+        nc = wire_contacts(sx[i, 0] - mux, sx[i, 1] - muy, sx[i, 2] - muz, srad[i], mesh.origin,
+                           mesh.tangent, mesh.normal, mesh.length, mesh.par, ids, geo)
         for c in range(nc):
-            delta = cgeo[c, 3]
-            ratio = delta / srad[i]
-            if ratio > max_ratio:
-                max_ratio = ratio
-                if ratio > overlap_limit:
-                    return OVERLAP, i, max_ratio
-            slot = -1
-            h0, h1, h2 = 0.0, 0.0, 0.0
-            if FRICTION:
-                slot = wire_slot(i, cid[c], mids)
-                h0, h1, h2 = mhist[i, slot, 0], mhist[i, slot, 1], mhist[i, slot, 2]
-            hx, hy, hz = flat_contact(i, cgeo[c, 0], cgeo[c, 1], cgeo[c, 2], delta, cgeo[c, 4],
-                                      mvx, mvy, mvz, mesh.material, h0, h1, h2, dt, bodies, spheres,
-                                      materials)
-            if FRICTION:
-                mhist[i, slot, 0], mhist[i, slot, 1], mhist[i, slot, 2] = hx, hy, hz
-    return OK, -1, max_ratio
+            if geo[c, 3] / srad[i] > limit:
+                return i, geo[c, 3] / srad[i]
+    return -1, 0.0
 
 
 @inline
 def final_kick(dt, gx, gy, gz, bodies, abody, na, finite):
-    """Stage 9: second half kick of the active bodies (a parallel loop; ``finite``: scratch
+    """Stage 8: second half kick of the active bodies (a parallel loop; ``finite``: scratch
     per body). Returns (NAN, body) for the first body whose velocity or angular velocity is
     no longer finite, else (OK, −1)."""
     bv, bw, bq, bmass, binertia = bodies.v, bodies.w, bodies.q, bodies.mass, bodies.inertia
@@ -643,244 +799,8 @@ def final_kick(dt, gx, gy, gz, bodies, abody, na, finite):
     return OK, -1
 
 
-@inline
-def body_pair_slots(sbody, pstart, pj, nb, bstart, bentry, powner):
-    """Per body, the listed pairs it takes part in, in ascending pair order, as entries 2p (the
-    pair's first sphere is the body's) or 2p + 1 (its second) in bentry[bstart[b]:bstart[b+1]];
-    powner[p]: the first sphere of pair p."""
-    ns = pstart.shape[0] - 1
-    for b in range(nb + 1):
-        bstart[b] = 0
-    for i in range(ns):
-        for p in range(pstart[i], pstart[i + 1]):
-            powner[p] = i
-            bstart[sbody[i] + 1] += 1
-            bstart[sbody[pj[p]] + 1] += 1
-    for b in range(nb):
-        bstart[b + 1] += bstart[b]
-    fill = bstart[:nb].copy()
-    for i in range(ns):
-        for p in range(pstart[i], pstart[i + 1]):
-            bi, bj = sbody[i], sbody[pj[p]]
-            bentry[fill[bi]] = 2 * p
-            fill[bi] += 1
-            bentry[fill[bj]] = 2 * p + 1
-            fill[bj] += 1
-
-
-@inline
-def pair_slots(dt, bodies, spheres, pairs, materials, run, asph, nsa, touch, slot, ratio, top):
-    """Stage 6 with threads: each active sphere's listed pairs, contact by contact, into the
-    pair's slots (touch, slot: force, both torques, both rolling capacities; ratio: overlap /
-    smaller radius); top[ia]: the largest ratio of the ia-th active sphere."""
-    bx, bv, bw, bmass = bodies.x, bodies.v, bodies.w, bodies.mass
-    sx, srad, sbody, smat, sactive = spheres.x, spheres.radius, spheres.body, spheres.material, spheres.active
-    pstart, pj, phist = pairs.start, pairs.j, pairs.history
-    estar, gstar, damp, mu, mur = materials.estar, materials.gstar, materials.damp, materials.mu, materials.mur
-    length0, length1, length2 = run.hi[0] - run.lo[0], run.hi[1] - run.lo[1], run.hi[2] - run.lo[2]
-    per0, per1, per2 = run.periodic[0], run.periodic[1], run.periodic[2]
-    for ia in prange(nsa):
-        i = asph[ia]
-        m = 0.0
-        for p in range(pstart[i], pstart[i + 1]):
-            j = pj[p]
-            touch[p] = False
-            if not sactive[j]:
-                continue
-            dx, dy, dz, r2, rs = separation(i, j, sx, srad, length0, length1, length2, per0, per1, per2)
-            if r2 >= rs * rs:
-                if FRICTION:
-                    phist[p, 0], phist[p, 1], phist[p, 2] = 0.0, 0.0, 0.0
-                continue
-            h0, h1, h2 = 0.0, 0.0, 0.0
-            if FRICTION:
-                h0, h1, h2 = phist[p, 0], phist[p, 1], phist[p, 2]
-            r, fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, roll_i, roll_j, hx, hy, hz = pair_contact(
-                i, j, dx, dy, dz, r2, dt, bx, bv, bw, bmass, sx, srad, sbody, smat, estar, gstar, damp,
-                mu, mur, h0, h1, h2)
-            if FRICTION:
-                phist[p, 0], phist[p, 1], phist[p, 2] = hx, hy, hz
-            touch[p] = True
-            ratio[p] = r
-            m = max(m, r)
-            slot[p, 0], slot[p, 1], slot[p, 2] = fx, fy, fz
-            slot[p, 3], slot[p, 4], slot[p, 5] = tix, tiy, tiz
-            slot[p, 6], slot[p, 7], slot[p, 8] = tjx, tjy, tjz
-            slot[p, 9], slot[p, 10] = roll_i, roll_j
-        top[ia] = m
-
-
-@inline
-def wall_slots(t1, dt, bodies, spheres, walls, materials, asph, nsa, touch, slot, ratio, top):
-    """Stage 7 with threads: each active sphere against each plane, into the (sphere, wall)
-    slots (force, torque, rolling capacity; ratio: overlap / radius)."""
-    bx, bv, bw, bmass = bodies.x, bodies.v, bodies.w, bodies.mass
-    sx, srad, sbody, smat = spheres.x, spheres.radius, spheres.body, spheres.material
-    estar, gstar, damp, mu, mur = materials.estar, materials.gstar, materials.damp, materials.mu, materials.mur
-    whist, wmat, wn = walls.history, walls.material, walls.normal
-    nw = walls.point.shape[0]
-    place = np.empty((nw, 6))
-    for w in range(nw):
-        px, py, pz, uvx, uvy, uvz = wall_place(walls, w, t1)
-        place[w, 0], place[w, 1], place[w, 2], place[w, 3], place[w, 4], place[w, 5] = px, py, pz, uvx, uvy, uvz
-    for ia in prange(nsa):
-        i = asph[ia]
-        ri = srad[i]
-        m = 0.0
-        for w in range(nw):
-            touch[i, w] = False
-            nx, ny, nz = wn[w, 0], wn[w, 1], wn[w, 2]
-            d = (sx[i, 0] - place[w, 0]) * nx + (sx[i, 1] - place[w, 1]) * ny + (sx[i, 2] - place[w, 2]) * nz
-            if d >= ri or d <= -ri:
-                if FRICTION:
-                    whist[i, w, 0] = 0.0
-                    whist[i, w, 1] = 0.0
-                    whist[i, w, 2] = 0.0
-                continue
-            delta = ri - d
-            ratio[i, w] = delta / ri
-            m = max(m, ratio[i, w])
-            h0, h1, h2 = 0.0, 0.0, 0.0
-            if FRICTION:
-                h0, h1, h2 = whist[i, w, 0], whist[i, w, 1], whist[i, w, 2]
-            fx, fy, fz, tx, ty, tz, roll, hx, hy, hz = flat_force(
-                i, nx, ny, nz, delta, d, place[w, 3], place[w, 4], place[w, 5], wmat[w], h0, h1, h2, dt,
-                bx, bv, bw, bmass, sx, sbody, smat, estar, gstar, damp, mu, mur)
-            if FRICTION:
-                whist[i, w, 0], whist[i, w, 1], whist[i, w, 2] = hx, hy, hz
-            touch[i, w] = True
-            slot[i, w, 0], slot[i, w, 1], slot[i, w, 2] = fx, fy, fz
-            slot[i, w, 3], slot[i, w, 4], slot[i, w, 5], slot[i, w, 6] = tx, ty, tz, roll
-        top[ia] = m
-
-
-@inline
-def mesh_slots(t1, dt, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, mesh, materials, asph, nsa,
-               count, slot, ratio, top, cid, cgeo):
-    """Stage 8 with threads: each active sphere's wire contacts into its slots (count[i] of
-    them: force, torque, rolling capacity; ratio: overlap / radius); cid, cgeo: scratch per
-    sphere. The first touch sets the body's landing time."""
-    bx, bv, bw, bmass, bland = bodies.x, bodies.v, bodies.w, bodies.mass, bodies.landing
-    sx, srad, sbody, smat = spheres.x, spheres.radius, spheres.body, spheres.material
-    estar, gstar, damp, mu, mur = materials.estar, materials.gstar, materials.damp, materials.mu, materials.mur
-    mids, mhist, mmat = mesh.ids, mesh.history, mesh.material
-    org, tan, nrm, length, par = mesh.origin, mesh.tangent, mesh.normal, mesh.length, mesh.par
-    for ia in prange(nsa):
-        i = asph[ia]
-        ids, geo = cid[i], cgeo[i]
-        nc = wire_contacts(sx[i, 0] - mux, sx[i, 1] - muy, sx[i, 2] - muz, srad[i], org, tan, nrm,
-                           length, par, ids, geo)
-        count[i] = nc
-        if nc > 0 and math.isnan(bland[sbody[i]]):
-            bland[sbody[i]] = t1             # every sphere of the body writes the same time
-        if FRICTION:
-            free_wire_slots(i, ids, nc, mids, mhist)
-        m = 0.0
-        for c in range(nc):
-            delta = geo[c, 3]
-            ratio[i, c] = delta / srad[i]
-            m = max(m, ratio[i, c])
-            sl_ = -1
-            h0, h1, h2 = 0.0, 0.0, 0.0
-            if FRICTION:
-                sl_ = wire_slot(i, ids[c], mids)
-                h0, h1, h2 = mhist[i, sl_, 0], mhist[i, sl_, 1], mhist[i, sl_, 2]
-            fx, fy, fz, tx, ty, tz, roll, hx, hy, hz = flat_force(
-                i, geo[c, 0], geo[c, 1], geo[c, 2], delta, geo[c, 4], mvx, mvy, mvz, mmat, h0, h1, h2, dt,
-                bx, bv, bw, bmass, sx, sbody, smat, estar, gstar, damp, mu, mur)
-            if FRICTION:
-                mhist[i, sl_, 0], mhist[i, sl_, 1], mhist[i, sl_, 2] = hx, hy, hz
-            slot[i, c, 0], slot[i, c, 1], slot[i, c, 2] = fx, fy, fz
-            slot[i, c, 3], slot[i, c, 4], slot[i, c, 5], slot[i, c, 6] = tx, ty, tz, roll
-        top[ia] = m
-
-
-@inline
-def gather_forces(bodies, spheres, abody, na, bstart, bentry, powner, ptouch, pslot, wtouch, wslot,
-                  mcount, mslot):
-    """Stages 5-8 summed per body (a parallel loop over bodies): zero, then its pair slots in
-    ascending pair order, its plane slots (plane by plane, sphere by sphere) and its wire slots
-    (sphere by sphere, contact by contact): the order in which the serial step adds them."""
-    bforce, btorque, broll, bstate = bodies.force, bodies.torque, bodies.roll, bodies.state
-    first, sactive = spheres.first, spheres.active
-    nw = wtouch.shape[1]
-    for ia in prange(na):
-        b = abody[ia]
-        if bstate[b] != ACTIVE:
-            continue
-        f0 = f1 = f2 = q0 = q1 = q2 = r = 0.0
-        if PAIRS:
-            for e in range(bstart[b], bstart[b + 1]):
-                p = bentry[e] >> 1
-                if not (ptouch[p] and sactive[powner[p]]):
-                    continue
-                if bentry[e] & 1 == 0:
-                    f0 += pslot[p, 0]
-                    f1 += pslot[p, 1]
-                    f2 += pslot[p, 2]
-                    q0 += pslot[p, 3]
-                    q1 += pslot[p, 4]
-                    q2 += pslot[p, 5]
-                    r += pslot[p, 9]
-                else:
-                    f0 -= pslot[p, 0]
-                    f1 -= pslot[p, 1]
-                    f2 -= pslot[p, 2]
-                    q0 -= pslot[p, 6]
-                    q1 -= pslot[p, 7]
-                    q2 -= pslot[p, 8]
-                    r += pslot[p, 10]
-        if WALLS:
-            for w in range(nw):
-                for s in range(first[b], first[b + 1]):
-                    if sactive[s] and wtouch[s, w]:
-                        f0 += wslot[s, w, 0]
-                        f1 += wslot[s, w, 1]
-                        f2 += wslot[s, w, 2]
-                        q0 += wslot[s, w, 3]
-                        q1 += wslot[s, w, 4]
-                        q2 += wslot[s, w, 5]
-                        r += wslot[s, w, 6]
-        if MESH:
-            for s in range(first[b], first[b + 1]):
-                if sactive[s]:
-                    for c in range(mcount[s]):
-                        f0 += mslot[s, c, 0]
-                        f1 += mslot[s, c, 1]
-                        f2 += mslot[s, c, 2]
-                        q0 += mslot[s, c, 3]
-                        q1 += mslot[s, c, 4]
-                        q2 += mslot[s, c, 5]
-                        r += mslot[s, c, 6]
-        bforce[b, 0], bforce[b, 1], bforce[b, 2] = f0, f1, f2
-        btorque[b, 0], btorque[b, 1], btorque[b, 2] = q0, q1, q2
-        if ROLLING:
-            broll[b] = r
-
-
 #: the decorator of ``advance``: parallel loops on numba's threads in a PARALLEL copy
 step_kernel = parallel_kernel if PARALLEL else kernel
-
-
-@inline
-def largest(top, n):
-    """The largest of top[:n] (0 when n = 0), a parallel reduction (a maximum: any order)."""
-    m = 0.0
-    for k in prange(n):
-        m = max(m, top[k])
-    return m
-
-
-@inline
-def first_over(limit, asph, nsa, pstart, ptouch, pratio):
-    """The first active sphere (in the serial order of the pair stage) with a pair whose overlap
-    ratio exceeds ``limit``, and that ratio."""
-    for ia in range(nsa):
-        i = asph[ia]
-        for p in range(pstart[i], pstart[i + 1]):
-            if ptouch[p] and pratio[p] > limit:
-                return i, pratio[p]
-    return -1, 0.0
 
 
 @step_kernel
@@ -898,16 +818,15 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, bodies, spheres, pairs,
     asph = np.empty(ns, np.int64)
     na, nsa = active_lists(bodies, spheres, abody, asph)
     finite = np.empty(nb, np.bool_)
-    # the slots of the threaded force stages (tiny when PARALLEL is off)
-    pn, sn = (cap, ns) if PARALLEL else (1, 1)
-    ptouch, pslot, pratio, powner = np.zeros(pn, np.bool_), np.empty((pn, 11)), np.empty(pn), np.empty(pn, np.int64)
-    bstart, bentry = np.zeros(nb + 1 if PARALLEL else 1, np.int64), np.empty(2 * pn, np.int64)
-    top = np.empty(sn)
-    wtouch, wslot, wratio = np.zeros((sn, nw), np.bool_), np.empty((sn, nw, 7)), np.empty((sn, nw))
-    mcount, mslot, mratio = np.zeros(sn, np.int64), np.empty((sn, MAX_WIRE_CONTACTS, 7)), np.empty((sn, MAX_WIRE_CONTACTS))
-    cid, cgeo = np.empty((sn, MAX_WIRE_CONTACTS), np.int64), np.empty((sn, MAX_WIRE_CONTACTS, 5))
-    if PARALLEL and PAIRS:
-        body_pair_slots(spheres.body, pairs.start, pairs.j, nb, bstart, bentry, powner)
+    # the pair list's chunks (split_pairs): one per thread
+    nchunks = numba.get_num_threads() if PARALLEL else 1
+    cfirst, cmax, cover = np.empty(nchunks + 1, np.int64), np.empty(nchunks), np.empty(nchunks, np.int64)
+    low, bstart, bentry = np.empty(nb, np.int64), np.empty(nb + 1, np.int64), np.empty(2 * cap, np.int64)
+    pside, powner, ptouch, pslot = (np.empty(cap, np.int64), np.empty(cap, np.int64), np.zeros(cap, np.bool_),
+                                    np.empty((cap, 11)))
+    place = np.empty((nw, 6))
+    cid, cgeo = np.empty((nchunks, MAX_WIRE_CONTACTS), np.int64), np.empty((nchunks, MAX_WIRE_CONTACTS, 5))
+    split_pairs(spheres.body, pairs.start, pairs.j, nb, nchunks, cfirst, low, pside, powner, bstart, bentry)
     for step in range(nsteps):
         t1 = t0 + (step + 1) * dt
         if MESH:
@@ -925,55 +844,31 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, bodies, spheres, pairs,
             status, needed = neighbour_list(skin, bodies, spheres, pairs, run, asph, nsa)
             if status != OK:
                 return status, needed, step, max_ratio
-            if PARALLEL and run.counters[REBUILDS] != rebuilds:
-                body_pair_slots(spheres.body, pairs.start, pairs.j, nb, bstart, bentry, powner)
-        if PARALLEL:
-            if PAIRS:
-                pair_slots(dt, bodies, spheres, pairs, materials, run, asph, nsa, ptouch, pslot, pratio, top)
-                m = largest(top, nsa)
-                if m > overlap_limit:
-                    i, r = first_over(overlap_limit, asph, nsa, pairs.start, ptouch, pratio)
-                    return OVERLAP, i, step, r
-                max_ratio = max(max_ratio, m)
-            if WALLS:
-                wall_slots(t1, dt, bodies, spheres, walls, materials, asph, nsa, wtouch, wslot, wratio, top)
-                m = largest(top, nsa)
-                if m > overlap_limit:
-                    for w in range(nw):
-                        for ia in range(nsa):
-                            if wtouch[asph[ia], w] and wratio[asph[ia], w] > overlap_limit:
-                                return OVERLAP, asph[ia], step, wratio[asph[ia], w]
-                max_ratio = max(max_ratio, m)
-            if MESH:
-                mesh_slots(t1, dt, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, mesh, materials, asph,
-                           nsa, mcount, mslot, mratio, top, cid, cgeo)
-                m = largest(top, nsa)
-                if m > overlap_limit:
-                    for ia in range(nsa):
-                        for c in range(mcount[asph[ia]]):
-                            if mratio[asph[ia], c] > overlap_limit:
-                                return OVERLAP, asph[ia], step, mratio[asph[ia], c]
-                max_ratio = max(max_ratio, m)
-            gather_forces(bodies, spheres, abody, na, bstart, bentry, powner, ptouch, pslot, wtouch, wslot,
-                          mcount, mslot)
-        else:
-            clear_forces(bodies, abody, na)
-            if PAIRS:
-                status, index, max_ratio = pair_forces(dt, overlap_limit, max_ratio, bodies, spheres,
-                                                       pairs, materials, run, asph, nsa)
-                if status != OK:
-                    return status, index, step, max_ratio
-            if WALLS:
-                status, index, max_ratio = wall_forces(t1, dt, overlap_limit, max_ratio, bodies, spheres,
-                                                       walls, materials, asph, nsa)
-                if status != OK:
-                    return status, index, step, max_ratio
-            if MESH:
-                status, index, max_ratio = mesh_forces(t1, dt, overlap_limit, max_ratio, mux, muy, muz,
-                                                       mvx, mvy, mvz, bodies, spheres, mesh, materials,
-                                                       asph, nsa)
-                if status != OK:
-                    return status, index, step, max_ratio
+            if run.counters[REBUILDS] != rebuilds:
+                split_pairs(spheres.body, pairs.start, pairs.j, nb, nchunks, cfirst, low, pside, powner,
+                            bstart, bentry)
+        clear_forces(bodies, abody, na)
+        if PAIRS:
+            pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, nchunks, cfirst, pside,
+                        ptouch, pslot, cmax, cover)
+            for c in range(nchunks):
+                if cover[c] >= 0:
+                    return OVERLAP, cover[c], step, cmax[c]
+                max_ratio = max(max_ratio, cmax[c])
+        if WALLS:
+            wall_places(walls, t1, place)
+        wtop, mtop = body_forces(t1, dt, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls, mesh,
+                                 materials, abody, na, bstart, bentry, powner, ptouch, pslot, place, cid, cgeo)
+        if WALLS:
+            if wtop > overlap_limit:
+                i, r = first_wall_over(overlap_limit, spheres, place, walls.normal, asph, nsa)
+                return OVERLAP, i, step, r
+            max_ratio = max(max_ratio, wtop)
+        if MESH:
+            if mtop > overlap_limit:
+                i, r = first_wire_over(overlap_limit, mux, muy, muz, spheres, mesh, asph, nsa, cid[0], cgeo[0])
+                return OVERLAP, i, step, r
+            max_ratio = max(max_ratio, mtop)
         status, index = final_kick(dt, gx, gy, gz, bodies, abody, na, finite)
         if status != OK:
             return status, index, step, max_ratio
