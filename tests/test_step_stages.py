@@ -1,12 +1,16 @@
 """The stages of the step on their own (dem.core.kernels.step, every effect on), on the arrays of the
-golden screen scene: the active lists, the feed's blocked releases, removal through a closed
-side, and the non-finite check of the final kick."""
+golden scenes: the active lists, the feed's blocked releases, removal through a closed side, the
+non-finite check of the final kick, and the pair list's chunks (one per thread), which must
+leave every force the same bits as one chunk."""
 import math
+import sys
 
 import numpy as np
 
 from dem.core.engine import Engine
 from dem.core.kernels import step
+from dem.core.kernels.compiled import make_advance
+from dem.faces.bench.beds import bed_scene, settled_bed
 from dem.core.kernels.records import ACTIVE, FEED_BLOCKED, FEED_NEXT, FEED_RETRY, LOST, NAN, OK, REBUILD, REMOVED
 
 from _golden import screen_scene
@@ -74,3 +78,78 @@ def test_the_final_kick_names_the_first_body_whose_velocity_is_not_finite():
     e.bforce[4, 2] = 0.0
     e.bv[4] = 0.0
     assert step.final_kick(1e-6, 0.0, 0.0, -9.81, bodies, abody, abody.size, np.empty(e.bstate.size, np.bool_)) == (OK, -1)
+
+
+def _split(sbody, pstart, pj, nchunks):
+    nb, cap = int(sbody.max()) + 1, pj.size
+    cfirst, low, pside, powner = (np.empty(nchunks + 1, np.int64), np.empty(nb, np.int64),
+                                  np.empty(cap, np.int64), np.empty(cap, np.int64))
+    bstart, bentry = np.empty(nb + 1, np.int64), np.empty(2 * cap, np.int64)
+    step.split_pairs(sbody, pstart, pj, nb, nchunks, cfirst, low, pside, powner, bstart, bentry)
+    return cfirst, pside, powner, bstart, bentry
+
+
+def test_split_pairs_sums_each_side_of_each_pair_once_and_in_pair_order():
+    """A random half list over clumps of 1 to 3 spheres in 1 to 5 chunks: each side of a pair is
+    summed once, in place by its chunk or from the body's entries; a body's in-place sides all
+    come before its entries, and its entries are in ascending pair order."""
+    rng = np.random.default_rng(11)
+    sbody = np.repeat(np.arange(60), rng.integers(1, 4, 60))
+    ns = sbody.size
+    rows = [sorted(rng.choice(np.arange(i + 1, ns), min(ns - i - 1, rng.integers(0, 7)), replace=False))
+            if i < ns - 1 else [] for i in range(ns)]
+    pstart = np.concatenate([[0], np.cumsum([len(r) for r in rows])]).astype(np.int64)
+    pj = np.array([j for r in rows for j in r], np.int64)
+    for nchunks in (1, 2, 3, 5):
+        cfirst, pside, powner, bstart, bentry = _split(sbody, pstart, pj, nchunks)
+        assert cfirst[0] == 0 and cfirst[-1] == ns and np.all(np.diff(cfirst) >= 0)
+        sides = {b: [] for b in range(sbody.max() + 1)}       # per body: (pair, in place?) in pair order
+        for c in range(nchunks):
+            for i in range(cfirst[c], cfirst[c + 1]):
+                for p in range(pstart[i], pstart[i + 1]):
+                    assert powner[p] == i
+                    sides[sbody[i]].append((2 * p, pside[p] & 1 == 0))
+                    sides[sbody[pj[p]]].append((2 * p + 1, pside[p] & 2 == 0))
+        for b, seq in sides.items():
+            in_place = [flag for _, flag in seq]
+            assert in_place == sorted(in_place, reverse=True), f"{nchunks} chunks, body {b}"
+            assert bentry[bstart[b]:bstart[b + 1]].tolist() == [e for e, flag in seq if not flag]
+        if nchunks == 1:
+            assert not pside[:pstart[-1]].any()
+
+
+def test_the_forces_are_the_same_bits_in_any_number_of_chunks():
+    """The bench's settled bed of 2 000 spheres on its vibrating floor: pair forces in 2, 3 and 5
+    chunks, then the per-body stage (the sides in slots, then the floor), equal one chunk's bit
+    for bit; the threaded copy of the step for the scene's effects, its loops called here on
+    one thread."""
+    e = Engine(bed_scene(*settled_bed(2000), vibrating=True))
+    e.advance(500)
+    stages = sys.modules[make_advance(e.effects, True).py_func.__module__]
+    state = e.state()
+    results = {}
+    for nchunks in (1, 2, 3, 5):
+        e.restore(state)
+        bodies, spheres, pairs, walls, mesh, materials, run = e.records()
+        abody, asph = _lists(bodies, spheres)
+        t1 = e.time + e.dt
+        place = np.empty((walls.point.shape[0], 6))
+        stages.wall_places(walls, t1, place)
+        cfirst, pside, powner, bstart, bentry = _split(e.sbody, pairs.start, pairs.j, nchunks)
+        ptouch, pslot = np.zeros(pairs.j.size, np.bool_), np.empty((pairs.j.size, 11))
+        cmax, cover = np.empty(nchunks), np.empty(nchunks, np.int64)
+        stages.clear_forces(bodies, abody, abody.size)
+        stages.pair_forces(e.dt, 0.5, bodies, spheres, pairs, materials, run, asph, asph.size, nchunks,
+                           cfirst, pside, ptouch, pslot, cmax, cover)
+        assert (cover == -1).all()
+        stages.body_forces(t1, e.dt, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, bodies, spheres, walls, mesh, materials,
+                           abody, abody.size, bstart, bentry, powner, ptouch, pslot, place,
+                           np.empty((1, 8), np.int64), np.empty((1, 8, 5)))
+        results[nchunks] = (np.concatenate([e.bforce.ravel(), e.btorque.ravel(), e.broll, e.phist.ravel(),
+                                            e.whist.ravel()]), ptouch[bentry[:bstart[-1]] >> 1].sum())
+    one, _ = results[1]
+    assert (e.bforce != 0).any(axis=1).sum() > 500 and (e.whist != 0).any()
+    for nchunks in (2, 3, 5):
+        forces, slotted = results[nchunks]
+        assert slotted > 0, f"{nchunks} chunks: no pair side in a slot"
+        assert np.array_equal(forces, one), f"{nchunks} chunks"

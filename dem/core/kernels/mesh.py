@@ -14,11 +14,11 @@ PITCH, WIRE_R, WIDTH, PERIODIC_Y, S0, Y0, DISCHARGE = range(7)
 
 
 @inline
-def wire_contacts(qx, qy, qz, r, org, tan, nrm, length, par, out_id, out_geo):
+def wire_contacts(qx, qy, qz, r, org, tan, nrm, length, par, out_id, out_geo, row):
     """Wires touched by a sphere of radius r (m) at screen-frame position q (m).
 
-    Writes for each contact an id (panel, family, index) to out_id and
-    (n_x, n_y, n_z, overlap, arm) to out_geo: n the unit normal from the wire axis to the
+    Writes for each contact an id (panel, family, index) to out_id[row] and
+    (n_x, n_y, n_z, overlap, arm) to out_geo[row]: n the unit normal from the wire axis to the
     sphere centre, arm the distance (m) from the centre to the contact point. Returns the
     number of contacts (at most MAX_WIRE_CONTACTS)."""
     pitch, wr = par[PITCH], par[WIRE_R]
@@ -44,14 +44,14 @@ def wire_contacts(qx, qy, qz, r, org, tan, nrm, length, par, out_id, out_geo):
                 d = math.sqrt(d2)
                 if d > 1e-12:
                     inv = 1.0 / d
-                    out_geo[count, 0] = (ds * tan[k, 0] + zeta * nrm[k, 0]) * inv
-                    out_geo[count, 1] = (ds * tan[k, 1] + zeta * nrm[k, 1]) * inv
-                    out_geo[count, 2] = (ds * tan[k, 2] + zeta * nrm[k, 2]) * inv
+                    out_geo[row, count, 0] = (ds * tan[k, 0] + zeta * nrm[k, 0]) * inv
+                    out_geo[row, count, 1] = (ds * tan[k, 1] + zeta * nrm[k, 1]) * inv
+                    out_geo[row, count, 2] = (ds * tan[k, 2] + zeta * nrm[k, 2]) * inv
                 else:
-                    out_geo[count, 0], out_geo[count, 1], out_geo[count, 2] = nrm[k, 0], nrm[k, 1], nrm[k, 2]
-                out_geo[count, 3] = reach - d
-                out_geo[count, 4] = d - wr
-                out_id[count] = (k * 2) * 1_000_000 + j + 1000
+                    out_geo[row, count, 0], out_geo[row, count, 1], out_geo[row, count, 2] = nrm[k, 0], nrm[k, 1], nrm[k, 2]
+                out_geo[row, count, 3] = reach - d
+                out_geo[row, count, 4] = d - wr
+                out_id[row, count] = (k * 2) * 1_000_000 + j + 1000
                 count += 1
         # wires along the slope (axis along t), at y = y0 + i·pitch, from s = 0 to L_k with
         # rounded ends: beyond an end the nearest point is the end of the axis
@@ -68,14 +68,14 @@ def wire_contacts(qx, qy, qz, r, org, tan, nrm, length, par, out_id, out_geo):
                 d = math.sqrt(d2)
                 if d > 1e-12:
                     inv = 1.0 / d
-                    out_geo[count, 0] = (ds * tan[k, 0] + zeta * nrm[k, 0]) * inv
-                    out_geo[count, 1] = (ds * tan[k, 1] + dyw + zeta * nrm[k, 1]) * inv
-                    out_geo[count, 2] = (ds * tan[k, 2] + zeta * nrm[k, 2]) * inv
+                    out_geo[row, count, 0] = (ds * tan[k, 0] + zeta * nrm[k, 0]) * inv
+                    out_geo[row, count, 1] = (ds * tan[k, 1] + dyw + zeta * nrm[k, 1]) * inv
+                    out_geo[row, count, 2] = (ds * tan[k, 2] + zeta * nrm[k, 2]) * inv
                 else:
-                    out_geo[count, 0], out_geo[count, 1], out_geo[count, 2] = nrm[k, 0], nrm[k, 1], nrm[k, 2]
-                out_geo[count, 3] = reach - d
-                out_geo[count, 4] = d - wr
-                out_id[count] = (k * 2 + 1) * 1_000_000 + i + 1000
+                    out_geo[row, count, 0], out_geo[row, count, 1], out_geo[row, count, 2] = nrm[k, 0], nrm[k, 1], nrm[k, 2]
+                out_geo[row, count, 3] = reach - d
+                out_geo[row, count, 4] = d - wr
+                out_id[row, count] = (k * 2 + 1) * 1_000_000 + i + 1000
                 count += 1
     return count
 

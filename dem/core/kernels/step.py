@@ -479,13 +479,13 @@ def pair_contact(i, j, dx, dy, dz, r2, dt, bx, bv, bw, bmass, sx, srad, sbody, s
 
 
 @inline
-def pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, nchunks, cfirst, pside,
-                ptouch, pslot, cmax, cover):
+def pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph, nsa, nchunks, cfirst,
+                pside, ptouch, pslot, cmax, cover):
     """Stage 6: Hertz–Mindlin forces of the listed sphere pairs in contact, chunk by chunk (a
-    parallel loop over the chunks of ``split_pairs``): added in place to the bodies the chunk
-    sums, the other sides written to the pair's slot (ptouch[p]; pslot[p]: force on the first
-    sphere, its torque, the torque to subtract from the second's body, both rolling
-    capacities); the spring of a pair apart is reset. cmax[c]: the largest overlap / smaller
+    parallel loop over the chunks of ``split_pairs``, each through its active spheres): added in
+    place to the bodies the chunk sums, the other sides written to the pair's slot (ptouch[p];
+    pslot[p]: force on the first sphere, its torque, the torque to subtract from the second's
+    body, both rolling capacities); the spring of a pair apart is reset. cmax[c]: the largest overlap / smaller
     radius in chunk c; cover[c]: the first sphere of chunk c whose overlap exceeds
     ``overlap_limit`` (the chunk stops there), else −1."""
     bx, bv, bw, bmass = bodies.x, bodies.v, bodies.w, bodies.mass
@@ -498,7 +498,9 @@ def pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, nchun
     for c in prange(nchunks):
         m = 0.0
         over = -1
-        for i in range(cfirst[c], cfirst[c + 1]):
+        active = asph[:nsa]
+        for ia in range(np.searchsorted(active, cfirst[c]), np.searchsorted(active, cfirst[c + 1])):
+            i = asph[ia]
             if over >= 0:
                 break
             if not sactive[i]:
@@ -596,14 +598,14 @@ def wall_gap(i, w, sx, place, wn):
 
 
 @inline
-def free_wire_slots(i, ids, nc, mids, mhist):
-    """Free sphere i's history slots of the wires it no longer touches (``ids[:nc]``: those it
-    touches now)."""
+def free_wire_slots(i, ids, row, nc, mids, mhist):
+    """Free sphere i's history slots of the wires it no longer touches (``ids[row, :nc]``:
+    those it touches now)."""
     for sl in range(MAX_WIRE_CONTACTS):
         if mids[i, sl] >= 0:
             touched = False
             for c in range(nc):
-                if ids[c] == mids[i, sl]:
+                if ids[row, c] == mids[i, sl]:
                     touched = True
             if not touched:
                 mids[i, sl] = -1
@@ -708,28 +710,28 @@ def body_forces(t1, dt, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls, me
                     if ROLLING:
                         broll[b] += roll
         if MESH:
-            thread = numba.get_thread_id()
-            ids, geo = cid[thread], cgeo[thread]
+            row = numba.get_thread_id() if PARALLEL else 0
             for s in range(s0, s1):
                 if not sactive[s]:
                     continue
                 nc = wire_contacts(sx[s, 0] - mux, sx[s, 1] - muy, sx[s, 2] - muz, srad[s], org, tan,
-                                   nrm, length, par, ids, geo)
+                                   nrm, length, par, cid, cgeo, row)
                 if nc > 0 and math.isnan(bland[b]):
                     bland[b] = t1
                 if FRICTION:
-                    free_wire_slots(s, ids, nc, mids, mhist)
+                    free_wire_slots(s, cid, row, nc, mids, mhist)
                 for c in range(nc):
-                    delta = geo[c, 3]
+                    delta = cgeo[row, c, 3]
                     mtop = max(mtop, delta / srad[s])
                     sl_ = -1
                     h0, h1, h2 = 0.0, 0.0, 0.0
                     if FRICTION:
-                        sl_ = wire_slot(s, ids[c], mids)
+                        sl_ = wire_slot(s, cid[row, c], mids)
                         h0, h1, h2 = mhist[s, sl_, 0], mhist[s, sl_, 1], mhist[s, sl_, 2]
                     fx, fy, fz, tx, ty, tz, roll, hx, hy, hz = flat_force(
-                        s, geo[c, 0], geo[c, 1], geo[c, 2], delta, geo[c, 4], mvx, mvy, mvz, mmat, h0, h1,
-                        h2, dt, bx, bv, bw, bmass, sx, sbody, smat, estar, gstar, damp, mu, mur)
+                        s, cgeo[row, c, 0], cgeo[row, c, 1], cgeo[row, c, 2], delta, cgeo[row, c, 4], mvx,
+                        mvy, mvz, mmat, h0, h1, h2, dt, bx, bv, bw, bmass, sx, sbody, smat, estar, gstar,
+                        damp, mu, mur)
                     if FRICTION:
                         mhist[s, sl_, 0], mhist[s, sl_, 1], mhist[s, sl_, 2] = hx, hy, hz
                     bforce[b, 0] += fx
@@ -760,17 +762,17 @@ def first_wall_over(limit, spheres, place, wn, asph, nsa):
 @inline
 def first_wire_over(limit, mux, muy, muz, spheres, mesh, asph, nsa, ids, geo):
     """The first active sphere (contact by contact) whose overlap with a wire of the screen
-    displaced by mu exceeds ``limit`` of its radius, and that ratio; ids, geo: scratch."""
+    displaced by mu exceeds ``limit`` of its radius, and that ratio; ids, geo: scratch (row 0)."""
     sx, srad, sactive = spheres.x, spheres.radius, spheres.active
     for ia in range(nsa):
         i = asph[ia]
         if not sactive[i]:
             continue
         nc = wire_contacts(sx[i, 0] - mux, sx[i, 1] - muy, sx[i, 2] - muz, srad[i], mesh.origin,
-                           mesh.tangent, mesh.normal, mesh.length, mesh.par, ids, geo)
+                           mesh.tangent, mesh.normal, mesh.length, mesh.par, ids, geo, 0)
         for c in range(nc):
-            if geo[c, 3] / srad[i] > limit:
-                return i, geo[c, 3] / srad[i]
+            if geo[0, c, 3] / srad[i] > limit:
+                return i, geo[0, c, 3] / srad[i]
     return -1, 0.0
 
 
@@ -849,8 +851,8 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, bodies, spheres, pairs,
                             bstart, bentry)
         clear_forces(bodies, abody, na)
         if PAIRS:
-            pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, nchunks, cfirst, pside,
-                        ptouch, pslot, cmax, cover)
+            pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph, nsa, nchunks, cfirst,
+                        pside, ptouch, pslot, cmax, cover)
             for c in range(nchunks):
                 if cover[c] >= 0:
                     return OVERLAP, cover[c], step, cmax[c]
@@ -866,7 +868,7 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, bodies, spheres, pairs,
             max_ratio = max(max_ratio, wtop)
         if MESH:
             if mtop > overlap_limit:
-                i, r = first_wire_over(overlap_limit, mux, muy, muz, spheres, mesh, asph, nsa, cid[0], cgeo[0])
+                i, r = first_wire_over(overlap_limit, mux, muy, muz, spheres, mesh, asph, nsa, cid, cgeo)
                 return OVERLAP, i, step, r
             max_ratio = max(max_ratio, mtop)
         status, index = final_kick(dt, gx, gy, gz, bodies, abody, na, finite)
