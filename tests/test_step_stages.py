@@ -143,8 +143,8 @@ def test_the_forces_are_the_same_bits_in_any_number_of_chunks():
                            cfirst, pside, ptouch, pslot, cmax, cover)
         assert (cover == -1).all()
         stages.body_forces(t1, e.dt, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, bodies, spheres, walls, mesh, materials,
-                           abody, abody.size, bstart, bentry, powner, ptouch, pslot, place,
-                           np.empty((1, 8), np.int64), np.empty((1, 8, 5)))
+                           abody, abody.size, nchunks, bstart, bentry, powner, ptouch, pslot, place,
+                           np.empty((nchunks, 8), np.int64), np.empty((nchunks, 8, 5)))
         results[nchunks] = (np.concatenate([e.bforce.ravel(), e.btorque.ravel(), e.broll, e.phist.ravel(),
                                             e.whist.ravel()]), ptouch[bentry[:bstart[-1]] >> 1].sum())
     one, _ = results[1]

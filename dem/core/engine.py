@@ -208,11 +208,12 @@ class Engine:
         done_total = 0
         while True:
             outer = numba.get_num_threads()
-            numba.set_num_threads(self.threads if step is self._threaded else 1)
+            threads = self.threads if step is self._threaded else 1
+            numba.set_num_threads(threads)
             try:
                 status, index, done, ratio = step(
                     nsteps - done_total, self.time + done_total * self.dt, self.dt, resume, self.skin,
-                    self.scene.overlap_limit, *self.records())
+                    self.scene.overlap_limit, threads, *self.records())
             finally:
                 numba.set_num_threads(outer)
             self.max_overlap_ratio = max(self.max_overlap_ratio, ratio)

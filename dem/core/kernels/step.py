@@ -26,7 +26,6 @@ a dense bed they took about a third of the serial step's time).
 """
 import math
 
-import numba
 import numpy as np
 from numba import prange
 
@@ -632,14 +631,14 @@ def wire_slot(i, wire, mids):
 
 @inline
 def body_forces(t1, dt, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls, mesh, materials,
-                abody, na, bstart, bentry, powner, ptouch, pslot, place, cid, cgeo):
-    """Stage 7, per body (a parallel loop): added in place to the pair forces the chunks added,
+                abody, na, nchunks, bstart, bentry, powner, ptouch, pslot, place, cid, cgeo):
+    """Stage 7, per body (a parallel loop over ``nchunks`` runs of the active bodies): added in place to the pair forces the chunks added,
     the pair sides in slots (ascending pair order, ``split_pairs``), then the planes' forces
     (at ``place``; plane by plane, sphere by sphere), then the wires' (the screen displaced by
     mu, moving at mv; sphere by sphere, contact by contact): every force in the order of one
     chunk and one thread. The first touch of a wire sets the body's landing time; the spring of
     a plane or wire no longer touched is reset or freed. Returns the largest overlap / radius
-    on a plane and on a wire; cid, cgeo: scratch per thread."""
+    on a plane and on a wire; cid, cgeo: scratch, a row per run."""
     bx, bv, bw, bmass, bstate, bland = bodies.x, bodies.v, bodies.w, bodies.mass, bodies.state, bodies.landing
     bforce, btorque, broll = bodies.force, bodies.torque, bodies.roll
     first, sx, srad, sbody, smat, sactive = (spheres.first, spheres.x, spheres.radius, spheres.body,
@@ -651,97 +650,97 @@ def body_forces(t1, dt, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls, me
     nw = place.shape[0]
     wtop = 0.0
     mtop = 0.0
-    for ia in prange(na):
-        b = abody[ia]
-        if bstate[b] != ACTIVE:
-            continue
-        s0, s1 = spheres_of(first, b)
-        if PAIRS and PARALLEL:
-            for e in range(bstart[b], bstart[b + 1]):
-                p = bentry[e] >> 1
-                if not (ptouch[p] and sactive[powner[p]]):
-                    continue
-                if bentry[e] & 1 == 0:
-                    bforce[b, 0] += pslot[p, 0]
-                    bforce[b, 1] += pslot[p, 1]
-                    bforce[b, 2] += pslot[p, 2]
-                    btorque[b, 0] += pslot[p, 3]
-                    btorque[b, 1] += pslot[p, 4]
-                    btorque[b, 2] += pslot[p, 5]
-                    if ROLLING:
-                        broll[b] += pslot[p, 9]
-                else:
-                    bforce[b, 0] -= pslot[p, 0]
-                    bforce[b, 1] -= pslot[p, 1]
-                    bforce[b, 2] -= pslot[p, 2]
-                    btorque[b, 0] -= pslot[p, 6]
-                    btorque[b, 1] -= pslot[p, 7]
-                    btorque[b, 2] -= pslot[p, 8]
-                    if ROLLING:
-                        broll[b] += pslot[p, 10]
-        if WALLS:
-            for w in range(nw):
+    for c in prange(nchunks):                        # scratch row c: one per chunk
+        for ia in range((c * na) // nchunks, ((c + 1) * na) // nchunks):
+            b = abody[ia]
+            if bstate[b] != ACTIVE:
+                continue
+            s0, s1 = spheres_of(first, b)
+            if PAIRS and PARALLEL:
+                for e in range(bstart[b], bstart[b + 1]):
+                    p = bentry[e] >> 1
+                    if not (ptouch[p] and sactive[powner[p]]):
+                        continue
+                    if bentry[e] & 1 == 0:
+                        bforce[b, 0] += pslot[p, 0]
+                        bforce[b, 1] += pslot[p, 1]
+                        bforce[b, 2] += pslot[p, 2]
+                        btorque[b, 0] += pslot[p, 3]
+                        btorque[b, 1] += pslot[p, 4]
+                        btorque[b, 2] += pslot[p, 5]
+                        if ROLLING:
+                            broll[b] += pslot[p, 9]
+                    else:
+                        bforce[b, 0] -= pslot[p, 0]
+                        bforce[b, 1] -= pslot[p, 1]
+                        bforce[b, 2] -= pslot[p, 2]
+                        btorque[b, 0] -= pslot[p, 6]
+                        btorque[b, 1] -= pslot[p, 7]
+                        btorque[b, 2] -= pslot[p, 8]
+                        if ROLLING:
+                            broll[b] += pslot[p, 10]
+            if WALLS:
+                for w in range(nw):
+                    for s in range(s0, s1):
+                        if not sactive[s]:
+                            continue
+                        rad = srad[s]
+                        d = wall_gap(s, w, sx, place, wn)
+                        if d >= rad or d <= -rad:
+                            if FRICTION:
+                                whist[s, w, 0], whist[s, w, 1], whist[s, w, 2] = 0.0, 0.0, 0.0
+                            continue
+                        delta = rad - d
+                        wtop = max(wtop, delta / rad)
+                        h0, h1, h2 = 0.0, 0.0, 0.0
+                        if FRICTION:
+                            h0, h1, h2 = whist[s, w, 0], whist[s, w, 1], whist[s, w, 2]
+                        fx, fy, fz, tx, ty, tz, roll, hx, hy, hz = flat_force(
+                            s, wn[w, 0], wn[w, 1], wn[w, 2], delta, d, place[w, 3], place[w, 4], place[w, 5],
+                            wmat[w], h0, h1, h2, dt, bx, bv, bw, bmass, sx, sbody, smat, estar, gstar, damp,
+                            mu, mur)
+                        if FRICTION:
+                            whist[s, w, 0], whist[s, w, 1], whist[s, w, 2] = hx, hy, hz
+                        bforce[b, 0] += fx
+                        bforce[b, 1] += fy
+                        bforce[b, 2] += fz
+                        btorque[b, 0] += tx
+                        btorque[b, 1] += ty
+                        btorque[b, 2] += tz
+                        if ROLLING:
+                            broll[b] += roll
+            if MESH:
                 for s in range(s0, s1):
                     if not sactive[s]:
                         continue
-                    rad = srad[s]
-                    d = wall_gap(s, w, sx, place, wn)
-                    if d >= rad or d <= -rad:
+                    nc = wire_contacts(sx[s, 0] - mux, sx[s, 1] - muy, sx[s, 2] - muz, srad[s], org, tan,
+                                       nrm, length, par, cid, cgeo, c)
+                    if nc > 0 and math.isnan(bland[b]):
+                        bland[b] = t1
+                    if FRICTION:
+                        free_wire_slots(s, cid, c, nc, mids, mhist)
+                    for k in range(nc):
+                        delta = cgeo[c, k, 3]
+                        mtop = max(mtop, delta / srad[s])
+                        sl_ = -1
+                        h0, h1, h2 = 0.0, 0.0, 0.0
                         if FRICTION:
-                            whist[s, w, 0], whist[s, w, 1], whist[s, w, 2] = 0.0, 0.0, 0.0
-                        continue
-                    delta = rad - d
-                    wtop = max(wtop, delta / rad)
-                    h0, h1, h2 = 0.0, 0.0, 0.0
-                    if FRICTION:
-                        h0, h1, h2 = whist[s, w, 0], whist[s, w, 1], whist[s, w, 2]
-                    fx, fy, fz, tx, ty, tz, roll, hx, hy, hz = flat_force(
-                        s, wn[w, 0], wn[w, 1], wn[w, 2], delta, d, place[w, 3], place[w, 4], place[w, 5],
-                        wmat[w], h0, h1, h2, dt, bx, bv, bw, bmass, sx, sbody, smat, estar, gstar, damp,
-                        mu, mur)
-                    if FRICTION:
-                        whist[s, w, 0], whist[s, w, 1], whist[s, w, 2] = hx, hy, hz
-                    bforce[b, 0] += fx
-                    bforce[b, 1] += fy
-                    bforce[b, 2] += fz
-                    btorque[b, 0] += tx
-                    btorque[b, 1] += ty
-                    btorque[b, 2] += tz
-                    if ROLLING:
-                        broll[b] += roll
-        if MESH:
-            row = numba.get_thread_id() if PARALLEL else 0
-            for s in range(s0, s1):
-                if not sactive[s]:
-                    continue
-                nc = wire_contacts(sx[s, 0] - mux, sx[s, 1] - muy, sx[s, 2] - muz, srad[s], org, tan,
-                                   nrm, length, par, cid, cgeo, row)
-                if nc > 0 and math.isnan(bland[b]):
-                    bland[b] = t1
-                if FRICTION:
-                    free_wire_slots(s, cid, row, nc, mids, mhist)
-                for c in range(nc):
-                    delta = cgeo[row, c, 3]
-                    mtop = max(mtop, delta / srad[s])
-                    sl_ = -1
-                    h0, h1, h2 = 0.0, 0.0, 0.0
-                    if FRICTION:
-                        sl_ = wire_slot(s, cid[row, c], mids)
-                        h0, h1, h2 = mhist[s, sl_, 0], mhist[s, sl_, 1], mhist[s, sl_, 2]
-                    fx, fy, fz, tx, ty, tz, roll, hx, hy, hz = flat_force(
-                        s, cgeo[row, c, 0], cgeo[row, c, 1], cgeo[row, c, 2], delta, cgeo[row, c, 4], mvx,
-                        mvy, mvz, mmat, h0, h1, h2, dt, bx, bv, bw, bmass, sx, sbody, smat, estar, gstar,
-                        damp, mu, mur)
-                    if FRICTION:
-                        mhist[s, sl_, 0], mhist[s, sl_, 1], mhist[s, sl_, 2] = hx, hy, hz
-                    bforce[b, 0] += fx
-                    bforce[b, 1] += fy
-                    bforce[b, 2] += fz
-                    btorque[b, 0] += tx
-                    btorque[b, 1] += ty
-                    btorque[b, 2] += tz
-                    if ROLLING:
-                        broll[b] += roll
+                            sl_ = wire_slot(s, cid[c, k], mids)
+                            h0, h1, h2 = mhist[s, sl_, 0], mhist[s, sl_, 1], mhist[s, sl_, 2]
+                        fx, fy, fz, tx, ty, tz, roll, hx, hy, hz = flat_force(
+                            s, cgeo[c, k, 0], cgeo[c, k, 1], cgeo[c, k, 2], delta, cgeo[c, k, 4], mvx,
+                            mvy, mvz, mmat, h0, h1, h2, dt, bx, bv, bw, bmass, sx, sbody, smat, estar, gstar,
+                            damp, mu, mur)
+                        if FRICTION:
+                            mhist[s, sl_, 0], mhist[s, sl_, 1], mhist[s, sl_, 2] = hx, hy, hz
+                        bforce[b, 0] += fx
+                        bforce[b, 1] += fy
+                        bforce[b, 2] += fz
+                        btorque[b, 0] += tx
+                        btorque[b, 1] += ty
+                        btorque[b, 2] += tz
+                        if ROLLING:
+                            broll[b] += roll
     return wtop, mtop
 
 
@@ -806,9 +805,10 @@ step_kernel = parallel_kernel if PARALLEL else kernel
 
 
 @step_kernel
-def advance(nsteps, t0, dt, resume, skin, overlap_limit, bodies, spheres, pairs, walls, mesh,
+def advance(nsteps, t0, dt, resume, skin, overlap_limit, threads, bodies, spheres, pairs, walls, mesh,
             materials, run):
-    """Advance ``nsteps`` steps of ``dt`` (s) from time ``t0`` (s); the records are those of
+    """Advance ``nsteps`` steps of ``dt`` (s) from time ``t0`` (s) on ``threads`` threads (the
+    threaded copy; the serial copy takes 1); the records are those of
     ``dem.core.kernels.records``. Returns (status, index, steps done, largest overlap ratio); on
     OVERFLOW ``index`` is the pair capacity needed and the call must be repeated with
     ``resume=True`` (the interrupted step goes on at its neighbour list)."""
@@ -820,8 +820,8 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, bodies, spheres, pairs,
     asph = np.empty(ns, np.int64)
     na, nsa = active_lists(bodies, spheres, abody, asph)
     finite = np.empty(nb, np.bool_)
-    # the pair list's chunks (split_pairs): one per thread
-    nchunks = numba.get_num_threads() if PARALLEL else 1
+    # the pair list's chunks (split_pairs) and the runs of bodies of body_forces: one per thread
+    nchunks = max(1, threads) if PARALLEL else 1
     cfirst, cmax, cover = np.empty(nchunks + 1, np.int64), np.empty(nchunks), np.empty(nchunks, np.int64)
     low, bstart, bentry = np.empty(nb, np.int64), np.empty(nb + 1, np.int64), np.empty(2 * cap, np.int64)
     pside, powner, ptouch, pslot = (np.empty(cap, np.int64), np.empty(cap, np.int64), np.zeros(cap, np.bool_),
@@ -860,7 +860,8 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, bodies, spheres, pairs,
         if WALLS:
             wall_places(walls, t1, place)
         wtop, mtop = body_forces(t1, dt, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls, mesh,
-                                 materials, abody, na, bstart, bentry, powner, ptouch, pslot, place, cid, cgeo)
+                                 materials, abody, na, nchunks, bstart, bentry, powner, ptouch, pslot, place,
+                                 cid, cgeo)
         if WALLS:
             if wtop > overlap_limit:
                 i, r = first_wall_over(overlap_limit, spheres, place, walls.normal, asph, nsa)
