@@ -22,7 +22,11 @@ A helper inlined into a loop reads the arrays it is given before its first branc
 them after its last (``kick``, ``pair_contact``), or takes scalars (``dem.core.kernels.rigid``):
 numba counts a reference to each array argument of an inlined call, and where an array is
 touched inside a branch those counts stay in the loop as atomic operations at every call (on
-a dense bed they took about a third of the serial step's time).
+a dense bed they took about a third of the serial step's time). A parallel loop writes
+through arrays bound before it, never through a record's field (numba's parallel loops lost
+``bodies.force[b, k] = 0.0`` written so). The step calls none of numba's thread functions
+(``get_num_threads``, ``get_thread_id``): they keep numba from caching its machine code, so
+the thread count is an argument of ``advance``.
 """
 import math
 
