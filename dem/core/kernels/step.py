@@ -634,6 +634,19 @@ def wire_slot(i, wire, mids):
 
 
 @inline
+def add_to_body(b, fx, fy, fz, tx, ty, tz, roll, bforce, btorque, broll):
+    """Add force f (N), torque t (N m) and rolling capacity ``roll`` (N m) to body b."""
+    bforce[b, 0] += fx
+    bforce[b, 1] += fy
+    bforce[b, 2] += fz
+    btorque[b, 0] += tx
+    btorque[b, 1] += ty
+    btorque[b, 2] += tz
+    if ROLLING:
+        broll[b] += roll
+
+
+@inline
 def body_forces(t1, dt, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls, mesh, materials,
                 abody, na, nchunks, bstart, bentry, powner, ptouch, pslot, place, cid, cgeo):
     """Stage 7, per body (a parallel loop over ``nchunks`` runs of the active bodies): added in place to the pair forces the chunks added,
@@ -705,14 +718,7 @@ def body_forces(t1, dt, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls, me
                             mu, mur)
                         if FRICTION:
                             whist[s, w, 0], whist[s, w, 1], whist[s, w, 2] = hx, hy, hz
-                        bforce[b, 0] += fx
-                        bforce[b, 1] += fy
-                        bforce[b, 2] += fz
-                        btorque[b, 0] += tx
-                        btorque[b, 1] += ty
-                        btorque[b, 2] += tz
-                        if ROLLING:
-                            broll[b] += roll
+                        add_to_body(b, fx, fy, fz, tx, ty, tz, roll, bforce, btorque, broll)
             if MESH:
                 for s in range(s0, s1):
                     if not sactive[s]:
@@ -737,14 +743,7 @@ def body_forces(t1, dt, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls, me
                             damp, mu, mur)
                         if FRICTION:
                             mhist[s, sl_, 0], mhist[s, sl_, 1], mhist[s, sl_, 2] = hx, hy, hz
-                        bforce[b, 0] += fx
-                        bforce[b, 1] += fy
-                        bforce[b, 2] += fz
-                        btorque[b, 0] += tx
-                        btorque[b, 1] += ty
-                        btorque[b, 2] += tz
-                        if ROLLING:
-                            broll[b] += roll
+                        add_to_body(b, fx, fy, fz, tx, ty, tz, roll, bforce, btorque, broll)
     return wtop, mtop
 
 
