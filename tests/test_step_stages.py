@@ -1,6 +1,6 @@
 """The stages of the step on their own (dem.core.kernels.step, every effect on), on the arrays of the
 golden scenes: the active lists, the feed's blocked releases, removal through a closed side, the
-non-finite check of the final kick, and the pair list's chunks (one per thread), which must
+non-finite check of the final kick, the midpoint rotation, and the pair list's chunks (one per thread), which must
 leave every force the same bits as one chunk."""
 import math
 import sys
@@ -64,7 +64,9 @@ def test_a_body_beyond_a_closed_side_is_lost_there():
     e.bx[b] = [e.lo[0] - 1e-3, 0.5 * (e.lo[1] + e.hi[1]), 0.5 * (e.lo[2] + e.hi[2])]   # behind x = lo
     e.bv[b] = 0.0
     abody, _ = _lists(bodies, spheres)
-    assert step.move(0.25, 1e-6, 0.0, 0.0, -9.81, 0.0, 0.0, 0.0, bodies, mesh, run, abody, abody.size)
+    nb = e.bstate.size
+    assert step.move(0.25, 1e-6, 0.0, 0.0, -9.81, 0.0, 0.0, 0.0, bodies, mesh, run, abody, abody.size, 1,
+                     np.empty((step.ROT_ROWS, nb)), np.empty(nb, np.int64))
     assert e.bstate[b] == REMOVED and e.bfate[b] == LOST and e.bexit_t[b] == 0.25
     np.testing.assert_array_equal(e.bexit_x[b], e.bx[b])
 
@@ -86,7 +88,7 @@ def _split(sbody, pstart, pj, nchunks):
                                   np.empty(cap, np.int64), np.empty(cap, np.int64))
     bstart, bentry = np.empty(nb + 1, np.int64), np.empty(2 * cap, np.int64)
     step.split_pairs(sbody, pstart, pj, nb, nchunks, cfirst, low, pside, powner, bstart, bentry)
-    return cfirst, pside, powner, bstart, bentry
+    return cfirst, low, pside, powner, bstart, bentry
 
 
 def test_split_pairs_sums_each_side_of_each_pair_once_and_in_pair_order():
@@ -101,7 +103,7 @@ def test_split_pairs_sums_each_side_of_each_pair_once_and_in_pair_order():
     pstart = np.concatenate([[0], np.cumsum([len(r) for r in rows])]).astype(np.int64)
     pj = np.array([j for r in rows for j in r], np.int64)
     for nchunks in (1, 2, 3, 5):
-        cfirst, pside, powner, bstart, bentry = _split(sbody, pstart, pj, nchunks)
+        cfirst, _, pside, powner, bstart, bentry = _split(sbody, pstart, pj, nchunks)
         assert cfirst[0] == 0 and cfirst[-1] == ns and np.all(np.diff(cfirst) >= 0)
         sides = {b: [] for b in range(sbody.max() + 1)}       # per body: (pair, in place?) in pair order
         for c in range(nchunks):
@@ -135,12 +137,12 @@ def test_the_forces_are_the_same_bits_in_any_number_of_chunks():
         t1 = e.time + e.dt
         place = np.empty((walls.point.shape[0], 6))
         stages.wall_places(walls, t1, place)
-        cfirst, pside, powner, bstart, bentry = _split(e.sbody, pairs.start, pairs.j, nchunks)
+        cfirst, low, pside, powner, bstart, bentry = _split(e.sbody, pairs.start, pairs.j, nchunks)
         ptouch, pslot = np.zeros(pairs.j.size, np.bool_), np.empty((pairs.j.size, 11))
         cmax, cover = np.empty(nchunks), np.empty(nchunks, np.int64)
         stages.clear_forces(bodies, abody, abody.size)
         stages.pair_forces(e.dt, 0.5, bodies, spheres, pairs, materials, run, asph, asph.size, nchunks,
-                           cfirst, pside, ptouch, pslot, cmax, cover)
+                           cfirst, low, pside, ptouch, pslot, cmax, cover)
         assert (cover == -1).all()
         stages.body_forces(t1, e.dt, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, bodies, spheres, walls, mesh, materials,
                            abody, abody.size, nchunks, bstart, bentry, powner, ptouch, pslot, place,
@@ -153,3 +155,33 @@ def test_the_forces_are_the_same_bits_in_any_number_of_chunks():
         forces, slotted = results[nchunks]
         assert slotted > 0, f"{nchunks} chunks: no pair side in a slot"
         assert np.array_equal(forces, one), f"{nchunks} chunks"
+
+
+def test_rotate_turns_a_body_spinning_about_a_principal_axis_by_its_angle_and_skips_a_removed_one():
+    """About a principal axis the midpoint rotation is exact: q' = (cos(|ω|dt/2), sin(|ω|dt/2) ω̂)
+    ⊗ q with ω unchanged (to rounding); a body of the list that has left keeps q and ω."""
+    rng = np.random.default_rng(5)
+    nb, dt = 7, 1e-3
+    q = rng.normal(size=(nb, 4))
+    q /= np.linalg.norm(q, axis=1)[:, None]
+    inertia = rng.uniform(1.0, 3.0, (nb, 3))
+    w_body = np.zeros((nb, 3))
+    w_body[np.arange(nb), np.arange(nb) % 3] = rng.uniform(50.0, 500.0, nb)   # along one principal axis
+    w = np.array([step.turn(*q[b], *w_body[b]) for b in range(nb)])        # in the world frame
+    state = np.full(nb, ACTIVE)
+    state[3] = REMOVED
+    q0, w0 = q.copy(), w.copy()
+    step.rotate(0, nb, dt, np.arange(nb), state, q, inertia, w, np.empty((step.ROT_ROWS, nb)),
+                np.empty(nb, np.int64))
+    for b in range(nb):
+        if b == 3:
+            assert np.array_equal(q[b], q0[b]) and np.array_equal(w[b], w0[b])
+            continue
+        wn = np.linalg.norm(w0[b])
+        c, s = math.cos(0.5 * wn * dt), math.sin(0.5 * wn * dt) / wn
+        rw, (rx, ry, rz) = c, s * w0[b]
+        qw, qx, qy, qz = q0[b]
+        expected = [rw * qw - rx * qx - ry * qy - rz * qz, rw * qx + rx * qw + ry * qz - rz * qy,
+                    rw * qy - rx * qz + ry * qw + rz * qx, rw * qz + rx * qy - ry * qx + rz * qw]
+        np.testing.assert_allclose(q[b], expected, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(w[b], w0[b], rtol=1e-12)

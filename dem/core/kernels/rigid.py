@@ -33,13 +33,13 @@ def inertia_apply(qw, qx, qy, qz, i0, i1, i2, wx, wy, wz):
 
 
 @inline
-def spin(qw, qx, qy, qz, wx, wy, wz, h):
-    """exp(h ω/2) ⊗ q, normalised: q turned by the world angular velocity ω for time h (s)."""
-    wn = math.sqrt(wx * wx + wy * wy + wz * wz)
-    a = 0.5 * wn * h
+def spin_by(qw, qx, qy, qz, wx, wy, wz, wn, sn, cs, h):
+    """exp(h ω/2) ⊗ q, normalised: q turned by the world angular velocity ω (|ω| = wn, rad/s)
+    for time h (s), given sn = sin(wn h / 2) and cs = cos(wn h / 2) (computed apart, so that
+    the loops of the midpoint rotation, ``dem.core.kernels.step.rotate``, call no function)."""
     if wn > 0.0:
-        s = math.sin(a) / wn
-        c = math.cos(a)
+        s = sn / wn
+        c = cs
     else:
         s, c = 0.5 * h, 1.0
     rw, rx, ry, rz = c, s * wx, s * wy, s * wz
@@ -49,15 +49,3 @@ def spin(qw, qx, qy, qz, wx, wy, wz, h):
     oz = rw * qz + rx * qy - ry * qx + rz * qw
     n = math.sqrt(ow * ow + ox * ox + oy * oy + oz * oz)
     return ow / n, ox / n, oy / n, oz / n
-
-
-@inline
-def midpoint_rotation(qw, qx, qy, qz, i0, i1, i2, wx, wy, wz, dt):
-    """Second-order (midpoint) update of q over dt (s) at constant angular momentum; returns
-    the new q (4) and the new world angular velocity (3)."""
-    lx, ly, lz = inertia_apply(qw, qx, qy, qz, i0, i1, i2, wx, wy, wz)
-    hw, hx, hy, hz = spin(qw, qx, qy, qz, wx, wy, wz, 0.5 * dt)
-    mx, my, mz = inverse_inertia_apply(hw, hx, hy, hz, i0, i1, i2, lx, ly, lz)
-    nw, nx, ny, nz = spin(qw, qx, qy, qz, mx, my, mz, dt)
-    ox, oy, oz = inverse_inertia_apply(nw, nx, ny, nz, i0, i1, i2, lx, ly, lz)
-    return nw, nx, ny, nz, ox, oy, oz

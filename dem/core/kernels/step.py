@@ -40,7 +40,7 @@ from dem.core.kernels.neighbours import build_pairs, min_image
 from dem.core.kernels.records import (ACTIVE, FEED_BLOCKED, FEED_NEXT, FEED_RETRY, LOST, MOTION_OMEGA,
                                  MOTION_X, MOTION_Y, MOTION_Z, NAN, OK, OVERFLOW, OVERLAP, PAIR_COUNT,
                                  REBUILD, REBUILDS, REMOVED)
-from dem.core.kernels.rigid import inverse_inertia_apply, midpoint_rotation, turn
+from dem.core.kernels.rigid import inertia_apply, inverse_inertia_apply, spin_by, turn
 
 #: the effect switches (dem.core.scene.Effects): frozen constants of each generated copy
 PAIRS = True
@@ -172,12 +172,64 @@ def leave(b, t, fate, bx, bstate, bexit_t, bfate, bexit_x):
     bexit_x[b, 2] = bx[b, 2]
 
 
+#: rows of the scratch of ``rotate``, one column per active body
+ROT_Q, ROT_I, ROT_W, ROT_L, ROT_N, ROT_SIN, ROT_COS, ROT_H, ROT_ROWS = 0, 4, 7, 10, 13, 14, 15, 16, 19
+
+
 @inline
-def move(t1, dt, gx, gy, gz, mux, muy, muz, bodies, mesh, run, abody, na):
-    """Stage 1: first half kick, drift and rotation of each active body; a body outside a
-    closed side of the domain is lost, one below a panel's mesh is undersize, one past the
-    discharge end oversize (``classify``). Returns whether a body left. Bodies are
-    independent: a parallel loop."""
+def rotate(a0, a1, dt, abody, bstate, bq, binertia, bw, rot, rbody):
+    """Second-order (midpoint) rotation over dt (s) at constant angular momentum of the active
+    bodies abody[a0:a1]: L = I ω; q½ = q turned by ω for dt/2; ω½ = I(q½)⁻¹ L; q' = q turned by
+    ω½ for dt; ω' = I(q')⁻¹ L. Computed in passes over the columns a0:a1 of the scratch ``rot``
+    (rows ROT_*; rbody[a0:a1]: their bodies): the arithmetic in loops free of calls, which numba
+    vectorises, the sines and cosines in loops of their own; the same numbers as body by body."""
+    qw, qx, qy, qz = rot[ROT_Q], rot[ROT_Q + 1], rot[ROT_Q + 2], rot[ROT_Q + 3]
+    i0, i1, i2 = rot[ROT_I], rot[ROT_I + 1], rot[ROT_I + 2]
+    wx, wy, wz = rot[ROT_W], rot[ROT_W + 1], rot[ROT_W + 2]
+    lx, ly, lz = rot[ROT_L], rot[ROT_L + 1], rot[ROT_L + 2]
+    hx, hy, hz = rot[ROT_H], rot[ROT_H + 1], rot[ROT_H + 2]
+    wn, sn, cs = rot[ROT_N], rot[ROT_SIN], rot[ROT_COS]
+    h = 0.5 * dt
+    k1 = a0
+    for ia in range(a0, a1):                        # the active bodies' numbers, packed
+        b = abody[ia]
+        if bstate[b] == ACTIVE:
+            rbody[k1] = b
+            qw[k1], qx[k1], qy[k1], qz[k1] = bq[b, 0], bq[b, 1], bq[b, 2], bq[b, 3]
+            i0[k1], i1[k1], i2[k1] = binertia[b, 0], binertia[b, 1], binertia[b, 2]
+            wx[k1], wy[k1], wz[k1] = bw[b, 0], bw[b, 1], bw[b, 2]
+            k1 += 1
+    for k in range(a0, k1):
+        lx[k], ly[k], lz[k] = inertia_apply(qw[k], qx[k], qy[k], qz[k], i0[k], i1[k], i2[k], wx[k], wy[k], wz[k])
+        wn[k] = math.sqrt(wx[k] * wx[k] + wy[k] * wy[k] + wz[k] * wz[k])
+    for k in range(a0, k1):
+        a = 0.5 * wn[k] * h
+        sn[k], cs[k] = math.sin(a), math.cos(a)
+    for k in range(a0, k1):
+        pw, px, py, pz = spin_by(qw[k], qx[k], qy[k], qz[k], wx[k], wy[k], wz[k], wn[k], sn[k], cs[k], h)
+        mx, my, mz = inverse_inertia_apply(pw, px, py, pz, i0[k], i1[k], i2[k], lx[k], ly[k], lz[k])
+        hx[k], hy[k], hz[k] = mx, my, mz
+        wn[k] = math.sqrt(mx * mx + my * my + mz * mz)
+    for k in range(a0, k1):
+        a = 0.5 * wn[k] * dt
+        sn[k], cs[k] = math.sin(a), math.cos(a)
+    for k in range(a0, k1):
+        pw, px, py, pz = spin_by(qw[k], qx[k], qy[k], qz[k], hx[k], hy[k], hz[k], wn[k], sn[k], cs[k], dt)
+        qw[k], qx[k], qy[k], qz[k] = pw, px, py, pz
+        wx[k], wy[k], wz[k] = inverse_inertia_apply(pw, px, py, pz, i0[k], i1[k], i2[k], lx[k], ly[k], lz[k])
+    for k in range(a0, k1):
+        b = rbody[k]
+        bq[b, 0], bq[b, 1], bq[b, 2], bq[b, 3] = qw[k], qx[k], qy[k], qz[k]
+        bw[b, 0], bw[b, 1], bw[b, 2] = wx[k], wy[k], wz[k]
+
+
+@inline
+def move(t1, dt, gx, gy, gz, mux, muy, muz, bodies, mesh, run, abody, na, nchunks, rot, rbody):
+    """Stage 1: first half kick, drift and rotation (``rotate``) of each active body; a body
+    outside a closed side of the domain is lost, one below a panel's mesh is undersize, one
+    past the discharge end oversize (``classify``). Returns whether a body left. Bodies are
+    independent: a parallel loop over ``nchunks`` runs of them (rot, rbody: ``rotate``'s
+    scratch)."""
     h = 0.5 * dt
     bx, bv, bw, bq, bstate, bmass, binertia = (bodies.x, bodies.v, bodies.w, bodies.q, bodies.state,
                                                bodies.mass, bodies.inertia)
@@ -187,34 +239,37 @@ def move(t1, dt, gx, gy, gz, mux, muy, muz, bodies, mesh, run, abody, na):
     org, tan, nrm, length = mesh.origin, mesh.tangent, mesh.normal, mesh.length
     discharge, wire_r = mesh.par[DISCHARGE], mesh.par[WIRE_R]
     left = 0
-    for ia in prange(na):
-        b = abody[ia]
-        if bstate[b] != ACTIVE:
-            continue
-        kick(b, h, gx, gy, gz, bv, bw, bq, bmass, binertia, bforce, btorque, broll)
-        bx[b, 0] += dt * bv[b, 0]
-        bx[b, 1] += dt * bv[b, 1]
-        bx[b, 2] += dt * bv[b, 2]
+    for c in prange(nchunks):
+        a0, a1 = (c * na) // nchunks, ((c + 1) * na) // nchunks
+        for ia in range(a0, a1):
+            b = abody[ia]
+            if bstate[b] != ACTIVE:
+                continue
+            kick(b, h, gx, gy, gz, bv, bw, bq, bmass, binertia, bforce, btorque, broll)
+            bx[b, 0] += dt * bv[b, 0]
+            bx[b, 1] += dt * bv[b, 1]
+            bx[b, 2] += dt * bv[b, 2]
         if CLUMPS:
-            qw, qx, qy, qz, wx, wy, wz = midpoint_rotation(
-                bq[b, 0], bq[b, 1], bq[b, 2], bq[b, 3], binertia[b, 0], binertia[b, 1], binertia[b, 2],
-                bw[b, 0], bw[b, 1], bw[b, 2], dt)
-            bq[b, 0], bq[b, 1], bq[b, 2], bq[b, 3] = qw, qx, qy, qz
-            bw[b, 0], bw[b, 1], bw[b, 2] = wx, wy, wz
-        if CLOSED:
-            for k in range(3):
-                if not periodic[k] and (bx[b, k] < lo[k] or bx[b, k] > hi[k]):
-                    leave(b, t1, LOST, bx, bstate, bexit_t, bfate, bexit_x)
-                    left += 1
-        if MESH and bstate[b] == ACTIVE:
-            fate, panel = classify(bx[b, 0] - mux, bx[b, 1] - muy, bx[b, 2] - muz, bbound[b],
-                                   org, tan, nrm, length, discharge, wire_r)
-            if fate != 0:
-                if math.isnan(bland[b]):
-                    bland[b] = t1
-                leave(b, t1, fate, bx, bstate, bexit_t, bfate, bexit_x)
-                bpanel[b] = panel
-                left += 1
+            rotate(a0, a1, dt, abody, bstate, bq, binertia, bw, rot, rbody)
+        if CLOSED or MESH:
+            for ia in range(a0, a1):
+                b = abody[ia]
+                if bstate[b] != ACTIVE:
+                    continue
+                if CLOSED:
+                    for k in range(3):
+                        if not periodic[k] and (bx[b, k] < lo[k] or bx[b, k] > hi[k]):
+                            leave(b, t1, LOST, bx, bstate, bexit_t, bfate, bexit_x)
+                            left += 1
+                if MESH and bstate[b] == ACTIVE:
+                    fate, panel = classify(bx[b, 0] - mux, bx[b, 1] - muy, bx[b, 2] - muz, bbound[b],
+                                           org, tan, nrm, length, discharge, wire_r)
+                    if fate != 0:
+                        if math.isnan(bland[b]):
+                            bland[b] = t1
+                        leave(b, t1, fate, bx, bstate, bexit_t, bfate, bexit_x)
+                        bpanel[b] = panel
+                        left += 1
     return left > 0
 
 
@@ -414,13 +469,27 @@ def clear_forces(bodies, abody, na):
 
 
 @inline
-def separation(i, j, sx, srad, length0, length1, length2, per0, per1, per2):
-    """Listed spheres i and j: x_i − x_j (m, the shortest periodic image), its square (m²) and
-    the sum of their radii (m); they touch where r2 < rs²."""
-    dx = sx[i, 0] - sx[j, 0]
-    dy = sx[i, 1] - sx[j, 1]
-    dz = sx[i, 2] - sx[j, 2]
-    rs = srad[i] + srad[j]
+def sphere_state(s, bx, bv, bw, bmass, sx, srad, sbody, smat):
+    """Sphere s and its body as numbers: position (m, 3), radius (m), material, body mass (kg),
+    body velocity (m/s, 3) and angular velocity (rad/s, 3), offset from the body's centre (m,
+    3; zero without clumps)."""
+    b = body_of(sbody, s)
+    cx = cy = cz = 0.0
+    if CLUMPS:
+        cx, cy, cz = sx[s, 0] - bx[b, 0], sx[s, 1] - bx[b, 1], sx[s, 2] - bx[b, 2]
+    return (sx[s, 0], sx[s, 1], sx[s, 2], srad[s], smat[s], bmass[b], bv[b, 0], bv[b, 1], bv[b, 2],
+            bw[b, 0], bw[b, 1], bw[b, 2], cx, cy, cz)
+
+
+@inline
+def separation(xi, yi, zi, ri, j, sx, srad, length0, length1, length2, per0, per1, per2):
+    """Sphere i at (xi, yi, zi) of radius ri (m) and listed sphere j: x_i − x_j (m, the
+    shortest periodic image), its square (m²) and the sum of their radii (m); they touch where
+    r2 < rs²."""
+    dx = xi - sx[j, 0]
+    dy = yi - sx[j, 1]
+    dz = zi - sx[j, 2]
+    rs = ri + srad[j]
     if PERIODIC:
         dx = min_image(dx, length0, per0)
         dy = min_image(dy, length1, per1)
@@ -428,26 +497,15 @@ def separation(i, j, sx, srad, length0, length1, length2, per0, per1, per2):
     return dx, dy, dz, dx * dx + dy * dy + dz * dz, rs
 
 
-
 @inline
-def pair_contact(i, j, dx, dy, dz, r2, dt, bx, bv, bw, bmass, sx, srad, sbody, smat, estar, gstar,
-                 damp, mu, mur, h0, h1, h2):
-    """The contact of touching spheres i and j at separation (dx, dy, dz), r2 (``separation``):
-    (overlap / smaller radius, force on i (N), torque on i's body and the torque to subtract
-    from j's (N m), rolling capacities of both (N m), new spring (m)). Every number is read
-    before the first branch: no array is touched inside one (module docstring)."""
-    ri, rj = srad[i], srad[j]
-    bi, bj = body_of(sbody, i), body_of(sbody, j)
-    mi, mj = smat[i], smat[j]
-    cix = ciy = ciz = cjx = cjy = cjz = 0.0
-    if CLUMPS:
-        cix, ciy, ciz = sx[i, 0] - bx[bi, 0], sx[i, 1] - bx[bi, 1], sx[i, 2] - bx[bi, 2]
-        cjx, cjy, cjz = sx[j, 0] - bx[bj, 0], sx[j, 1] - bx[bj, 1], sx[j, 2] - bx[bj, 2]
-    wix, wiy, wiz = bw[bi, 0], bw[bi, 1], bw[bi, 2]
-    wjx, wjy, wjz = bw[bj, 0], bw[bj, 1], bw[bj, 2]
-    vix, viy, viz = bv[bi, 0], bv[bi, 1], bv[bi, 2]
-    vjx, vjy, vjz = bv[bj, 0], bv[bj, 1], bv[bj, 2]
-    mass_i, mass_j = bmass[bi], bmass[bj]
+def pair_contact(si, sj, dx, dy, dz, r2, dt, estar, gstar, damp, mu, mur, h0, h1, h2):
+    """The contact of touching spheres i and j (``sphere_state``) at separation (dx, dy, dz),
+    r2 (``separation``): (overlap / smaller radius, force on i (N), torque on i's body and the
+    torque to subtract from j's (N m), rolling capacities of both (N m), new spring (m))."""
+    ri, mi, mass_i, vix, viy, viz, wix, wiy, wiz, cix, ciy, ciz = (si[3], si[4], si[5], si[6], si[7], si[8],
+                                                                   si[9], si[10], si[11], si[12], si[13], si[14])
+    rj, mj, mass_j, vjx, vjy, vjz, wjx, wjy, wjz, cjx, cjy, cjz = (sj[3], sj[4], sj[5], sj[6], sj[7], sj[8],
+                                                                   sj[9], sj[10], sj[11], sj[12], sj[13], sj[14])
     e_star, g_star, damping, mu_s = estar[mi, mj], gstar[mi, mj], damp[mi, mj], mu[mi, mj]
     mu_r = mur[mi, mj] if ROLLING else 0.0
     rs = ri + rj
@@ -483,14 +541,15 @@ def pair_contact(i, j, dx, dy, dz, r2, dt, bx, bv, bw, bmass, sx, srad, sbody, s
 
 @inline
 def pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph, nsa, nchunks, cfirst,
-                pside, ptouch, pslot, cmax, cover):
+                low, pside, ptouch, pslot, cmax, cover):
     """Stage 6: Hertz–Mindlin forces of the listed sphere pairs in contact, chunk by chunk (a
     parallel loop over the chunks of ``split_pairs``, each through its active spheres): added in
     place to the bodies the chunk sums, the other sides written to the pair's slot (ptouch[p];
     pslot[p]: force on the first sphere, its torque, the torque to subtract from the second's
-    body, both rolling capacities); the spring of a pair apart is reset. cmax[c]: the largest overlap / smaller
-    radius in chunk c; cover[c]: the first sphere of chunk c whose overlap exceeds
-    ``overlap_limit`` (the chunk stops there), else −1."""
+    body, both rolling capacities); the spring of a pair apart is reset. Sphere i's numbers and
+    its body's sums are held in registers through its pairs (the same additions in the same
+    order). cmax[c]: the largest overlap / smaller radius in chunk c; cover[c]: the first sphere
+    of chunk c whose overlap exceeds ``overlap_limit`` (the chunk stops there), else −1."""
     bx, bv, bw, bmass = bodies.x, bodies.v, bodies.w, bodies.mass
     bforce, btorque, broll = bodies.force, bodies.torque, bodies.roll
     sx, srad, sbody, smat, sactive = spheres.x, spheres.radius, spheres.body, spheres.material, spheres.active
@@ -509,6 +568,14 @@ def pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph,
             if not sactive[i]:
                 continue
             bi = body_of(sbody, i)
+            si = sphere_state(i, bx, bv, bw, bmass, sx, srad, sbody, smat)
+            own = low[bi] == c if PARALLEL else True     # this chunk sums body bi in place
+            fix = fiy = fiz = tix_ = tiy_ = tiz_ = rolli = 0.0
+            if own:
+                fix, fiy, fiz = bforce[bi, 0], bforce[bi, 1], bforce[bi, 2]
+                tix_, tiy_, tiz_ = btorque[bi, 0], btorque[bi, 1], btorque[bi, 2]
+                if ROLLING:
+                    rolli = broll[bi]
             for p in range(pstart[i], pstart[i + 1]):
                 j = pj[p]
                 side = pside[p] if PARALLEL else 0       # one chunk: every side in place
@@ -516,7 +583,8 @@ def pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph,
                     ptouch[p] = False
                 if not sactive[j]:
                     continue
-                dx, dy, dz, r2, rs = separation(i, j, sx, srad, length0, length1, length2, per0, per1, per2)
+                dx, dy, dz, r2, rs = separation(si[0], si[1], si[2], si[3], j, sx, srad, length0, length1,
+                                                length2, per0, per1, per2)
                 if r2 >= rs * rs:
                     if FRICTION:
                         phist[p, 0], phist[p, 1], phist[p, 2] = 0.0, 0.0, 0.0
@@ -524,9 +592,9 @@ def pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph,
                 h0, h1, h2 = 0.0, 0.0, 0.0
                 if FRICTION:
                     h0, h1, h2 = phist[p, 0], phist[p, 1], phist[p, 2]
+                sj = sphere_state(j, bx, bv, bw, bmass, sx, srad, sbody, smat)
                 ratio, fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, roll_i, roll_j, hx, hy, hz = pair_contact(
-                    i, j, dx, dy, dz, r2, dt, bx, bv, bw, bmass, sx, srad, sbody, smat, estar, gstar,
-                    damp, mu, mur, h0, h1, h2)
+                    si, sj, dx, dy, dz, r2, dt, estar, gstar, damp, mu, mur, h0, h1, h2)
                 if ratio > m:
                     m = ratio
                     if ratio > overlap_limit:
@@ -534,17 +602,17 @@ def pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph,
                         break
                 if FRICTION:
                     phist[p, 0], phist[p, 1], phist[p, 2] = hx, hy, hz
-                bj = body_of(sbody, j)
-                if side & 1 == 0:
-                    bforce[bi, 0] += fx
-                    bforce[bi, 1] += fy
-                    bforce[bi, 2] += fz
-                    btorque[bi, 0] += tix
-                    btorque[bi, 1] += tiy
-                    btorque[bi, 2] += tiz
+                if own:
+                    fix += fx
+                    fiy += fy
+                    fiz += fz
+                    tix_ += tix
+                    tiy_ += tiy
+                    tiz_ += tiz
                     if ROLLING:
-                        broll[bi] += roll_i
+                        rolli += roll_i
                 if side & 2 == 0:
+                    bj = body_of(sbody, j)
                     bforce[bj, 0] -= fx
                     bforce[bj, 1] -= fy
                     bforce[bj, 2] -= fz
@@ -559,6 +627,11 @@ def pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph,
                     pslot[p, 3], pslot[p, 4], pslot[p, 5] = tix, tiy, tiz
                     pslot[p, 6], pslot[p, 7], pslot[p, 8] = tjx, tjy, tjz
                     pslot[p, 9], pslot[p, 10] = roll_i, roll_j
+            if own:
+                bforce[bi, 0], bforce[bi, 1], bforce[bi, 2] = fix, fiy, fiz
+                btorque[bi, 0], btorque[bi, 1], btorque[bi, 2] = tix_, tiy_, tiz_
+                if ROLLING:
+                    broll[bi] = rolli
         cmax[c] = m
         cover[c] = over
 
@@ -830,6 +903,7 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, threads, bodies, sphere
     pside, powner, ptouch, pslot = (np.empty(cap, np.int64), np.empty(cap, np.int64), np.zeros(cap, np.bool_),
                                     np.empty((cap, 11)))
     place = np.empty((nw, 6))
+    rot, rbody = np.empty((ROT_ROWS, nb if CLUMPS else 0)), np.empty(nb if CLUMPS else 0, np.int64)
     cid, cgeo = np.empty((nchunks, MAX_WIRE_CONTACTS), np.int64), np.empty((nchunks, MAX_WIRE_CONTACTS, 5))
     split_pairs(spheres.body, pairs.start, pairs.j, nb, nchunks, cfirst, low, pside, powner, bstart, bentry)
     for step in range(nsteps):
@@ -837,7 +911,7 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, threads, bodies, sphere
         if MESH:
             mux, muy, muz, mvx, mvy, mvz = screen_motion(mesh, t1)
         if not (resume and step == 0):
-            changed = move(t1, dt, gx, gy, gz, mux, muy, muz, bodies, mesh, run, abody, na)
+            changed = move(t1, dt, gx, gy, gz, mux, muy, muz, bodies, mesh, run, abody, na, nchunks, rot, rbody)
             if CLUMPS or CLOSED or MESH:
                 place_spheres(bodies, spheres, asph, nsa)
             if FEED:
@@ -855,7 +929,7 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, threads, bodies, sphere
         clear_forces(bodies, abody, na)
         if PAIRS:
             pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph, nsa, nchunks, cfirst,
-                        pside, ptouch, pslot, cmax, cover)
+                        low, pside, ptouch, pslot, cmax, cover)
             for c in range(nchunks):
                 if cover[c] >= 0:
                     return OVERLAP, cover[c], step, cmax[c]
