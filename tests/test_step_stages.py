@@ -88,7 +88,7 @@ def _split(sbody, pstart, pj, nchunks):
                                   np.empty(cap, np.int64), np.empty(cap, np.int64))
     bstart, bentry = np.empty(nb + 1, np.int64), np.empty(2 * cap, np.int64)
     step.split_pairs(sbody, pstart, pj, nb, nchunks, cfirst, low, pside, powner, bstart, bentry)
-    return cfirst, low, pside, powner, bstart, bentry
+    return cfirst, pside, powner, bstart, bentry
 
 
 def test_split_pairs_sums_each_side_of_each_pair_once_and_in_pair_order():
@@ -103,7 +103,7 @@ def test_split_pairs_sums_each_side_of_each_pair_once_and_in_pair_order():
     pstart = np.concatenate([[0], np.cumsum([len(r) for r in rows])]).astype(np.int64)
     pj = np.array([j for r in rows for j in r], np.int64)
     for nchunks in (1, 2, 3, 5):
-        cfirst, _, pside, powner, bstart, bentry = _split(sbody, pstart, pj, nchunks)
+        cfirst, pside, powner, bstart, bentry = _split(sbody, pstart, pj, nchunks)
         assert cfirst[0] == 0 and cfirst[-1] == ns and np.all(np.diff(cfirst) >= 0)
         sides = {b: [] for b in range(sbody.max() + 1)}       # per body: (pair, in place?) in pair order
         for c in range(nchunks):
@@ -137,12 +137,12 @@ def test_the_forces_are_the_same_bits_in_any_number_of_chunks():
         t1 = e.time + e.dt
         place = np.empty((walls.point.shape[0], 6))
         stages.wall_places(walls, t1, place)
-        cfirst, low, pside, powner, bstart, bentry = _split(e.sbody, pairs.start, pairs.j, nchunks)
+        cfirst, pside, powner, bstart, bentry = _split(e.sbody, pairs.start, pairs.j, nchunks)
         ptouch, pslot = np.zeros(pairs.j.size, np.bool_), np.empty((pairs.j.size, 11))
         cmax, cover = np.empty(nchunks), np.empty(nchunks, np.int64)
         stages.clear_forces(bodies, abody, abody.size)
         stages.pair_forces(e.dt, 0.5, bodies, spheres, pairs, materials, run, asph, asph.size, nchunks,
-                           cfirst, low, pside, ptouch, pslot, cmax, cover)
+                           cfirst, pside, ptouch, pslot, cmax, cover)
         assert (cover == -1).all()
         stages.body_forces(t1, e.dt, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, bodies, spheres, walls, mesh, materials,
                            abody, abody.size, nchunks, bstart, bentry, powner, ptouch, pslot, place,

@@ -540,15 +540,27 @@ def pair_contact(si, sj, dx, dy, dz, r2, dt, estar, gstar, damp, mu, mur, h0, h1
 
 
 @inline
+def add_to_body(b, fx, fy, fz, tx, ty, tz, roll, bforce, btorque, broll):
+    """Add force f (N), torque t (N m) and rolling capacity ``roll`` (N m) to body b."""
+    bforce[b, 0] += fx
+    bforce[b, 1] += fy
+    bforce[b, 2] += fz
+    btorque[b, 0] += tx
+    btorque[b, 1] += ty
+    btorque[b, 2] += tz
+    if ROLLING:
+        broll[b] += roll
+
+
+@inline
 def pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph, nsa, nchunks, cfirst,
-                low, pside, ptouch, pslot, cmax, cover):
+                pside, ptouch, pslot, cmax, cover):
     """Stage 6: Hertz–Mindlin forces of the listed sphere pairs in contact, chunk by chunk (a
     parallel loop over the chunks of ``split_pairs``, each through its active spheres): added in
     place to the bodies the chunk sums, the other sides written to the pair's slot (ptouch[p];
     pslot[p]: force on the first sphere, its torque, the torque to subtract from the second's
-    body, both rolling capacities); the spring of a pair apart is reset. Sphere i's numbers and
-    its body's sums are held in registers through its pairs (the same additions in the same
-    order). cmax[c]: the largest overlap / smaller radius in chunk c; cover[c]: the first sphere
+    body, both rolling capacities); the spring of a pair apart is reset; sphere i's numbers are
+    read once for all its pairs. cmax[c]: the largest overlap / smaller radius in chunk c; cover[c]: the first sphere
     of chunk c whose overlap exceeds ``overlap_limit`` (the chunk stops there), else −1."""
     bx, bv, bw, bmass = bodies.x, bodies.v, bodies.w, bodies.mass
     bforce, btorque, broll = bodies.force, bodies.torque, bodies.roll
@@ -569,13 +581,6 @@ def pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph,
                 continue
             bi = body_of(sbody, i)
             si = sphere_state(i, bx, bv, bw, bmass, sx, srad, sbody, smat)
-            own = low[bi] == c if PARALLEL else True     # this chunk sums body bi in place
-            fix = fiy = fiz = tix_ = tiy_ = tiz_ = rolli = 0.0
-            if own:
-                fix, fiy, fiz = bforce[bi, 0], bforce[bi, 1], bforce[bi, 2]
-                tix_, tiy_, tiz_ = btorque[bi, 0], btorque[bi, 1], btorque[bi, 2]
-                if ROLLING:
-                    rolli = broll[bi]
             for p in range(pstart[i], pstart[i + 1]):
                 j = pj[p]
                 side = pside[p] if PARALLEL else 0       # one chunk: every side in place
@@ -602,15 +607,8 @@ def pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph,
                         break
                 if FRICTION:
                     phist[p, 0], phist[p, 1], phist[p, 2] = hx, hy, hz
-                if own:
-                    fix += fx
-                    fiy += fy
-                    fiz += fz
-                    tix_ += tix
-                    tiy_ += tiy
-                    tiz_ += tiz
-                    if ROLLING:
-                        rolli += roll_i
+                if side & 1 == 0:
+                    add_to_body(bi, fx, fy, fz, tix, tiy, tiz, roll_i, bforce, btorque, broll)
                 if side & 2 == 0:
                     bj = body_of(sbody, j)
                     bforce[bj, 0] -= fx
@@ -627,11 +625,6 @@ def pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph,
                     pslot[p, 3], pslot[p, 4], pslot[p, 5] = tix, tiy, tiz
                     pslot[p, 6], pslot[p, 7], pslot[p, 8] = tjx, tjy, tjz
                     pslot[p, 9], pslot[p, 10] = roll_i, roll_j
-            if own:
-                bforce[bi, 0], bforce[bi, 1], bforce[bi, 2] = fix, fiy, fiz
-                btorque[bi, 0], btorque[bi, 1], btorque[bi, 2] = tix_, tiy_, tiz_
-                if ROLLING:
-                    broll[bi] = rolli
         cmax[c] = m
         cover[c] = over
 
@@ -704,19 +697,6 @@ def wire_slot(i, wire, mids):
                 mids[i, sl] = wire
                 break
     return slot
-
-
-@inline
-def add_to_body(b, fx, fy, fz, tx, ty, tz, roll, bforce, btorque, broll):
-    """Add force f (N), torque t (N m) and rolling capacity ``roll`` (N m) to body b."""
-    bforce[b, 0] += fx
-    bforce[b, 1] += fy
-    bforce[b, 2] += fz
-    btorque[b, 0] += tx
-    btorque[b, 1] += ty
-    btorque[b, 2] += tz
-    if ROLLING:
-        broll[b] += roll
 
 
 @inline
@@ -929,7 +909,7 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, threads, bodies, sphere
         clear_forces(bodies, abody, na)
         if PAIRS:
             pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph, nsa, nchunks, cfirst,
-                        low, pside, ptouch, pslot, cmax, cover)
+                        pside, ptouch, pslot, cmax, cover)
             for c in range(nchunks):
                 if cover[c] >= 0:
                     return OVERLAP, cover[c], step, cmax[c]
