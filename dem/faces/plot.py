@@ -517,11 +517,11 @@ def accuracy_cost(verification, study, noise, fig=None, note: str | None = None)
 
 def bench(rows):
     """``make bench``'s Figure: sphere-steps per second of the settle bed against its size N,
-    this engine and LIGGGHTS, on one core and on the whole machine (two threads of one run,
-    two processes or two ranks)."""
+    this engine and LIGGGHTS, on one core (the same core, taking turns) and on the whole
+    machine (two threads of one run, two processes or two ranks)."""
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     n = [r["n"] for r in rows]
-    series = [("settle", "this engine, one thread", "C0", "-o"), ("threads_2", "this engine, 2 threads", "C0", "-^"),
+    series = [("core", "this engine, one thread", "C0", "-o"), ("threads_2", "this engine, 2 threads", "C0", "-^"),
               ("settle_2", "this engine, 2 processes", "C0", "--s"),
               ("liggghts", "LIGGGHTS 3.8, one rank", "C3", "-o"), ("liggghts_2", "LIGGGHTS 3.8, 2 ranks", "C3", "--s")]
     for key, label, color, style in series:

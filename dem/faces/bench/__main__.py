@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
 import resource
 import shutil
 import tempfile
@@ -51,13 +52,13 @@ def twin(e: Engine, threads: int) -> Engine:
 ROUNDS = 3                         # timed rounds per engine; the fastest counts
 
 
-def timed(*engines: Engine, steps: int) -> list:
-    """Sphere-steps per second of each engine over ``steps`` steps, timed in ROUNDS rounds
+def timed(*engines: Engine, steps: int, rounds: int = ROUNDS) -> list:
+    """Sphere-steps per second of each engine over ``steps`` steps, timed in ``rounds`` rounds
     that take turns between the engines; each engine's fastest round counts (a virtual
     machine's neighbours slow some rounds, never speed one up)."""
     best = [0.0] * len(engines)
-    per_round = max(1, steps // ROUNDS)
-    for _ in range(ROUNDS):
+    per_round = max(1, steps // rounds)
+    for _ in range(rounds):
         for k, e in enumerate(engines):
             t = time.perf_counter()
             e.advance(per_round)
@@ -65,12 +66,47 @@ def timed(*engines: Engine, steps: int) -> list:
     return best
 
 
-def bed_rate(n: int, settle: int, steps: int) -> float:
-    """Sphere-steps per second of one settle bed of n spheres (a process of ``machine_rate``)."""
+def bed_rate(n: int, settle: int, steps: int, rounds: int = ROUNDS, cpu: int | None = None) -> float:
+    """Sphere-steps per second of one settle bed of n spheres, serial (a process of
+    ``machine_rate`` or ``one_core``), on the core ``cpu`` alone where given."""
+    if cpu is not None:
+        os.sched_setaffinity(0, {cpu})
     d, p, lo, hi = settled_bed(n)
     e = Engine(bed_scene(d, p, lo, hi))
     e.advance(settle)
-    return timed(e, steps=steps)[0]
+    return timed(e, steps=steps, rounds=rounds)[0]
+
+
+def in_new_process(fn, *args):
+    """fn(*args) in a new process (a core pinned there stays out of this one)."""
+    from concurrent.futures import ProcessPoolExecutor
+    with ProcessPoolExecutor(1) as pool:
+        return pool.submit(fn, *args).result()
+
+
+def cores() -> list:
+    """The cores this process may use, ascending."""
+    return sorted(os.sched_getaffinity(0))
+
+
+def one_core(n: int, settle: int, steps: int, with_liggghts: bool, cpu: int) -> dict:
+    """Serial sphere-steps per second of the settle bed on core ``cpu`` alone: this engine
+    and LIGGGHTS (one rank) taking turns, ROUNDS rounds of steps / ROUNDS each in new
+    processes, each code's fastest round counting; so a neighbour that slows the core slows
+    both codes alike."""
+    best = {"engine": 0.0, "liggghts": 0.0}
+    d, p, lo, hi = settled_bed(n)
+    for _ in range(ROUNDS):
+        best["engine"] = max(best["engine"], in_new_process(bed_rate, n, settle, steps // ROUNDS, 1, cpu))
+        if with_liggghts:
+            work = tempfile.mkdtemp(prefix="liggghts-")
+            try:
+                res = liggghts.run_settle(d, p, lo, (hi[0], hi[1], hi[2] + 0.02), DT, settle, steps // ROUNDS,
+                                          SKIN, work, processes=1, rounds=1, cpu=cpu)
+                best["liggghts"] = max(best["liggghts"], res["sphere_steps_per_s"])
+            finally:
+                shutil.rmtree(work, ignore_errors=True)
+    return best
 
 
 def machine_rate(n: int, settle: int, steps: int, processes: int) -> float:
@@ -105,15 +141,17 @@ def settle_table(sizes, settle_budget, step_budget, with_liggghts):
                    vibrating=vib_rate, vibrating_2=vib_threads_rate,
                    ke=ke_settled, mbytes=engine_bytes(e) / 1e6, pairs=int(e.counters[PAIR_COUNT]),
                    settle_2=machine_rate(n, settle, steps, 2))
+        core = one_core(n, settle, steps, with_liggghts, cores()[0])
+        row["core"] = core["engine"]
         if with_liggghts:
-            for procs, key in ((1, "liggghts"), (2, "liggghts_2")):
-                work = tempfile.mkdtemp(prefix="liggghts-")
-                try:
-                    res = liggghts.run_settle(d, p, lo, (hi[0], hi[1], hi[2] + 0.02), DT, settle, steps, SKIN,
-                                              work, processes=procs, rounds=ROUNDS)
-                    row[key] = res["sphere_steps_per_s"]
-                finally:
-                    shutil.rmtree(work, ignore_errors=True)
+            row["liggghts"] = core["liggghts"]
+            work = tempfile.mkdtemp(prefix="liggghts-")
+            try:
+                res = liggghts.run_settle(d, p, lo, (hi[0], hi[1], hi[2] + 0.02), DT, settle, steps, SKIN,
+                                          work, processes=2, rounds=ROUNDS)
+                row["liggghts_2"] = res["sphere_steps_per_s"]
+            finally:
+                shutil.rmtree(work, ignore_errors=True)
         rows.append(row)
         print_row(row, with_liggghts)
     return rows
@@ -132,11 +170,33 @@ def print_row(r, with_liggghts):
     line = (f"| {r['n']:>6} | {r['steps']:>6} | {r['ke']:.1e} | {r['settle'] / 1e6:8.2f} | "
             f"{r['threads_2'] / 1e6:8.2f} | {r['threads_2'] / r['settle']:5.2f} | "
             f"{r['vibrating'] / 1e6:8.2f} | {r['vibrating_2'] / 1e6:8.2f} | {r['vibrating_2'] / r['vibrating']:5.2f} | "
-            f"{r['settle_2'] / 1e6:8.2f} | {r['mbytes']:7.1f} | {r['pairs']:>7} | {r['compile_s']:6.1f} |")
+            f"{r['settle_2'] / 1e6:8.2f} | {r['mbytes']:7.1f} | {r['pairs']:>7} | {r['compile_s']:6.1f} | "
+            f"{r['core'] / 1e6:8.2f} |")
     if with_liggghts:
-        line += (f" {r['liggghts'] / 1e6:8.2f} | {r['liggghts_2'] / 1e6:8.2f} | {r['settle'] / r['liggghts']:5.2f} | "
+        line += (f" {r['liggghts'] / 1e6:8.2f} | {r['liggghts_2'] / 1e6:8.2f} | {r['core'] / r['liggghts']:5.2f} | "
                  f"{r['threads_2'] / r['liggghts_2']:5.2f} | {r['settle_2'] / r['liggghts_2']:5.2f} |")
     out(line)
+
+
+def core_table(n, settle_budget, step_budget):
+    """The serial step on each of the first two cores alone, taking turns round by round: how far
+    apart the cores of a virtual machine run, and what that leaves of two threads' ideal 2×."""
+    pair = cores()[:2]
+    if len(pair) < 2:
+        return
+    settle, steps = steps_for(n, settle_budget), steps_for(n, step_budget)
+    best = dict.fromkeys(pair, 0.0)
+    for _ in range(ROUNDS):
+        for cpu in pair:
+            best[cpu] = max(best[cpu], in_new_process(bed_rate, n, settle, steps // ROUNDS, 1, cpu))
+    fast, slow = max(best.values()), min(best.values())
+    out(f"\nEach core alone ({n} spheres settled, serial, M sphere-steps/s, {ROUNDS} rounds taking turns; "
+        "two threads splitting the work in equal halves wait for the slower core)\n")
+    out("| " + " | ".join(f"cpu {c}" for c in pair) + " | slower / faster | 2 threads at most, equal halves | "
+        "2 threads at most, halves sized to the cores |")
+    out("|" + "---:|" * (len(pair) + 3))
+    out("| " + " | ".join(f"{best[c] / 1e6:.2f}" for c in pair) + f" | {slow / fast:.2f} | "
+        f"{2 * slow / fast:.2f} | {1 + slow / fast:.2f} |")
 
 
 def effect_table(n, settle_budget, step_budget):
@@ -204,14 +264,16 @@ def main(argv=None):
           f"dt = {DT:g} s, skin = "
           f"{SKIN * 1e3:g} mm; each code runs {a.settle_sphere_steps:.0e} sphere-steps on it, then "
           f"{a.sphere_steps:.0e} timed sphere-steps in {ROUNDS} rounds, each code's fastest round "
-          "counting (a virtual machine's neighbours slow some rounds). One core: numba serial, LIGGGHTS one MPI rank; "
+          "counting (a virtual machine's neighbours slow some rounds). One core: numba serial, LIGGGHTS one MPI rank, "
+          f"both on cpu {cores()[0]} alone, taking turns round by round in new processes (the ratio per core is theirs); "
           "the machine (2 cores): this engine's threaded step on 2 threads (how a single run uses "
           "the cores; the same results bit for bit), this engine as two beds in two processes at "
           "once (how a campaign runs), LIGGGHTS on two MPI ranks.\n")
     head = ("|      N | steps | KE/particle settled (J) | settle M/s | settle 2 threads M/s | ×2 threads | "
-            "vibrating M/s | vibrating 2 threads M/s | ×2 threads | 2 processes M/s | MB arrays | pairs | compile s |")
+            "vibrating M/s | vibrating 2 threads M/s | ×2 threads | 2 processes M/s | MB arrays | pairs | compile s | "
+            f"settle on cpu {cores()[0]} M/s |")
     if with_l:
-        head += (" LIGGGHTS M/s | LIGGGHTS 2 ranks M/s | ratio per core | ratio per machine, 2 threads | "
+        head += (f" LIGGGHTS on cpu {cores()[0]} M/s | LIGGGHTS 2 ranks M/s | ratio per core | ratio per machine, 2 threads | "
                  "ratio per machine, 2 processes |")
     out(head)
     out("|" + "|".join("---:" for _ in range(head.count("|") - 1)) + "|")
@@ -220,6 +282,7 @@ def main(argv=None):
     if shutil.which("liggghts") is None:
         out("\n(LIGGGHTS not installed: `apt-get install liggghts` adds the peer column)")
     effect_table(a.effects_size, a.settle_sphere_steps, a.sphere_steps)
+    core_table(a.spin_size, a.settle_sphere_steps, a.sphere_steps)
     n = a.spin_size
     rates = spin_rates(n, steps_for(n, a.settle_sphere_steps), steps_for(n, a.sphere_steps))
     out(f"\nThe threaded step's idle threads ({n} spheres, 2 threads, M sphere-steps/s, each in a new process)\n")

@@ -87,7 +87,7 @@ def _write_data(path: Path, diameter: np.ndarray, position: np.ndarray, box_lowe
 
 
 def run_settle(diameter, position, box_lower, box_upper, dt, settle_steps, timed_steps, skin,
-               workdir, processes: int = 1, rounds: int = 1) -> dict:
+               workdir, processes: int = 1, rounds: int = 1, cpu: int | None = None) -> dict:
     """Settle spheres onto the floor in LIGGGHTS and time what follows, in ``rounds`` runs of
     timed_steps / rounds steps each; the fastest counts (as ``dem.faces.bench``'s own rounds).
 
@@ -95,7 +95,8 @@ def run_settle(diameter, position, box_lower, box_upper, dt, settle_steps, timed
     (periodic in x, y; fixed in z with the frictional floor at z = box_lower[2]); ``dt`` in s;
     ``settle_steps`` and ``timed_steps`` step counts of the untimed and timed runs; ``skin``
     the neighbour-list skin in m; ``workdir`` a folder for the data, input and log files;
-    ``processes`` MPI ranks (more than one through Open MPI's ``mpirun``).
+    ``processes`` MPI ranks (more than one through Open MPI's ``mpirun``); one rank runs on core
+    ``cpu`` alone where given (``taskset``).
 
     Returns dict(seconds=T wall time of the fastest timed run in s, steps, atoms,
     sphere_steps_per_s=atoms·steps/T, version, log=path of the log file).
@@ -123,6 +124,8 @@ def run_settle(diameter, position, box_lower, box_upper, dt, settle_steps, timed
         timed_runs="\n".join([f"run             {max(1, int(timed_steps) // rounds)}"] * rounds)))
     launch = [] if processes == 1 else [shutil.which("mpirun") or "mpirun", "-np", str(processes),
                                         "--allow-run-as-root", "--bind-to", "core"]
+    if processes == 1 and cpu is not None:
+        launch = ["taskset", "-c", str(cpu)]
     proc = subprocess.run(launch + [exe, "-in", script.name, "-log", log.name, "-screen", "none"],
                           cwd=work, stdin=subprocess.DEVNULL, capture_output=True, text=True)
     text = log.read_text(errors="replace") if log.exists() else ""
