@@ -89,23 +89,28 @@ def cores() -> list:
     return sorted(os.sched_getaffinity(0))
 
 
+def liggghts_rate(n: int, settle: int, steps: int, processes: int, rounds: int, cpu: int | None = None) -> float:
+    """LIGGGHTS' sphere-steps per second on the settle bed of n spheres (``liggghts.run_settle``
+    in a scratch folder)."""
+    d, p, lo, hi = settled_bed(n)
+    work = tempfile.mkdtemp(prefix="liggghts-")
+    try:
+        return liggghts.run_settle(d, p, lo, (hi[0], hi[1], hi[2] + 0.02), DT, settle, steps, SKIN, work,
+                                   processes=processes, rounds=rounds, cpu=cpu)["sphere_steps_per_s"]
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
 def one_core(n: int, settle: int, steps: int, with_liggghts: bool, cpu: int) -> dict:
     """Serial sphere-steps per second of the settle bed on core ``cpu`` alone: this engine
     and LIGGGHTS (one rank) taking turns, ROUNDS rounds of steps / ROUNDS each in new
     processes, each code's fastest round counting; so a neighbour that slows the core slows
     both codes alike."""
     best = {"engine": 0.0, "liggghts": 0.0}
-    d, p, lo, hi = settled_bed(n)
     for _ in range(ROUNDS):
         best["engine"] = max(best["engine"], in_new_process(bed_rate, n, settle, steps // ROUNDS, 1, cpu))
         if with_liggghts:
-            work = tempfile.mkdtemp(prefix="liggghts-")
-            try:
-                res = liggghts.run_settle(d, p, lo, (hi[0], hi[1], hi[2] + 0.02), DT, settle, steps // ROUNDS,
-                                          SKIN, work, processes=1, rounds=1, cpu=cpu)
-                best["liggghts"] = max(best["liggghts"], res["sphere_steps_per_s"])
-            finally:
-                shutil.rmtree(work, ignore_errors=True)
+            best["liggghts"] = max(best["liggghts"], liggghts_rate(n, settle, steps // ROUNDS, 1, 1, cpu))
     return best
 
 
@@ -145,13 +150,7 @@ def settle_table(sizes, settle_budget, step_budget, with_liggghts):
         row["core"] = core["engine"]
         if with_liggghts:
             row["liggghts"] = core["liggghts"]
-            work = tempfile.mkdtemp(prefix="liggghts-")
-            try:
-                res = liggghts.run_settle(d, p, lo, (hi[0], hi[1], hi[2] + 0.02), DT, settle, steps, SKIN,
-                                          work, processes=2, rounds=ROUNDS)
-                row["liggghts_2"] = res["sphere_steps_per_s"]
-            finally:
-                shutil.rmtree(work, ignore_errors=True)
+            row["liggghts_2"] = liggghts_rate(n, settle, steps, 2, ROUNDS)
         rows.append(row)
         print_row(row, with_liggghts)
     return rows
