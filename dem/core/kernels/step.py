@@ -560,8 +560,9 @@ def pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph,
     place to the bodies the chunk sums, the other sides written to the pair's slot (ptouch[p];
     pslot[p]: force on the first sphere, its torque, the torque to subtract from the second's
     body, both rolling capacities); the spring of a pair apart is reset; sphere i's numbers are
-    read once for all its pairs. cmax[c]: the largest overlap / smaller radius in chunk c; cover[c]: the first sphere
-    of chunk c whose overlap exceeds ``overlap_limit`` (the chunk stops there), else −1."""
+    read once for all its pairs. cmax[c]: the largest overlap / smaller radius in chunk c;
+    cover[c]: the first sphere of chunk c whose overlap exceeds ``overlap_limit`` (the chunk
+    stops there), else −1."""
     bx, bv, bw, bmass = bodies.x, bodies.v, bodies.w, bodies.mass
     bforce, btorque, broll = bodies.force, bodies.torque, bodies.roll
     sx, srad, sbody, smat, sactive = spheres.x, spheres.radius, spheres.body, spheres.material, spheres.active
@@ -609,16 +610,9 @@ def pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph,
                     phist[p, 0], phist[p, 1], phist[p, 2] = hx, hy, hz
                 if side & 1 == 0:
                     add_to_body(bi, fx, fy, fz, tix, tiy, tiz, roll_i, bforce, btorque, broll)
-                if side & 2 == 0:
-                    bj = body_of(sbody, j)
-                    bforce[bj, 0] -= fx
-                    bforce[bj, 1] -= fy
-                    bforce[bj, 2] -= fz
-                    btorque[bj, 0] -= tjx
-                    btorque[bj, 1] -= tjy
-                    btorque[bj, 2] -= tjz
-                    if ROLLING:
-                        broll[bj] += roll_j
+                if side & 2 == 0:                # a − b is a + (−b): the same bits
+                    add_to_body(body_of(sbody, j), -fx, -fy, -fz, -tjx, -tjy, -tjz, roll_j, bforce, btorque,
+                                broll)
                 if side != 0:
                     ptouch[p] = True
                     pslot[p, 0], pslot[p, 1], pslot[p, 2] = fx, fy, fz
