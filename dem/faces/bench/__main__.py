@@ -198,34 +198,48 @@ def core_table(n, settle_budget, step_budget):
         f"{2 * slow / fast:.2f} | {1 + slow / fast:.2f} |")
 
 
-def effect_table(n, settle_budget, step_budget):
-    """Each effect on and off in one scene, from the same bed at rest."""
-    settle, steps = steps_for(n, settle_budget), steps_for(n, step_budget)
+def effect_rates(n: int, settle: int, steps: int, cpu: int) -> dict:
+    """Serial sphere-steps per second of each variant of the bed of n spheres at rest (Table 1
+    without sliding or rolling friction, without rolling friction, in full; an effect's code
+    forced on where its physics is off), all from the same bed, on core ``cpu`` alone, taking
+    turns round by round (``timed``): so a core's slow spell slows every variant alike."""
+    os.sched_setaffinity(0, {cpu})
     d, p, lo, hi = settled_bed(n)
     base = Engine(bed_scene(d, p, lo, hi))
     base.advance(settle)
     x, v, w = base.bx.copy(), base.bv.copy(), base.bw.copy()
-
-    def rate(interactions=TABLE1, vibrating=False, shape=None, force=None):
-        sc = bed_scene(d, x, lo, hi, velocity=v, angular_velocity=w, vibrating=vibrating,
-                       interactions=interactions, shape=shape)
-        e = Engine(sc, effects=dataclasses.replace(sc.effects, **force) if force else None)
-        e.advance(1)
-        return timed(e, steps=steps)[0]
-
     no_roll = {k: Interaction(i.restitution, i.friction, 0.0) for k, i in TABLE1.items()}
     no_fric = {k: Interaction(i.restitution, 0.0, 0.0) for k, i in TABLE1.items()}
-    r_nofric, r_noroll, r_full = rate(no_fric), rate(no_roll), rate()
+    variants = {"no friction": (no_fric, None), "friction code": (no_fric, {"friction": True}),
+                "no rolling": (no_roll, None), "rolling code": (no_roll, {"rolling": True}),
+                "Table 1": (TABLE1, None), "moving-wall code": (TABLE1, {"moving_walls": True}),
+                "clump code": (TABLE1, {"clumps": True})}
+    engines = {}
+    for name, (interactions, force) in variants.items():
+        sc = bed_scene(d, x, lo, hi, velocity=v, angular_velocity=w, interactions=interactions)
+        engines[name] = Engine(sc, effects=dataclasses.replace(sc.effects, **force) if force else None)
+        engines[name].advance(1)
+    return dict(zip(engines, timed(*engines.values(), steps=steps)))
+
+
+def effect_table(n, settle_budget, step_budget):
+    """Each effect on and off in one scene, from the same bed at rest, the variants taking
+    turns on one core (``effect_rates``, in a new process)."""
+    settle, steps = steps_for(n, settle_budget), steps_for(n, step_budget)
+    cpu = cores()[0]
+    r = in_new_process(effect_rates, n, settle, steps, cpu)
     rows = [
-        ("tangential friction (Table 1's μ_s)", r_nofric, r_noroll),
-        ("tangential-friction code, μ_s = 0 (idle)", r_nofric, rate(no_fric, force={"friction": True})),
-        ("rolling friction (Table 1's μ_r)", r_noroll, r_full),
-        ("rolling-friction code, μ_r = 0 (idle)", r_noroll, rate(no_roll, force={"rolling": True})),
-        ("moving-wall code, amplitude 0 (idle)", r_full, rate(force={"moving_walls": True})),
-        ("clump code, every clump one sphere (idle)", r_full, rate(force={"clumps": True})),
+        ("tangential friction (Table 1's μ_s)", r["friction code"], r["no rolling"]),
+        ("tangential-friction code, μ_s = 0 (idle)", r["no friction"], r["friction code"]),
+        ("rolling friction (Table 1's μ_r)", r["rolling code"], r["Table 1"]),
+        ("rolling-friction code, μ_r = 0 (idle)", r["no rolling"], r["rolling code"]),
+        ("moving-wall code, amplitude 0 (idle)", r["Table 1"], r["moving-wall code"]),
+        ("clump code, every clump one sphere (idle)", r["Table 1"], r["clump code"]),
     ]
-    out(f"\nCost of each effect ({n} spheres, {steps} steps, M sphere-steps/s; cost = extra time; "
-        "'idle': the effect's code compiled in with the physics unchanged)\n")
+    out(f"\nCost of each effect ({n} spheres, {steps} steps, serial on cpu {cpu} alone, the variants taking "
+        f"turns in {ROUNDS} rounds, M sphere-steps/s; cost = extra time; 'idle': the effect's code compiled "
+        "in with the physics unchanged; friction and rolling each measured against the code that "
+        "computes them with μ = 0)\n")
     out("| effect | off | on | cost |")
     out("|---|---:|---:|---:|")
     for name, off, on in rows:
