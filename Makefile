@@ -9,7 +9,7 @@ LAB_ARGS  ?=
 ROOT_ARG  := $(if $(filter 0,$(shell id -u)),--allow-root)
 export PYTHONHASHSEED := 0
 
-.PHONY: setup test bench reproduce lab clean
+.PHONY: setup test bench profile reproduce lab clean
 
 setup: .venv/.ready
 
@@ -26,6 +26,9 @@ test: setup
 
 bench: setup
 	$(PY) -m dem.faces.bench
+
+profile: setup
+	$(PY) -m dem.faces.bench.profile
 
 reproduce: setup
 	$(PY) -m dem.faces.reproduce --fidelity $(FIDELITY) $(if $(SCHEDULER),--scheduler $(SCHEDULER)) $(if $(SEEDS),--seeds $(SEEDS))

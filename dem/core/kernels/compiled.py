@@ -47,23 +47,28 @@ def copy_source(effects, parallel: bool) -> str:
     return text
 
 
-@lru_cache(maxsize=None)
-def make_advance(effects, parallel: bool = False):
-    """The compiled ``advance`` of the step for ``effects``, threaded (``parallel``) or serial
-    (compiled, or loaded from the disk cache, at its first call)."""
-    path = copy_path(effects, parallel)
+def load_copy(path: Path, text: str):
+    """Write ``text`` to ``path`` unless it is there (under a lock, whole or not at all; never
+    rewritten after: numba's cache is keyed on the file's time stamp) and import it."""
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path.parent / ".lock", "a") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)           # one writer; readers wait for a whole file
         if not path.exists():
             tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-            tmp.write_text(copy_source(effects, parallel))
+            tmp.write_text(text)
             os.replace(tmp, path)
     spec = importlib.util.spec_from_file_location(f"dem_kernels_{path.stem}", path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = module
     spec.loader.exec_module(module)
-    return module.advance
+    return module
+
+
+@lru_cache(maxsize=None)
+def make_advance(effects, parallel: bool = False):
+    """The compiled ``advance`` of the step for ``effects``, threaded (``parallel``) or serial
+    (compiled, or loaded from the disk cache, at its first call)."""
+    return load_copy(copy_path(effects, parallel), copy_source(effects, parallel)).advance
 
 
 def on_disk(effects, parallel: bool = False) -> bool:
