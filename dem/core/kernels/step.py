@@ -726,23 +726,11 @@ def body_forces(t1, dt, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls, me
                     if not (ptouch[p] and sactive[powner[p]]):
                         continue
                     if bentry[e] & 1 == 0:
-                        bforce[b, 0] += pslot[p, 0]
-                        bforce[b, 1] += pslot[p, 1]
-                        bforce[b, 2] += pslot[p, 2]
-                        btorque[b, 0] += pslot[p, 3]
-                        btorque[b, 1] += pslot[p, 4]
-                        btorque[b, 2] += pslot[p, 5]
-                        if ROLLING:
-                            broll[b] += pslot[p, 9]
-                    else:
-                        bforce[b, 0] -= pslot[p, 0]
-                        bforce[b, 1] -= pslot[p, 1]
-                        bforce[b, 2] -= pslot[p, 2]
-                        btorque[b, 0] -= pslot[p, 6]
-                        btorque[b, 1] -= pslot[p, 7]
-                        btorque[b, 2] -= pslot[p, 8]
-                        if ROLLING:
-                            broll[b] += pslot[p, 10]
+                        add_to_body(b, pslot[p, 0], pslot[p, 1], pslot[p, 2], pslot[p, 3], pslot[p, 4],
+                                    pslot[p, 5], pslot[p, 9], bforce, btorque, broll)
+                    else:                                # a − b is a + (−b): the same bits
+                        add_to_body(b, -pslot[p, 0], -pslot[p, 1], -pslot[p, 2], -pslot[p, 6], -pslot[p, 7],
+                                    -pslot[p, 8], pslot[p, 10], bforce, btorque, broll)
             if WALLS:
                 for w in range(nw):
                     for s in range(s0, s1):
