@@ -16,6 +16,7 @@ import argparse
 import ast
 import hashlib
 import time
+from pathlib import Path
 
 import numba
 import numpy as np
@@ -24,12 +25,12 @@ from numba.core import cgutils, types
 from numba.extending import intrinsic
 
 from dem.core.engine import Engine
-from dem.core.kernels import compiled
+from dem.core.kernels import compiled, step
 from dem.core.kernels.records import OK
 
-#: the stage calls of ``advance`` that are timed (each a function of dem.core.kernels.step)
-STAGES = ("move", "place_spheres", "release", "active_lists", "neighbour_list", "split_pairs",
-          "clear_forces", "pair_forces", "wall_places", "body_forces", "final_kick", "screen_motion")
+#: the functions of dem.core.kernels.step: each statement of ``advance`` that calls one is timed
+STAGES = tuple(f.name for f in ast.parse(Path(step.__file__).read_text()).body
+               if isinstance(f, ast.FunctionDef) and f.name != "advance")
 
 
 @intrinsic
