@@ -154,20 +154,16 @@ def test_stuck_contact_oscillates_at_mindlin_stiffness_with_eq6_damping():
     print("relative errors (ω_d, γ):", report)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "ENGINE BUG (found by this test, not fixed here): the implicit normal damping of "
-    "dem.core.kernels.contact.normal_force takes the end-of-step velocity as v_n + h F_n/m*, which "
-    "leaves out gravity and the other contacts, so a contact at rest carries a damping force "
-    "-damp sqrt(S_n m*) h F_n/m* and the elastic force exceeds the static load by the factor "
-    "1 + damp*omega_n*dt/2: here 2.0 % (wall) and 2.8 % (pair), the overlaps 1.35 % and "
-    "1.85 % too deep; first order in dt, about 1 % at e = 0.5"))
 def test_static_load_is_carried_by_the_elastic_force():
     """A sand sphere S (0.5 mm) resting on a sand sphere B (1 mm) resting on a steel plane,
     e = 0.1, the default step, released at the static Hertz overlaps: at rest (v_n = 0) the
     damping force of Eq. 4 is zero, so the elastic Hertz forces carry the loads, m_S g at the
     pair and (m_S + m_B) g at the wall, and the overlaps 3 ms later are the static ones,
     δ = (3 F/(4 E* √R*))^(2/3), within 1e-3 (what is left of the settling: ζ ≈ 0.6, about 13
-    normal periods; the spheres are checked to be at rest)."""
+    normal periods; the spheres are checked to be at rest). The implicit normal damping must
+    take the other forces into its end-of-step velocity for this: with the contact's own
+    forces alone it carried the loads by an elastic force larger by 1 + damp ω_n dt/2, the
+    overlaps 1.35 % (wall) and 1.85 % (pair) too deep (model version 2)."""
     r_s, m_s, _ = sphere(D_S)
     r_b, m_b, _ = sphere(1e-3)
     st = stack(D_S, 1e-3)
@@ -187,9 +183,9 @@ def test_static_load_is_carried_by_the_elastic_force():
 # ------------------------------------------------------------------ rolling friction between particles
 D_BASE = 1e-3         # m, the lower sphere of the twisting pair
 MUR_PAIR, MUR_WALL = 0.05, 0.005
-#: of T_R. The engine's implicit normal damping carries a static load with an elastic force
-#: larger by damp·ω_n·dt/2 (see test_static_load_is_carried_by_the_elastic_force): 0.7–1 % at
-#: the default 0.2 T_R for e = 0.5, 0.07–0.1 % at 0.02 T_R, below the 0.5 % tolerance.
+#: of T_R: fine enough that the samples (every 10 steps) place the stop within 0.5 %. (Model
+#: version 2's implicit normal damping raised the elastic F_n of a static contact by
+#: damp·ω_n·dt/2, 0.7–1 % at 0.2 T_R; see test_static_load_is_carried_by_the_elastic_force.)
 DT_TWIST = 0.02
 
 
@@ -207,9 +203,8 @@ def test_twisting_pair_is_braked_by_constant_rolling_torque_and_stops_without_re
 
     Tolerance 0.5 %, on the slopes and on the stop times: the normal loads are static from
     the start (Hertz overlaps set exactly), the kick applies a constant torque exactly, δ/R
-    moves the arms by < 1e-4, and at dt = 0.02 T_R the implicit normal damping raises the
-    elastic F_n of a static contact by ≤ 0.1 % (DT_TWIST); using R* or the other particle's
-    radius as the arm changes a slope by 33 % (S) or 25 % (B). The stop itself comes where
+    moves the arms by < 1e-4, and the elastic F_n of a static contact is the load (DT_TWIST);
+    using R* or the other particle's radius as the arm changes a slope by 33 % (S) or 25 % (B). The stop itself comes where
     the measured straight line reaches zero, within the sampling (10 steps)."""
     r_s, m_s, i_s = sphere(D_S)
     r_b, m_b, i_b = sphere(D_BASE)

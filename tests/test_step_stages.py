@@ -6,9 +6,10 @@ import math
 import sys
 
 import numpy as np
+import pytest
 
 from dem.core.engine import Engine
-from dem.core.kernels import step
+from dem.core.kernels import rigid, step
 from dem.core.kernels.compiled import make_advance
 from dem.faces.bench.beds import bed_scene, settled_bed
 from dem.core.kernels.records import ACTIVE, FEED_BLOCKED, FEED_NEXT, FEED_RETRY, LOST, NAN, OK, REBUILD, REMOVED
@@ -135,7 +136,7 @@ def test_the_forces_are_the_same_bits_in_any_number_of_chunks():
         bodies, spheres, pairs, walls, mesh, materials, run = e.records()
         abody, asph = _lists(bodies, spheres)
         t1 = e.time + e.dt
-        place = np.empty((walls.point.shape[0], 6))
+        place = np.empty((walls.point.shape[0], 9))
         stages.wall_places(walls, t1, place)
         cfirst, pside, powner, bstart, bentry = _split(e.sbody, pairs.start, pairs.j, nchunks)
         ptouch, pslot = np.zeros(pairs.j.size, np.bool_), np.empty((pairs.j.size, 11))
@@ -144,7 +145,7 @@ def test_the_forces_are_the_same_bits_in_any_number_of_chunks():
         stages.pair_forces(e.dt, 0.5, bodies, spheres, pairs, materials, run, asph, asph.size, nchunks,
                            cfirst, pside, ptouch, pslot, cmax, cover)
         assert (cover == -1).all()
-        stages.body_forces(t1, e.dt, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, bodies, spheres, walls, mesh, materials,
+        stages.body_forces(t1, e.dt, *run.gravity, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, bodies, spheres, walls, mesh, materials,
                            abody, abody.size, nchunks, bstart, bentry, powner, ptouch, pslot, place,
                            np.empty((nchunks, 8), np.int64), np.empty((nchunks, 8, 5)))
         results[nchunks] = (np.concatenate([e.bforce.ravel(), e.btorque.ravel(), e.broll, e.phist.ravel(),
@@ -157,11 +158,26 @@ def test_the_forces_are_the_same_bits_in_any_number_of_chunks():
         assert np.array_equal(forces, one), f"{nchunks} chunks"
 
 
-def test_rotate_turns_a_body_spinning_about_a_principal_axis_by_its_angle_and_skips_a_removed_one():
+def test_the_turn_series_is_sine_and_cosine_to_the_unit_roundoff():
+    """rigid.turn_series (a = |ω| h/2 up to SERIES_ANGLE) against libm's sin(a)/|ω| and cos(a):
+    within 2 units in the last place, |ω| = 0 included (s = h/2, c = 1 exactly)."""
+    h = 1e-6
+    for a in np.concatenate([[0.0], np.geomspace(1e-9, rigid.SERIES_ANGLE, 400)]):
+        wn = 2.0 * a / h
+        s, c = rigid.turn_series(wn * wn, h)
+        s_ref = 0.5 * h if a == 0 else math.sin(a) / wn
+        assert abs(s - s_ref) <= 2 * np.spacing(s_ref), a
+        assert abs(c - math.cos(a)) <= 2 * np.spacing(1.0), a
+    assert rigid.turn_series(0.0, h) == (0.5 * h, 1.0)
+
+
+@pytest.mark.parametrize("dt", [1e-3, 1e-5])
+def test_rotate_turns_a_body_spinning_about_a_principal_axis_by_its_angle_and_skips_a_removed_one(dt):
     """About a principal axis the midpoint rotation is exact: q' = (cos(|ω|dt/2), sin(|ω|dt/2) ω̂)
-    ⊗ q with ω unchanged (to rounding); a body of the list that has left keeps q and ω."""
+    ⊗ q with ω unchanged (to rounding); a body of the list that has left keeps q and ω. At
+    dt = 1e-3 s the turns (|ω| dt/2 up to 0.25) are beyond the series, at 1e-5 s within it."""
     rng = np.random.default_rng(5)
-    nb, dt = 7, 1e-3
+    nb = 7
     q = rng.normal(size=(nb, 4))
     q /= np.linalg.norm(q, axis=1)[:, None]
     inertia = rng.uniform(1.0, 3.0, (nb, 3))

@@ -9,7 +9,7 @@ import numpy as np
 from dem.errors import InstabilityError
 from dem.core.kernels.mesh import MAX_WIRE_CONTACTS
 from dem.core.kernels.compiled import make_advance, on_disk
-from dem.core.kernels.records import (ACTIVE, N_COUNTERS, NAN, OK, OVERFLOW, REBUILD, REMOVED, WAITING, Bodies,
+from dem.core.kernels.records import (ACTIVE, HISTORY, N_COUNTERS, NAN, OK, OVERFLOW, REBUILD, REMOVED, WAITING, Bodies,
                               Materials, Mesh, Pairs, Run, Spheres, Walls)
 from dem.model.materials import effective_shear, effective_youngs
 from dem.core.scene import Scene
@@ -127,18 +127,18 @@ class Engine:
         self.bforce = np.zeros((nb, 3))
         self.btorque = np.zeros((nb, 3))
         self.broll = np.zeros(nb)
+        self.bprev = np.zeros((nb, 3))
         self.sx = self.bx if not self.effects.clumps else np.empty((ns, 3))
         self.sactive = self.bstate[self.sbody] == ACTIVE
         self._sphere_positions()
         self.sx0 = self.sx.copy()
         cap = 12 * ns + 64 if self.effects.pairs else 1
-        hist = cap if self.effects.friction else 1
         self.pstart = np.zeros(ns + 1, np.int64)
         self.pj = np.zeros(cap, np.int64)
-        self.phist = np.zeros((hist, 3))
+        self.phist = np.zeros((cap, HISTORY))
         self.nstart = np.zeros(ns + 1, np.int64)
         self.nj = np.zeros(cap, np.int64)
-        self.nhist = np.zeros((hist, 3))
+        self.nhist = np.zeros((cap, HISTORY))
         walls = sc.walls
         nw = len(walls)
         self.wp0 = np.array([w.point for w in walls], float).reshape(nw, 3)
@@ -147,7 +147,7 @@ class Engine:
         self.wamp = np.array([np.multiply(w.motion.amplitude, w.motion.direction) if w.motion else (0, 0, 0)
                               for w in walls], float).reshape(nw, 3)
         self.womega = np.array([w.motion.omega if w.motion else 0.0 for w in walls], float)
-        self.whist = np.zeros((ns if self.effects.friction else 0, nw, 3))
+        self.whist = np.zeros((ns if nw else 0, nw, HISTORY))
         box = sc.domain
         self.lo = np.array(box.lower if box else (0.0, 0.0, 0.0), float)
         self.hi = np.array(box.upper if box else (1.0, 1.0, 1.0), float)
@@ -177,7 +177,7 @@ class Engine:
             self.mesh_motion = np.zeros(4)
             self.mesh_mat = 0
             self.mids = np.zeros((0, MAX_WIRE_CONTACTS), np.int64)
-            self.mhist = np.zeros((0, MAX_WIRE_CONTACTS, 3))
+            self.mhist = np.zeros((0, MAX_WIRE_CONTACTS, HISTORY))
             return
         self.mesh_org, self.mesh_tan, self.mesh_nrm, self.mesh_len = scr.panels()
         box = self.scene.domain
@@ -189,7 +189,7 @@ class Engine:
         self.mesh_motion = np.array([*(np.multiply(m.amplitude, m.direction)), m.omega] if m else [0.0] * 4)
         self.mesh_mat = index[scr.material]
         self.mids = np.full((ns, MAX_WIRE_CONTACTS), -1, np.int64)
-        self.mhist = np.zeros((ns if self.effects.friction else 0, MAX_WIRE_CONTACTS, 3))
+        self.mhist = np.zeros((ns, MAX_WIRE_CONTACTS, HISTORY))
 
     def _sphere_positions(self):
         if self.effects.clumps:
@@ -249,7 +249,7 @@ class Engine:
         return (
             Bodies(self.bx, self.bv, self.bw, self.bq, self.bmass, self.binertia, self.bstate,
                    self.brelease, self.bexit_t, self.bforce, self.btorque, self.broll, self.bfate,
-                   self.bpanel, self.bexit_x, self.bbound, self.bland),
+                   self.bpanel, self.bexit_x, self.bbound, self.bland, self.bprev),
             Spheres(self.sbody, self.bsph, self.soff, self.srad, self.smat, self.sx, self.sx0, self.sactive),
             Pairs(self.pstart, self.pj, self.phist, self.nstart, self.nj, self.nhist),
             Walls(self.wp0, self.wn, self.wmat, self.wamp, self.womega, self.whist),
@@ -264,10 +264,9 @@ class Engine:
         self.pj = np.zeros(cap, np.int64)
         self.pj[: old_j.size] = old_j
         self.nj = np.zeros(cap, np.int64)
-        if self.effects.friction:
-            self.phist = np.zeros((cap, 3))
-            self.phist[: old_hist.shape[0]] = old_hist
-            self.nhist = np.zeros((cap, 3))
+        self.phist = np.zeros((cap, HISTORY))
+        self.phist[: old_hist.shape[0]] = old_hist
+        self.nhist = np.zeros((cap, HISTORY))
 
     # ------------------------------------------------------------------ state
     def state(self) -> dict:

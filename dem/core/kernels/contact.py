@@ -7,18 +7,23 @@ from .jit import inline
 
 
 @inline
-def normal_force(delta, vn, r_eff, m_eff, e_star, damp, h=0.0):
+def normal_force(delta, vn, r_eff, m_eff, e_star, damp, h=0.0, a_other=0.0):
     """Return (F_n Hertz, F_n + F_dn) in N for overlap ``delta`` and normal velocity ``vn``
     (negative on approach). F_n = 4/3 E*√R* δ^(3/2) (Eq. 3), S_n = 2E*√(R*δ),
     F_dn = −damp √(S_n m*) u (Eq. 4); the sum is not clipped at zero.
 
     h = 0: u = v_n. h > 0 (the half step, s, in the integrator, where v_n is the half-step
-    velocity): u is the normal velocity at the end of the step, implicit in the damping,
-    u = (v_n + h F_n/m*)/(1 + h γ/m*) with γ = damp √(S_n m*)."""
+    velocity): u is the normal velocity at the end of the step, implicit in this contact's own
+    damping and explicit in everything else, u = (v_n + h (F_n/m* + a_other))/(1 + h γ/m*)
+    with γ = damp √(S_n m*) and ``a_other`` (m/s²) the normal relative acceleration that the
+    other forces give (gravity, the other contacts, a moving wall's own acceleration; from the
+    last step). With a_other the damping of a contact at rest is zero, so the elastic force
+    alone carries a static load; in a binary impact a_other = 0."""
     sq = math.sqrt(r_eff * delta)
     fn = (4.0 / 3.0) * e_star * sq * delta
+    inv_m = 1.0 / m_eff
     gamma = damp * math.sqrt(2.0 * e_star * sq * m_eff)
-    u = (vn + h * fn / m_eff) / (1.0 + h * gamma / m_eff)
+    u = (vn + h * (fn * inv_m + a_other)) / (1.0 + h * gamma * inv_m)
     return fn, fn - gamma * u
 
 
@@ -49,19 +54,20 @@ def tangential_force(hx, hy, hz, nx, ny, nz, vtx, vty, vtz, delta, r_eff, m_eff,
     if f2 > cap * cap:
         k = cap / math.sqrt(f2)
         fx, fy, fz = fx * k, fy * k, fz * k
-        px, py, pz = -fx / s_t, -fy / s_t, -fz / s_t
+        back = -1.0 / s_t
+        px, py, pz = fx * back, fy * back, fz * back
     return fx, fy, fz, px, py, pz
 
 
 @inline
 def hertz_mindlin(delta, nx, ny, nz, vx, vy, vz, r_eff, m_eff, e_star, g_star, damp, mu,
-                  friction, hx, hy, hz, dt):
+                  friction, hx, hy, hz, dt, a_other):
     """Total contact force on the first body (N) and the new tangential spring (m), for unit
     normal n towards it and relative contact velocity v (m/s): Eqs. 3–6 with the normal
-    damping implicit over the half step; without ``friction`` the spring stays zero.
-    Returns (F_n Hertz, fx, fy, fz, hx, hy, hz)."""
+    damping implicit over the half step (``a_other``: ``normal_force``); without ``friction``
+    the spring stays zero. Returns (F_n Hertz, F_n + F_dn, fx, fy, fz, hx, hy, hz)."""
     vn = vx * nx + vy * ny + vz * nz
-    fn, fnt = normal_force(delta, vn, r_eff, m_eff, e_star, damp, 0.5 * dt)
+    fn, fnt = normal_force(delta, vn, r_eff, m_eff, e_star, damp, 0.5 * dt, a_other)
     fx, fy, fz = fnt * nx, fnt * ny, fnt * nz
     if friction:
         tx, ty, tz, hx, hy, hz = tangential_force(
@@ -70,4 +76,4 @@ def hertz_mindlin(delta, nx, ny, nz, vx, vy, vz, r_eff, m_eff, e_star, g_star, d
         fx += tx
         fy += ty
         fz += tz
-    return fn, fx, fy, fz, hx, hy, hz
+    return fn, fnt, fx, fy, fz, hx, hy, hz

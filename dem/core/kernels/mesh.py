@@ -25,7 +25,10 @@ def wire_contacts(qx, qy, qz, r, org, tan, nrm, length, par, out_id, out_geo, ro
     reach = r + wr
     count = 0
     for k in range(org.shape[0]):
-        dx, dy, dz = qx - org[k, 0], qy - org[k, 1], qz - org[k, 2]
+        dx = qx - org[k, 0]
+        if dx < -reach or dx > length[k] * tan[k, 0] + reach:
+            continue                     # beyond the panel's ends in x: no wire of it within reach
+        dy, dz = qy - org[k, 1], qz - org[k, 2]
         zeta = dx * nrm[k, 0] + dy * nrm[k, 1] + dz * nrm[k, 2]
         if zeta >= reach or zeta <= -reach:
             continue

@@ -46,10 +46,10 @@ def grid_shape(lo, hi, cell, n_spheres):
 
 @kernel
 def build_pairs(sx, srad, sbody, sactive, lo, hi, periodic, cutoff_extra, same_body_excluded,
-                keep_history, old_start, old_j, old_hist, new_start, new_j, new_hist):
+                old_start, old_j, old_hist, new_start, new_j, new_hist):
     """Fill the half pair list (i < j, CSR by i) of active spheres closer than r_i + r_j + skin.
 
-    History of a pair already in the old list is copied, new pairs start at zero. Returns the
+    History (every column) of a pair already in the old list is copied, new pairs start at zero. Returns the
     number of pairs; if it exceeds the capacity of ``new_j`` nothing beyond it is written and
     the caller must grow the arrays and call again (the old list is never touched)."""
     ns = sx.shape[0]
@@ -107,16 +107,13 @@ def build_pairs(sx, srad, sbody, sactive, lo, hi, periodic, cutoff_extra, same_b
                             if dx * dx + dy * dy + dz * dz < reach * reach:
                                 if count < cap:
                                     new_j[count] = j
-                                    if keep_history:
-                                        new_hist[count, 0] = 0.0
-                                        new_hist[count, 1] = 0.0
-                                        new_hist[count, 2] = 0.0
-                                        for k in range(old_start[i], old_start[i + 1]):
-                                            if old_j[k] == j:
-                                                new_hist[count, 0] = old_hist[k, 0]
-                                                new_hist[count, 1] = old_hist[k, 1]
-                                                new_hist[count, 2] = old_hist[k, 2]
-                                                break
+                                    kept = -1
+                                    for k in range(old_start[i], old_start[i + 1]):
+                                        if old_j[k] == j:
+                                            kept = k
+                                            break
+                                    for c in range(new_hist.shape[1]):
+                                        new_hist[count, c] = old_hist[kept, c] if kept >= 0 else 0.0
                                 count += 1
                         j = nxt[j]
     new_start[ns] = min(count, cap)

@@ -32,20 +32,41 @@ def inertia_apply(qw, qx, qy, qz, i0, i1, i2, wx, wy, wz):
     return turn(qw, qx, qy, qz, bx * i0, by * i1, bz * i2)
 
 
+#: the largest angle a = |ω| h/2 (rad) that ``turn_series`` is used for: its first omitted
+#: terms, a¹⁰/11! (of sin a / a) and a¹⁰/10! (of cos a), are then below 3e-17, a quarter of the
+#: unit roundoff. A step turns a particle by far less (|ω| dt/2 is about 1e-4 on the screen).
+SERIES_ANGLE = 0.1
+
+
 @inline
-def spin_by(qw, qx, qy, qz, wx, wy, wz, wn, sn, cs, h):
-    """exp(h ω/2) ⊗ q, normalised: q turned by the world angular velocity ω (|ω| = wn, rad/s)
-    for time h (s), given sn = sin(wn h / 2) and cs = cos(wn h / 2) (computed apart, so that
-    the loops of the midpoint rotation, ``dem.core.kernels.step.rotate``, call no function)."""
-    if wn > 0.0:
-        s = sn / wn
-        c = cs
-    else:
-        s, c = 0.5 * h, 1.0
+def turn_series(w2, h):
+    """(sin(a)/|ω| in s, cos(a)) for a = |ω| h/2, given |ω|² = w2 (rad²/s²) and h (s): the
+    Taylor series of sin a / a and cos a to a⁸ in Horner form, with no square root and no libm
+    call (exact to the unit roundoff for a ≤ SERIES_ANGLE; ``turn_exact`` beyond)."""
+    a2 = 0.25 * w2 * h * h
+    sinc = 1.0 - a2 / 6.0 * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0 * (1.0 - a2 / 72.0)))
+    cos = 1.0 - a2 / 2.0 * (1.0 - a2 / 12.0 * (1.0 - a2 / 30.0 * (1.0 - a2 / 56.0)))
+    return 0.5 * h * sinc, cos
+
+
+@inline
+def turn_exact(w2, h):
+    """``turn_series``'s numbers by sin and cos, for any angle (w2 > 0)."""
+    wn = math.sqrt(w2)
+    a = 0.5 * wn * h
+    return math.sin(a) / wn, math.cos(a)
+
+
+@inline
+def spin_by(qw, qx, qy, qz, wx, wy, wz, s, c):
+    """exp(h ω/2) ⊗ q, normalised: q turned by the world angular velocity ω (rad/s) for a time
+    h (s), given s = sin(|ω| h/2)/|ω| (s) and c = cos(|ω| h/2) (``turn_series``, computed apart
+    so that the loops of the midpoint rotation, ``dem.core.kernels.step.rotate``, call no
+    function)."""
     rw, rx, ry, rz = c, s * wx, s * wy, s * wz
     ow = rw * qw - rx * qx - ry * qy - rz * qz
     ox = rw * qx + rx * qw + ry * qz - rz * qy
     oy = rw * qy - rx * qz + ry * qw + rz * qx
     oz = rw * qz + rx * qy - ry * qx + rz * qw
-    n = math.sqrt(ow * ow + ox * ox + oy * oy + oz * oz)
-    return ow / n, ox / n, oy / n, oz / n
+    n = 1.0 / math.sqrt(ow * ow + ox * ox + oy * oy + oz * oz)
+    return ow * n, ox * n, oy * n, oz * n

@@ -9,7 +9,9 @@ One step (velocity Verlet) is a sequence of stages, each a function of its own: 
 ``neighbour_list`` (with ``split_pairs`` after a rebuild), ``clear_forces``, ``pair_forces``,
 ``body_forces`` (planes and wires) and ``final_kick``. The normal damping of each contact is
 implicit in the end-of-step normal velocity, which keeps the restitution of short, strongly
-damped contacts accurate.
+damped contacts accurate; the other forces on the two bodies enter that velocity from the last
+step (each body's ``prev_force``, less the contact's own normal force of the last step, kept in
+its history), so a contact at rest carries its load by its elastic force alone.
 
 Every force on a body is summed in one fixed order, whatever the number of threads: its pair
 forces in ascending pair order, then the planes', then the wires'. ``pair_forces`` runs the
@@ -38,9 +40,10 @@ from dem.core.kernels.jit import inline, kernel, parallel_kernel
 from dem.core.kernels.mesh import DISCHARGE, MAX_WIRE_CONTACTS, WIRE_R, classify, wire_contacts
 from dem.core.kernels.neighbours import build_pairs, min_image
 from dem.core.kernels.records import (ACTIVE, FEED_BLOCKED, FEED_NEXT, FEED_RETRY, LOST, MOTION_OMEGA,
-                                 MOTION_X, MOTION_Y, MOTION_Z, NAN, OK, OVERFLOW, OVERLAP, PAIR_COUNT,
-                                 REBUILD, REBUILDS, REMOVED)
-from dem.core.kernels.rigid import inertia_apply, inverse_inertia_apply, spin_by, turn
+                                 MOTION_X, MOTION_Y, MOTION_Z, NAN, NORMAL_FORCE, OK, OVERFLOW, OVERLAP,
+                                 PAIR_COUNT, REBUILD, REBUILDS, REMOVED)
+from dem.core.kernels.rigid import (SERIES_ANGLE, inertia_apply, inverse_inertia_apply, spin_by, turn, turn_exact,
+                                    turn_series)
 
 #: the effect switches (dem.core.scene.Effects): frozen constants of each generated copy
 PAIRS = True
@@ -126,12 +129,15 @@ def kick(b, h, gx, gy, gz, bv, bw, bq, bmass, binertia, bforce, btorque, broll):
 
 
 @inline
-def flat_force(i, nx, ny, nz, delta, arm, uvx, uvy, uvz, mw, h0, h1, h2, dt, bx, bv, bw, bmass, sx,
+def flat_force(i, nx, ny, nz, delta, arm, surface, mw, h0, h1, h2, fprev, dt, bx, bv, bw, bmass, bprev, sx,
                sbody, smat, estar, gstar, damp, mu, mur):
-    """Sphere i on a flat surface (plane or wire: R* = R_i, m* = body mass) of material mw
-    moving at (uvx, uvy, uvz) m/s; unit normal n towards the sphere, ``arm`` = distance (m)
-    from the sphere's centre to the contact point. Returns the force (N) and torque (N m) on
-    the body, its rolling-torque capacity (N m) and the new tangential spring (m)."""
+    """Sphere i on a flat surface (plane or wire: R* = R_i, m* = body mass) of material mw;
+    ``surface`` = its velocity (m/s, 3) and gravity less its acceleration (m/s², 3); unit normal
+    n towards the sphere, ``arm`` = distance (m) from the sphere's centre to the contact point;
+    fprev: this contact's normal force of the last step (N). Returns the force (N) and torque
+    (N m) on the body, its rolling-torque capacity (N m), the new tangential spring (m) and the
+    normal force (N)."""
+    uvx, uvy, uvz, rgx, rgy, rgz = surface
     bi = body_of(sbody, i)
     mi = smat[i]
     ri_ = arm + delta
@@ -144,11 +150,15 @@ def flat_force(i, nx, ny, nz, delta, arm, uvx, uvy, uvz, mw, h0, h1, h2, dt, bx,
     vx = bv[bi, 0] + wiy * aiz - wiz * aiy - uvx
     vy = bv[bi, 1] + wiz * aix - wix * aiz - uvy
     vz = bv[bi, 2] + wix * aiy - wiy * aix - uvz
-    fn, fx, fy, fz, hx, hy, hz = hertz_mindlin(
-        delta, nx, ny, nz, vx, vy, vz, ri_, bmass[bi], estar[mi, mw], gstar[mi, mw], damp[mi, mw],
-        mu[mi, mw], FRICTION, h0, h1, h2, dt)
+    mass = bmass[bi]
+    a_other = ((bprev[bi, 0] * nx + bprev[bi, 1] * ny + bprev[bi, 2] * nz - fprev) / mass
+               + rgx * nx + rgy * ny + rgz * nz)
+    fn, fnt, fx, fy, fz, hx, hy, hz = hertz_mindlin(
+        delta, nx, ny, nz, vx, vy, vz, ri_, mass, estar[mi, mw], gstar[mi, mw], damp[mi, mw],
+        mu[mi, mw], FRICTION, h0, h1, h2, dt, a_other)
     roll = mur[mi, mw] * fn * arm if ROLLING else 0.0    # |T| = μ_r F_n R_i (Eq. 7)
-    return fx, fy, fz, aiy * fz - aiz * fy, aiz * fx - aix * fz, aix * fy - aiy * fx, roll, hx, hy, hz
+    return (fx, fy, fz, aiy * fz - aiz * fy, aiz * fx - aix * fz, aix * fy - aiy * fx, roll, hx, hy, hz,
+            fnt)
 
 
 @inline
@@ -177,18 +187,30 @@ ROT_Q, ROT_I, ROT_W, ROT_L, ROT_N, ROT_SIN, ROT_COS, ROT_H, ROT_ROWS = 0, 4, 7, 
 
 
 @inline
+def half_turns(a0, a1, w2, sn, cs, h):
+    """sn[k], cs[k] = sin(a)/|ω|, cos(a) for a = |ω| h/2 and |ω|² = w2[k], k in a0:a1: the
+    series (``turn_series``) in a loop free of calls, then libm for the rare larger angles."""
+    for k in range(a0, a1):
+        sn[k], cs[k] = turn_series(w2[k], h)
+    limit = (2.0 * SERIES_ANGLE / h) ** 2
+    for k in range(a0, a1):
+        if w2[k] > limit:
+            sn[k], cs[k] = turn_exact(w2[k], h)
+
+
+@inline
 def rotate(a0, a1, dt, abody, bstate, bq, binertia, bw, rot, rbody):
     """Second-order (midpoint) rotation over dt (s) at constant angular momentum of the active
     bodies abody[a0:a1]: L = I ω; q½ = q turned by ω for dt/2; ω½ = I(q½)⁻¹ L; q' = q turned by
     ω½ for dt; ω' = I(q')⁻¹ L. Computed in passes over the columns a0:a1 of the scratch ``rot``
     (rows ROT_*; rbody[a0:a1]: their bodies): the arithmetic in loops free of calls, which numba
-    vectorises, the sines and cosines in loops of their own; the same numbers as body by body."""
+    vectorises, the turns by their series (``half_turns``)."""
     qw, qx, qy, qz = rot[ROT_Q], rot[ROT_Q + 1], rot[ROT_Q + 2], rot[ROT_Q + 3]
     i0, i1, i2 = rot[ROT_I], rot[ROT_I + 1], rot[ROT_I + 2]
     wx, wy, wz = rot[ROT_W], rot[ROT_W + 1], rot[ROT_W + 2]
     lx, ly, lz = rot[ROT_L], rot[ROT_L + 1], rot[ROT_L + 2]
     hx, hy, hz = rot[ROT_H], rot[ROT_H + 1], rot[ROT_H + 2]
-    wn, sn, cs = rot[ROT_N], rot[ROT_SIN], rot[ROT_COS]
+    w2, sn, cs = rot[ROT_N], rot[ROT_SIN], rot[ROT_COS]
     h = 0.5 * dt
     k1 = a0
     for ia in range(a0, a1):                        # the active bodies' numbers, packed
@@ -201,20 +223,16 @@ def rotate(a0, a1, dt, abody, bstate, bq, binertia, bw, rot, rbody):
             k1 += 1
     for k in range(a0, k1):
         lx[k], ly[k], lz[k] = inertia_apply(qw[k], qx[k], qy[k], qz[k], i0[k], i1[k], i2[k], wx[k], wy[k], wz[k])
-        wn[k] = math.sqrt(wx[k] * wx[k] + wy[k] * wy[k] + wz[k] * wz[k])
+        w2[k] = wx[k] * wx[k] + wy[k] * wy[k] + wz[k] * wz[k]
+    half_turns(a0, k1, w2, sn, cs, h)
     for k in range(a0, k1):
-        a = 0.5 * wn[k] * h
-        sn[k], cs[k] = math.sin(a), math.cos(a)
-    for k in range(a0, k1):
-        pw, px, py, pz = spin_by(qw[k], qx[k], qy[k], qz[k], wx[k], wy[k], wz[k], wn[k], sn[k], cs[k], h)
+        pw, px, py, pz = spin_by(qw[k], qx[k], qy[k], qz[k], wx[k], wy[k], wz[k], sn[k], cs[k])
         mx, my, mz = inverse_inertia_apply(pw, px, py, pz, i0[k], i1[k], i2[k], lx[k], ly[k], lz[k])
         hx[k], hy[k], hz[k] = mx, my, mz
-        wn[k] = math.sqrt(mx * mx + my * my + mz * mz)
+        w2[k] = mx * mx + my * my + mz * mz
+    half_turns(a0, k1, w2, sn, cs, dt)
     for k in range(a0, k1):
-        a = 0.5 * wn[k] * dt
-        sn[k], cs[k] = math.sin(a), math.cos(a)
-    for k in range(a0, k1):
-        pw, px, py, pz = spin_by(qw[k], qx[k], qy[k], qz[k], hx[k], hy[k], hz[k], wn[k], sn[k], cs[k], dt)
+        pw, px, py, pz = spin_by(qw[k], qx[k], qy[k], qz[k], hx[k], hy[k], hz[k], sn[k], cs[k])
         qw[k], qx[k], qy[k], qz[k] = pw, px, py, pz
         wx[k], wy[k], wz[k] = inverse_inertia_apply(pw, px, py, pz, i0[k], i1[k], i2[k], lx[k], ly[k], lz[k])
     for k in range(a0, k1):
@@ -386,14 +404,12 @@ def neighbour_list(skin, bodies, spheres, pairs, run, asph, nsa):
         for k in range(3):
             ghi[k] = max(ghi[k], glo[k] + 1e-12)
     count = build_pairs(sx, spheres.radius, spheres.body, sactive, glo, ghi, periodic, skin, CLUMPS,
-                        FRICTION, pairs.start, pairs.j, pairs.history, pairs.new_start, pairs.new_j,
-                        pairs.new_history)
+                        pairs.start, pairs.j, pairs.history, pairs.new_start, pairs.new_j, pairs.new_history)
     if count > pairs.new_j.shape[0]:
         return OVERFLOW, count
     pairs.start[:] = pairs.new_start
     pairs.j[:count] = pairs.new_j[:count]
-    if FRICTION:
-        pairs.history[:count] = pairs.new_history[:count]
+    pairs.history[:count] = pairs.new_history[:count]
     counters[PAIR_COUNT] = count
     counters[REBUILD] = 0
     counters[REBUILDS] += 1
@@ -456,12 +472,13 @@ def split_pairs(sbody, pstart, pj, nb, nchunks, cfirst, low, pside, powner, bsta
 
 @inline
 def clear_forces(bodies, abody, na):
-    """Stage 5: zero the force, torque and rolling capacity of the active bodies (a parallel
-    loop)."""
-    bforce, btorque, broll, bstate = bodies.force, bodies.torque, bodies.roll, bodies.state
+    """Stage 5: keep the active bodies' last contact force as ``prev_force`` and zero their
+    force, torque and rolling capacity (a parallel loop)."""
+    bforce, btorque, broll, bstate, bprev = bodies.force, bodies.torque, bodies.roll, bodies.state, bodies.prev_force
     for ia in prange(na):
         b = abody[ia]
         if bstate[b] == ACTIVE:
+            bprev[b, 0], bprev[b, 1], bprev[b, 2] = bforce[b, 0], bforce[b, 1], bforce[b, 2]
             bforce[b, 0], bforce[b, 1], bforce[b, 2] = 0.0, 0.0, 0.0
             btorque[b, 0], btorque[b, 1], btorque[b, 2] = 0.0, 0.0, 0.0
             if ROLLING:
@@ -469,16 +486,16 @@ def clear_forces(bodies, abody, na):
 
 
 @inline
-def sphere_state(s, bx, bv, bw, bmass, sx, srad, sbody, smat):
+def sphere_state(s, bx, bv, bw, bmass, bprev, sx, srad, sbody, smat):
     """Sphere s and its body as numbers: position (m, 3), radius (m), material, body mass (kg),
     body velocity (m/s, 3) and angular velocity (rad/s, 3), offset from the body's centre (m,
-    3; zero without clumps)."""
+    3; zero without clumps), the body's contact force of the last step (N, 3)."""
     b = body_of(sbody, s)
     cx = cy = cz = 0.0
     if CLUMPS:
         cx, cy, cz = sx[s, 0] - bx[b, 0], sx[s, 1] - bx[b, 1], sx[s, 2] - bx[b, 2]
     return (sx[s, 0], sx[s, 1], sx[s, 2], srad[s], smat[s], bmass[b], bv[b, 0], bv[b, 1], bv[b, 2],
-            bw[b, 0], bw[b, 1], bw[b, 2], cx, cy, cz)
+            bw[b, 0], bw[b, 1], bw[b, 2], cx, cy, cz, bprev[b, 0], bprev[b, 1], bprev[b, 2])
 
 
 @inline
@@ -498,10 +515,11 @@ def separation(xi, yi, zi, ri, j, sx, srad, length0, length1, length2, per0, per
 
 
 @inline
-def pair_contact(si, sj, dx, dy, dz, r2, dt, estar, gstar, damp, mu, mur, h0, h1, h2):
+def pair_contact(si, sj, dx, dy, dz, r2, dt, estar, gstar, damp, mu, mur, h0, h1, h2, fprev):
     """The contact of touching spheres i and j (``sphere_state``) at separation (dx, dy, dz),
-    r2 (``separation``): (overlap / smaller radius, force on i (N), torque on i's body and the
-    torque to subtract from j's (N m), rolling capacities of both (N m), new spring (m))."""
+    r2 (``separation``), whose normal force of the last step was fprev (N): (overlap (m), the
+    smaller radius (m), force on i (N), torque on i's body and the torque to subtract from j's
+    (N m), rolling capacities of both (N m), new spring (m), normal force (N))."""
     ri, mi, mass_i, vix, viy, viz, wix, wiy, wiz, cix, ciy, ciz = (si[3], si[4], si[5], si[6], si[7], si[8],
                                                                    si[9], si[10], si[11], si[12], si[13], si[14])
     rj, mj, mass_j, vjx, vjy, vjz, wjx, wjy, wjz, cjx, cjy, cjz = (sj[3], sj[4], sj[5], sj[6], sj[7], sj[8],
@@ -511,11 +529,11 @@ def pair_contact(si, sj, dx, dy, dz, r2, dt, estar, gstar, damp, mu, mur, h0, h1
     rs = ri + rj
     dist = math.sqrt(r2)
     if dist > 1e-9 * rs:
-        nx, ny, nz = dx / dist, dy / dist, dz / dist
+        inv = 1.0 / dist
+        nx, ny, nz = dx * inv, dy * inv, dz * inv
     else:
         nx, ny, nz = 0.0, 0.0, 1.0
     delta = rs - dist
-    ratio = delta / min(ri, rj)
     li = ri - 0.5 * delta
     lj = rj - 0.5 * delta
     aix, aiy, aiz = -li * nx, -li * ny, -li * nz
@@ -530,13 +548,19 @@ def pair_contact(si, sj, dx, dy, dz, r2, dt, estar, gstar, damp, mu, mur, h0, h1
     vx = (vix + wiy * aiz - wiz * aiy) - (vjx + wjy * ajz - wjz * ajy)
     vy = (viy + wiz * aix - wix * aiz) - (vjy + wjz * ajx - wjx * ajz)
     vz = (viz + wix * aiy - wiy * aix) - (vjz + wjx * ajy - wjy * ajx)
-    fn, fx, fy, fz, hx, hy, hz = hertz_mindlin(
-        delta, nx, ny, nz, vx, vy, vz, ri * rj / rs, mass_i * mass_j / (mass_i + mass_j),
-        e_star, g_star, damping, mu_s, FRICTION, h0, h1, h2, dt)
+    # the other forces' normal relative acceleration (last step): each body's force less this
+    # contact's own (+fprev n on i, −fprev n on j); gravity acts on both alike
+    fin = si[15] * nx + si[16] * ny + si[17] * nz - fprev
+    fjn = sj[15] * nx + sj[16] * ny + sj[17] * nz + fprev
+    mass_ij = mass_i * mass_j
+    a_other = (fin * mass_j - fjn * mass_i) / mass_ij
+    fn, fnt, fx, fy, fz, hx, hy, hz = hertz_mindlin(
+        delta, nx, ny, nz, vx, vy, vz, ri * rj / rs, mass_ij / (mass_i + mass_j),
+        e_star, g_star, damping, mu_s, FRICTION, h0, h1, h2, dt, a_other)
     roll_i = mu_r * fn * li if ROLLING else 0.0    # |T| = μ_r F_n R on each (Eq. 7)
     roll_j = mu_r * fn * lj if ROLLING else 0.0
-    return (ratio, fx, fy, fz, aiy * fz - aiz * fy, aiz * fx - aix * fz, aix * fy - aiy * fx,
-            ajy * fz - ajz * fy, ajz * fx - ajx * fz, ajx * fy - ajy * fx, roll_i, roll_j, hx, hy, hz)
+    return (delta, min(ri, rj), fx, fy, fz, aiy * fz - aiz * fy, aiz * fx - aix * fz, aix * fy - aiy * fx,
+            ajy * fz - ajz * fy, ajz * fx - ajx * fz, ajx * fy - ajy * fx, roll_i, roll_j, hx, hy, hz, fnt)
 
 
 @inline
@@ -563,7 +587,7 @@ def pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph,
     read once for all its pairs. cmax[c]: the largest overlap / smaller radius in chunk c;
     cover[c]: the first sphere of chunk c whose overlap exceeds ``overlap_limit`` (the chunk
     stops there), else −1."""
-    bx, bv, bw, bmass = bodies.x, bodies.v, bodies.w, bodies.mass
+    bx, bv, bw, bmass, bprev = bodies.x, bodies.v, bodies.w, bodies.mass, bodies.prev_force
     bforce, btorque, broll = bodies.force, bodies.torque, bodies.roll
     sx, srad, sbody, smat, sactive = spheres.x, spheres.radius, spheres.body, spheres.material, spheres.active
     pstart, pj, phist = pairs.start, pairs.j, pairs.history
@@ -581,7 +605,7 @@ def pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph,
             if not sactive[i]:
                 continue
             bi = body_of(sbody, i)
-            si = sphere_state(i, bx, bv, bw, bmass, sx, srad, sbody, smat)
+            si = sphere_state(i, bx, bv, bw, bmass, bprev, sx, srad, sbody, smat)
             for p in range(pstart[i], pstart[i + 1]):
                 j = pj[p]
                 side = pside[p] if PARALLEL else 0       # one chunk: every side in place
@@ -594,20 +618,22 @@ def pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph,
                 if r2 >= rs * rs:
                     if FRICTION:
                         phist[p, 0], phist[p, 1], phist[p, 2] = 0.0, 0.0, 0.0
+                    phist[p, NORMAL_FORCE] = 0.0
                     continue
                 h0, h1, h2 = 0.0, 0.0, 0.0
                 if FRICTION:
                     h0, h1, h2 = phist[p, 0], phist[p, 1], phist[p, 2]
-                sj = sphere_state(j, bx, bv, bw, bmass, sx, srad, sbody, smat)
-                ratio, fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, roll_i, roll_j, hx, hy, hz = pair_contact(
-                    si, sj, dx, dy, dz, r2, dt, estar, gstar, damp, mu, mur, h0, h1, h2)
-                if ratio > m:
-                    m = ratio
-                    if ratio > overlap_limit:
+                sj = sphere_state(j, bx, bv, bw, bmass, bprev, sx, srad, sbody, smat)
+                delta, rmin, fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, roll_i, roll_j, hx, hy, hz, fnt = pair_contact(
+                    si, sj, dx, dy, dz, r2, dt, estar, gstar, damp, mu, mur, h0, h1, h2, phist[p, NORMAL_FORCE])
+                if delta > m * rmin:             # the division only for a new largest ratio
+                    m = delta / rmin
+                    if m > overlap_limit:
                         over = i
                         break
                 if FRICTION:
                     phist[p, 0], phist[p, 1], phist[p, 2] = hx, hy, hz
+                phist[p, NORMAL_FORCE] = fnt
                 if side & 1 == 0:
                     add_to_body(bi, fx, fy, fz, tix, tiy, tiz, roll_i, bforce, btorque, broll)
                 if side & 2 == 0:                # a − b is a + (−b): the same bits
@@ -631,26 +657,32 @@ def spheres_of(first, b):
 
 @inline
 def wall_place(walls, w, t1):
-    """Plane w at time t1 (s): a point of it (m) and its velocity (m/s), moved by its vibration."""
+    """Plane w at time t1 (s): a point of it (m), its velocity (m/s) and acceleration (m/s²),
+    moved by its vibration."""
     px, py, pz = walls.point[w, 0], walls.point[w, 1], walls.point[w, 2]
-    uvx, uvy, uvz = 0.0, 0.0, 0.0
+    uvx, uvy, uvz, awx, awy, awz = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     if MOVING:
         om = walls.omega[w]
         sn = math.sin(om * t1)
         cs = om * math.cos(om * t1)
-        px += walls.amplitude[w, 0] * sn
-        py += walls.amplitude[w, 1] * sn
-        pz += walls.amplitude[w, 2] * sn
-        uvx, uvy, uvz = walls.amplitude[w, 0] * cs, walls.amplitude[w, 1] * cs, walls.amplitude[w, 2] * cs
-    return px, py, pz, uvx, uvy, uvz
+        ax, ay, az = walls.amplitude[w, 0], walls.amplitude[w, 1], walls.amplitude[w, 2]
+        px += ax * sn
+        py += ay * sn
+        pz += az * sn
+        uvx, uvy, uvz = ax * cs, ay * cs, az * cs
+        k = -om * om * sn
+        awx, awy, awz = ax * k, ay * k, az * k
+    return px, py, pz, uvx, uvy, uvz, awx, awy, awz
 
 
 @inline
 def wall_places(walls, t1, place):
-    """place[w]: plane w at time t1 (s), its point (m) and velocity (m/s) (``wall_place``)."""
+    """place[w]: plane w at time t1 (s), its point (m), velocity (m/s) and acceleration (m/s²)
+    (``wall_place``)."""
     for w in range(walls.point.shape[0]):
-        px, py, pz, uvx, uvy, uvz = wall_place(walls, w, t1)
+        px, py, pz, uvx, uvy, uvz, awx, awy, awz = wall_place(walls, w, t1)
         place[w, 0], place[w, 1], place[w, 2], place[w, 3], place[w, 4], place[w, 5] = px, py, pz, uvx, uvy, uvz
+        place[w, 6], place[w, 7], place[w, 8] = awx, awy, awz
 
 
 @inline
@@ -672,9 +704,8 @@ def free_wire_slots(i, ids, row, nc, mids, mhist):
                     touched = True
             if not touched:
                 mids[i, sl] = -1
-                mhist[i, sl, 0] = 0.0
-                mhist[i, sl, 1] = 0.0
-                mhist[i, sl, 2] = 0.0
+                for k in range(mhist.shape[2]):
+                    mhist[i, sl, k] = 0.0
 
 
 @inline
@@ -694,16 +725,18 @@ def wire_slot(i, wire, mids):
 
 
 @inline
-def body_forces(t1, dt, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls, mesh, materials,
+def body_forces(t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls, mesh, materials,
                 abody, na, nchunks, bstart, bentry, powner, ptouch, pslot, place, cid, cgeo):
-    """Stage 7, per body (a parallel loop over ``nchunks`` runs of the active bodies): added in place to the pair forces the chunks added,
-    the pair sides in slots (ascending pair order, ``split_pairs``), then the planes' forces
-    (at ``place``; plane by plane, sphere by sphere), then the wires' (the screen displaced by
-    mu, moving at mv; sphere by sphere, contact by contact): every force in the order of one
-    chunk and one thread. The first touch of a wire sets the body's landing time; the spring of
-    a plane or wire no longer touched is reset or freed. Returns the largest overlap / radius
-    on a plane and on a wire; cid, cgeo: scratch, a row per run."""
+    """Stage 7, per body (a parallel loop over ``nchunks`` runs of the active bodies): added in
+    place to the pair forces the chunks added, the pair sides in slots (ascending pair order,
+    ``split_pairs``), then the planes' forces (at ``place``; plane by plane, sphere by sphere),
+    then the wires' (the screen displaced by mu, moving at mv; sphere by sphere, contact by
+    contact): every force in the order of one chunk and one thread. The first touch of a wire
+    sets the body's landing time; the history of a plane or wire no longer touched is reset or
+    freed. g: gravity (m/s²). Returns the largest overlap / radius on a plane and on a wire;
+    cid, cgeo: scratch, a row per run."""
     bx, bv, bw, bmass, bstate, bland = bodies.x, bodies.v, bodies.w, bodies.mass, bodies.state, bodies.landing
+    bprev = bodies.prev_force
     bforce, btorque, broll = bodies.force, bodies.torque, bodies.roll
     first, sx, srad, sbody, smat, sactive = (spheres.first, spheres.x, spheres.radius, spheres.body,
                                              spheres.material, spheres.active)
@@ -712,6 +745,8 @@ def body_forces(t1, dt, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls, me
     mids, mhist, mmat = mesh.ids, mesh.history, mesh.material
     org, tan, nrm, length, par = mesh.origin, mesh.tangent, mesh.normal, mesh.length, mesh.par
     nw = place.shape[0]
+    om2 = mesh.motion[MOTION_OMEGA] ** 2 if MESH else 0.0      # the screen's acceleration: −ω² u
+    screen = (mvx, mvy, mvz, gx + om2 * mux, gy + om2 * muy, gz + om2 * muz)
     wtop = 0.0
     mtop = 0.0
     for c in prange(nchunks):                        # scratch row c: one per chunk
@@ -741,18 +776,21 @@ def body_forces(t1, dt, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls, me
                         if d >= rad or d <= -rad:
                             if FRICTION:
                                 whist[s, w, 0], whist[s, w, 1], whist[s, w, 2] = 0.0, 0.0, 0.0
+                            whist[s, w, NORMAL_FORCE] = 0.0
                             continue
                         delta = rad - d
                         wtop = max(wtop, delta / rad)
                         h0, h1, h2 = 0.0, 0.0, 0.0
                         if FRICTION:
                             h0, h1, h2 = whist[s, w, 0], whist[s, w, 1], whist[s, w, 2]
-                        fx, fy, fz, tx, ty, tz, roll, hx, hy, hz = flat_force(
-                            s, wn[w, 0], wn[w, 1], wn[w, 2], delta, d, place[w, 3], place[w, 4], place[w, 5],
-                            wmat[w], h0, h1, h2, dt, bx, bv, bw, bmass, sx, sbody, smat, estar, gstar, damp,
-                            mu, mur)
+                        fx, fy, fz, tx, ty, tz, roll, hx, hy, hz, fnt = flat_force(
+                            s, wn[w, 0], wn[w, 1], wn[w, 2], delta, d,
+                            (place[w, 3], place[w, 4], place[w, 5], gx - place[w, 6], gy - place[w, 7],
+                             gz - place[w, 8]), wmat[w], h0, h1, h2, whist[s, w, NORMAL_FORCE], dt, bx, bv, bw,
+                            bmass, bprev, sx, sbody, smat, estar, gstar, damp, mu, mur)
                         if FRICTION:
                             whist[s, w, 0], whist[s, w, 1], whist[s, w, 2] = hx, hy, hz
+                        whist[s, w, NORMAL_FORCE] = fnt
                         add_to_body(b, fx, fy, fz, tx, ty, tz, roll, bforce, btorque, broll)
             if MESH:
                 for s in range(s0, s1):
@@ -762,22 +800,21 @@ def body_forces(t1, dt, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls, me
                                        nrm, length, par, cid, cgeo, c)
                     if nc > 0 and math.isnan(bland[b]):
                         bland[b] = t1
-                    if FRICTION:
-                        free_wire_slots(s, cid, c, nc, mids, mhist)
+                    free_wire_slots(s, cid, c, nc, mids, mhist)
                     for k in range(nc):
                         delta = cgeo[c, k, 3]
                         mtop = max(mtop, delta / srad[s])
-                        sl_ = -1
+                        sl_ = wire_slot(s, cid[c, k], mids)
                         h0, h1, h2 = 0.0, 0.0, 0.0
                         if FRICTION:
-                            sl_ = wire_slot(s, cid[c, k], mids)
                             h0, h1, h2 = mhist[s, sl_, 0], mhist[s, sl_, 1], mhist[s, sl_, 2]
-                        fx, fy, fz, tx, ty, tz, roll, hx, hy, hz = flat_force(
-                            s, cgeo[c, k, 0], cgeo[c, k, 1], cgeo[c, k, 2], delta, cgeo[c, k, 4], mvx,
-                            mvy, mvz, mmat, h0, h1, h2, dt, bx, bv, bw, bmass, sx, sbody, smat, estar, gstar,
-                            damp, mu, mur)
+                        fx, fy, fz, tx, ty, tz, roll, hx, hy, hz, fnt = flat_force(
+                            s, cgeo[c, k, 0], cgeo[c, k, 1], cgeo[c, k, 2], delta, cgeo[c, k, 4], screen, mmat,
+                            h0, h1, h2, mhist[s, sl_, NORMAL_FORCE], dt, bx, bv, bw, bmass, bprev, sx, sbody,
+                            smat, estar, gstar, damp, mu, mur)
                         if FRICTION:
                             mhist[s, sl_, 0], mhist[s, sl_, 1], mhist[s, sl_, 2] = hx, hy, hz
+                        mhist[s, sl_, NORMAL_FORCE] = fnt
                         add_to_body(b, fx, fy, fz, tx, ty, tz, roll, bforce, btorque, broll)
     return wtop, mtop
 
@@ -864,7 +901,7 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, threads, bodies, sphere
     low, bstart, bentry = np.empty(nb, np.int64), np.empty(nb + 1, np.int64), np.empty(2 * cap, np.int64)
     pside, powner, ptouch, pslot = (np.empty(cap, np.int64), np.empty(cap, np.int64), np.zeros(cap, np.bool_),
                                     np.empty((cap, 11)))
-    place = np.empty((nw, 6))
+    place = np.empty((nw, 9))
     rot, rbody = np.empty((ROT_ROWS, nb if CLUMPS else 0)), np.empty(nb if CLUMPS else 0, np.int64)
     cid, cgeo = np.empty((nchunks, MAX_WIRE_CONTACTS), np.int64), np.empty((nchunks, MAX_WIRE_CONTACTS, 5))
     split_pairs(spheres.body, pairs.start, pairs.j, nb, nchunks, cfirst, low, pside, powner, bstart, bentry)
@@ -898,7 +935,7 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, threads, bodies, sphere
                 max_ratio = max(max_ratio, cmax[c])
         if WALLS:
             wall_places(walls, t1, place)
-        wtop, mtop = body_forces(t1, dt, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls, mesh,
+        wtop, mtop = body_forces(t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls, mesh,
                                  materials, abody, na, nchunks, bstart, bentry, powner, ptouch, pslot, place,
                                  cid, cgeo)
         if WALLS:
