@@ -84,6 +84,22 @@ def wire_contacts(qx, qy, qz, r, org, tan, nrm, length, par, out_id, out_geo, ro
 
 
 @inline
+def near_deck(qx, qy, qz, reach, org, tan, nrm, length):
+    """Whether a point at screen-frame position q (m) lies within ``reach`` (m) of some panel's
+    plane inside that panel's ends in x: where it does not, no sphere within ``reach`` − the
+    wire radius of q can touch a wire (the test ``wire_contacts`` makes for each sphere, once
+    for a whole clump)."""
+    for k in range(org.shape[0]):
+        dx = qx - org[k, 0]
+        if dx < -reach or dx > length[k] * tan[k, 0] + reach:
+            continue
+        zeta = dx * nrm[k, 0] + (qy - org[k, 1]) * nrm[k, 1] + (qz - org[k, 2]) * nrm[k, 2]
+        if -reach < zeta < reach:
+            return True
+    return False
+
+
+@inline
 def classify(qx, qy, qz, bound_r, org, tan, nrm, length, discharge_x, wire_r):
     """Fate of a particle at screen-frame centre q (m) with bounding radius ``bound_r`` (m):
     (0, −1) on the screen, (1, k) undersize of panel k (centre below panel k's mesh plane by

@@ -1,7 +1,7 @@
 """The step, written once for every effect; ``dem.core.kernels.compiled`` makes one copy of this
 module per set of effects with the switches below frozen, so the code of a switched-off
-effect is compiled away (no neighbour grid without particle–particle contacts, no history
-without friction, no orientation without clumps), and numba caches each copy's machine code
+effect is compiled away (no neighbour grid without particle–particle contacts, no tangential
+spring without friction, no orientation without clumps), and numba caches each copy's machine code
 on disk. Imports are absolute, so that a copy outside the package imports the same kernels.
 
 One step (velocity Verlet) is a sequence of stages, each a function of its own: ``move``
@@ -37,7 +37,7 @@ from numba import prange
 
 from dem.core.kernels.contact import hertz_mindlin
 from dem.core.kernels.jit import inline, kernel, parallel_kernel
-from dem.core.kernels.mesh import DISCHARGE, MAX_WIRE_CONTACTS, WIRE_R, classify, wire_contacts
+from dem.core.kernels.mesh import DISCHARGE, MAX_WIRE_CONTACTS, WIRE_R, classify, near_deck, wire_contacts
 from dem.core.kernels.neighbours import build_pairs, min_image
 from dem.core.kernels.records import (ACTIVE, FEED_BLOCKED, FEED_NEXT, FEED_RETRY, LOST, MOTION_OMEGA,
                                  MOTION_X, MOTION_Y, MOTION_Z, NAN, NORMAL_FORCE, OK, OVERFLOW, OVERLAP,
@@ -736,7 +736,7 @@ def body_forces(t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, sphere
     freed. g: gravity (m/s²). Returns the largest overlap / radius on a plane and on a wire;
     cid, cgeo: scratch, a row per run."""
     bx, bv, bw, bmass, bstate, bland = bodies.x, bodies.v, bodies.w, bodies.mass, bodies.state, bodies.landing
-    bprev = bodies.prev_force
+    bprev, bbound = bodies.prev_force, bodies.bound
     bforce, btorque, broll = bodies.force, bodies.torque, bodies.roll
     first, sx, srad, sbody, smat, sactive = (spheres.first, spheres.x, spheres.radius, spheres.body,
                                              spheres.material, spheres.active)
@@ -793,11 +793,16 @@ def body_forces(t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, sphere
                         whist[s, w, NORMAL_FORCE] = fnt
                         add_to_body(b, fx, fy, fz, tx, ty, tz, roll, bforce, btorque, broll)
             if MESH:
+                # a clump far from the deck: no sphere of it can touch a wire (``near_deck``)
+                near = not CLUMPS or near_deck(bx[b, 0] - mux, bx[b, 1] - muy, bx[b, 2] - muz,
+                                               bbound[b] + par[WIRE_R], org, tan, nrm, length)
                 for s in range(s0, s1):
                     if not sactive[s]:
                         continue
-                    nc = wire_contacts(sx[s, 0] - mux, sx[s, 1] - muy, sx[s, 2] - muz, srad[s], org, tan,
-                                       nrm, length, par, cid, cgeo, c)
+                    nc = 0
+                    if near:
+                        nc = wire_contacts(sx[s, 0] - mux, sx[s, 1] - muy, sx[s, 2] - muz, srad[s], org, tan,
+                                           nrm, length, par, cid, cgeo, c)
                     if nc > 0 and math.isnan(bland[b]):
                         bland[b] = t1
                     free_wire_slots(s, cid, c, nc, mids, mhist)
