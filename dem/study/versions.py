@@ -1,0 +1,110 @@
+"""Two engine versions compared in their statistics, not their bits.
+
+A DEM run is chaotic: a change of the engine that alters the last bits of one step gives
+another trajectory, as another seed would. What must stay is a result's statistics: per
+condition the seeds' mean η within their noise, and the peaks and the optimum within their
+intervals. ``summary`` keeps a campaign's η per run (and its CPU seconds) as a small table, so
+that a version can be compared after its run files are gone; ``compare`` tests each condition
+with Welch's two-sample t test; ``findings_of`` recomputes the peaks and the L16 optimum from
+such a table.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+from dem.banana.sieving import CUT_SIZES, READINGS
+from dem.core.io import atomic_write
+from dem.paths import DATA
+from dem.study import campaign, findings, tables
+from dem.version import MODEL_VERSION
+
+#: the folder of the version summaries (``summary_path``)
+VERSIONS = DATA / "versions"
+#: a condition's columns in a summary
+CONDITION = ["frequency_hz", "amplitude_mm", "angle_deg"]
+
+
+def summary_path(version: str = MODEL_VERSION, fidelity: str = "standard", root: Path = VERSIONS) -> Path:
+    """The CSV of ``summary`` for a model version and fidelity."""
+    return Path(root) / f"model{version}_{fidelity}.csv"
+
+
+def summary(fidelity: str = "standard", seeds=(0, 1, 2), root: Path = campaign.RUNS) -> pd.DataFrame:
+    """One row per run of the paper's campaign (``campaign.paper_campaign``) and reading of t:
+    its condition (Hz, mm, °), seed, η (%/s) at both cut sizes, whether it finished, its CPU
+    seconds and this engine's MODEL_VERSION (the runs must be cached)."""
+    runs = campaign.paper_campaign(fidelity, seeds)
+    datasets = campaign.load(runs, root)
+    cpu = [float(ds.attrs["cpu_seconds"]) for ds in datasets]
+    parts = [tables.efficiencies(runs, datasets, reading).assign(reading=reading, cpu_seconds=cpu)
+             for reading in READINGS]
+    out = pd.concat(parts, ignore_index=True)
+    return out.assign(model_version=MODEL_VERSION, fidelity=fidelity)[
+        ["model_version", "fidelity", "reading", *CONDITION, "seed",
+         *[tables.eta_column(c) for c in CUT_SIZES], "finished", "cpu_seconds"]]
+
+
+def write_summary(fidelity: str = "standard", seeds=(0, 1, 2), root: Path = campaign.RUNS,
+                  folder: Path = VERSIONS) -> Path:
+    """``summary`` of this model version's cached campaign, written (atomically) to its
+    ``summary_path``, every number as Python prints it (a record, not a display table)."""
+    table = summary(fidelity, seeds, root)
+    return atomic_write(summary_path(MODEL_VERSION, fidelity, folder), lambda tmp: table.to_csv(tmp, index=False))
+
+
+def read_summary(path: Path) -> pd.DataFrame:
+    """A ``summary`` written as CSV, its columns typed as written (model versions as text)."""
+    return pd.read_csv(path, dtype={"model_version": str})
+
+
+def compare(old: pd.DataFrame, new: pd.DataFrame, reading: str = READINGS[0]) -> pd.DataFrame:
+    """Per condition and cut size: the seeds' mean η (%/s) under each summary, the difference
+    new − old in units of the pooled seed standard deviation, and Welch's two-sample t test
+    (t, p). Unfinished runs (η NaN) are left out."""
+    rows = []
+    a_all, b_all = (f[f.reading == reading] for f in (old, new))
+    for c in CUT_SIZES:
+        col = tables.eta_column(c)
+        a_by, b_by = a_all.groupby(CONDITION)[col], b_all.groupby(CONDITION)[col]
+        b_groups = dict(list(b_by))
+        for cond, a in a_by:
+            a = a.dropna().to_numpy()
+            b = b_groups[cond].dropna().to_numpy() if cond in b_groups else np.array([])
+            if a.size < 2 or b.size < 2:
+                continue
+            pooled = np.sqrt(0.5 * (a.var(ddof=1) + b.var(ddof=1)))
+            t, p = stats.ttest_ind(b, a, equal_var=False)
+            rows.append({**dict(zip(CONDITION, cond)), "cut_size_mm": round(c * 1e3, 3),
+                         "seeds_old": a.size, "seeds_new": b.size, "eta_old": a.mean(), "eta_new": b.mean(),
+                         "difference_in_sd": (b.mean() - a.mean()) / pooled, "t": float(t), "p": float(p)})
+    return pd.DataFrame(rows)
+
+
+def significance_counts(table: pd.DataFrame, levels=(0.05, 0.01)) -> pd.DataFrame:
+    """How many of ``compare``'s tests are significant at each level, against the share that
+    chance alone makes significant (the level itself)."""
+    n = len(table)
+    return pd.DataFrame([{"alpha": a, "tests": n, "significant": int((table.p < a).sum()),
+                          "expected_by_chance": a * n} for a in levels])
+
+
+def findings_of(eff: pd.DataFrame, reading: str = READINGS[0]) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The peaks of the three single-factor sweeps (``findings.peak_table``) and the L16
+    optimum (``findings.orthogonal_table``) of a ``summary`` under one reading."""
+    eff = eff[eff.reading == reading]
+    keys = eff.set_index(CONDITION + ["seed"]).index
+
+    def subset(runs):
+        wanted = pd.MultiIndex.from_tuples([(r.frequency_hz, r.amplitude_mm, r.angle_deg, r.seed) for r in runs],
+                                           names=CONDITION + ["seed"])
+        return eff[keys.isin(wanted)].reset_index(drop=True)
+
+    seeds = tuple(sorted(eff.seed.unique()))
+    fidelity = eff.fidelity.iloc[0]
+    sweeps = {(reading, f): subset(campaign.single_factor(f, fidelity, seeds)) for f in campaign.SWEEPS}
+    design = subset(campaign.orthogonal(fidelity, seeds))
+    return findings.peak_table(sweeps), findings.orthogonal_table({reading: design})
