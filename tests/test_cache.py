@@ -80,6 +80,21 @@ def test_a_damaged_cache_file_is_recomputed_with_a_warning_naming_it(tmp_path, f
     _only_runs(path.parent, [path.name])
 
 
+def test_the_campaign_counts_the_runs_computed_recomputed_and_cached(tmp_path, fresh):
+    """The summary ``make reproduce`` prints says that a damaged run was recomputed."""
+    first = campaign.ensure([OTHER], root=tmp_path, workers=1, progress=False)
+    assert (first.computed, first.recomputed, first.cached) == (1, 0, 0)
+    _damage(RUN.path(tmp_path), "truncated", fresh)
+    with pytest.warns(campaign.DamagedRunWarning):
+        done = campaign.ensure([RUN, OTHER], root=tmp_path, workers=1, progress=False)
+    assert done == [RUN.path(tmp_path), OTHER.path(tmp_path)]
+    assert (done.computed, done.recomputed, done.cached) == (0, 1, 1)
+    assert done.summary() == "2 runs: 1 recomputed (its file was damaged), 1 cached"
+    assert first.summary() == "1 runs: 1 computed, 0 cached"
+    again = campaign.ensure([RUN, OTHER], root=tmp_path, workers=1, progress=False)
+    assert again.summary() == "2 runs: 2 cached"
+
+
 @pytest.mark.parametrize("kind", KINDS)
 def test_a_damaged_cache_file_is_named_in_an_error_where_recomputing_is_off(tmp_path, fresh, kind):
     path = RUN.path(tmp_path)

@@ -2,7 +2,10 @@
 
 Values come as a notebook's parameters cell sets them, as papermill's ``-p`` passes them
 (``-p seeds "[0, 1]"`` and ``-p seeds 0,1`` arrive as text) or as ``-y`` YAML gives them.
-Relative folders are taken from the project's root, wherever the notebook runs."""
+Relative folders are taken from the project's root, wherever the notebook runs. Without a
+folder (``figures_dir = None``) a notebook writes figures/ only at ``make reproduce``'s
+defaults (``DEFAULTS``), else build/figures/<label>/ (``folder``), so a rerun with other
+parameters never overwrites the shipped figures."""
 from __future__ import annotations
 
 import ast
@@ -11,17 +14,18 @@ import math
 import numbers
 import os
 import re
+import sys
 import tempfile
 from pathlib import Path
 
 from dem.banana.presets import FIDELITY
 from dem.banana.sieving import CUT_SIZES, READINGS
 from dem.errors import check_range
-from dem.paths import ROOT
-from dem.study.campaign import SWEEPS
+from dem.paths import BUILD, FIGURES, ROOT
+from dem.study.campaign import DEFAULT_SEEDS, SWEEPS
+from dem.study.findings import ORTHOGONAL_CUT_SIZE
 
 _TCP = re.compile(r"tcp://[^\s:/]+:(\d+)")
-#: the project's root: relative ``figures_dir`` values are resolved against it
 #: the first line of the cell in which papermill injects the parameters it is given
 INJECTED = "# Parameters"
 
@@ -62,9 +66,34 @@ def _number_list(text: str):
     return items if items and all(isinstance(v, numbers.Real) for v in items) else text
 
 
-def figures_dir(value) -> Path:
+#: the parameters that change what a notebook writes, at ``make reproduce``'s defaults: the
+#: figures of a run with these (or without them) are the shipped ones, in figures/
+DEFAULTS = {"fidelity": "standard", "seeds": DEFAULT_SEEDS, "reading": READINGS[0],
+            "cut_size_mm": round(ORTHOGONAL_CUT_SIZE * 1e3, 6)}
+
+
+def label(**params) -> str:
+    """The name of a run of notebooks from the parameters (checked values) that differ from
+    ``DEFAULTS``, e.g. "quick_seeds-0-1", "t-process", "cut-0.6mm"; "" where none differs."""
+    words = {"fidelity": str, "seeds": lambda v: "seeds-" + "-".join(map(str, v)),
+             "reading": lambda v: f"t-{v}", "cut_size_mm": lambda v: f"cut-{v:g}mm"}
+    return "_".join(words[k](params[k]) for k in DEFAULTS if k in params and params[k] != DEFAULTS[k])
+
+
+def folder(**params) -> Path:
+    """Where the notebooks write when no folder is given, for the parameters ``params``
+    (checked values; one not given is at its default): figures/ at ``DEFAULTS``, else
+    build/figures/<``label``>/."""
+    name = label(**params)
+    return BUILD / "figures" / name if name else FIGURES
+
+
+def figures_dir(value) -> Path | None:
     """A folder that exists and is writable, or that can be made in a writable folder;
-    a relative path is taken from the project's root (returned absolute)."""
+    a relative path is taken from the project's root (returned absolute). None: the
+    notebook's ``folder``, chosen by ``check``."""
+    if value is None:
+        return None
     if not isinstance(value, (str, os.PathLike)) or str(value) == "":
         raise ValueError(f"figures_dir = {value!r}: expected a folder path")
     path = Path(value)
@@ -125,7 +154,9 @@ def check(**params) -> dict:
 
     In a notebook executed by papermill, a parameter it injected (``-p name value``) that is
     not among ``params`` (a misspelt or foreign name) is an error naming the notebook's
-    parameters. A checked ``figures_dir`` is printed, so a rerun says where it writes."""
+    parameters. A ``figures_dir`` of None becomes ``folder(**params)``. The folder is printed,
+    so a rerun says where it writes: in the notebook, and, where the folder was chosen here,
+    also on the terminal that runs papermill (the kernel's own stderr)."""
     wrong = sorted(set(params) - set(CHECKS))
     if wrong:
         raise ValueError(_unknown(wrong[0], CHECKS, "allowed"))
@@ -134,8 +165,15 @@ def check(**params) -> dict:
     if foreign:
         raise ValueError(_unknown(foreign[0], params, "this notebook's parameters"))
     out = {name: CHECKS[name](value) for name, value in params.items()}
+    chosen = "figures_dir" in out and out["figures_dir"] is None
+    if chosen:
+        out["figures_dir"] = folder(**out)
     if "figures_dir" in out and injected is not None:
         print(f"figures and tables go to {out['figures_dir']}")
+        if chosen and sys.__stderr__ is not None:
+            why = "" if out["figures_dir"] == FIGURES else \
+                " (not figures/: the parameters are not make reproduce's defaults; figures_dir names a folder)"
+            print(f"figures and tables go to {out['figures_dir']}{why}", file=sys.__stderr__, flush=True)
     return out
 
 

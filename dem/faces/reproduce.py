@@ -1,15 +1,21 @@
 """``make reproduce``: the campaign (cached), then every notebook executed with papermill.
 
-Executed notebooks go to build/<fidelity>/; figures and tables to figures/.
+Executed notebooks go to build/<fidelity>/; figures and tables to figures/ at the defaults
+(standard fidelity, seeds 0 1 2), else to build/figures/<label>/ (``dem.faces.parameters.folder``)
+or the folder given. The terminal shows what the notebooks warn of, not the kernels' chatter.
 """
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from pathlib import Path
 
-from dem.faces import readme
-from dem.paths import ROOT
+from jupyter_client.manager import AsyncKernelManager
+from traitlets import default
+
+from dem.faces import parameters, readme
+from dem.paths import FIGURES, ROOT
 from dem.study import accuracy, campaign
 
 NOTEBOOKS = ROOT / "notebooks"
@@ -22,13 +28,37 @@ PLAN = [("single_factor", {"factor": "frequency"}), ("single_factor", {"factor":
 DEFAULT_SEEDS = campaign.DEFAULT_SEEDS
 
 
-def execute(name: str, params: dict, build: Path) -> Path:
-    """Run notebooks/<name>.ipynb with papermill into ``build``; returns the executed copy."""
+class QuietKernelManager(AsyncKernelManager):
+    """The notebooks' kernel manager: it gives the kernel CurveZMQ keys (the kernelspec
+    supports them; a kernel on plain TCP warns that it is unencrypted) and shuts a finished
+    kernel down without interrupting it first (a SIGINT landing while the kernel handles a
+    message logs "KeyboardInterrupt caught in kernel"); the shutdown request stops it."""
+
+    @default("transport_encryption")
+    def _encrypted(self):
+        return "auto"
+
+    async def _async_interrupt_kernel(self):
+        if not self.shutting_down:
+            await super()._async_interrupt_kernel()
+
+
+def warnings_of(notebook) -> list:
+    """What the cells of an executed notebook wrote to stderr (their warnings), in order."""
+    import nbformat
+    nb = nbformat.read(notebook, as_version=4)
+    return [o["text"] for c in nb.cells for o in c.get("outputs", ())
+            if o.get("output_type") == "stream" and o.get("name") == "stderr"]
+
+
+def execute(notebook: Path, out: Path, params: dict) -> Path:
+    """Run ``notebook`` with papermill into ``out`` (from notebooks/), printing on stderr what
+    its cells warned of; returns ``out``."""
     import papermill as pm
-    suffix = f"_{params['factor']}" if "factor" in params else ""
-    out = build / f"{name}{suffix}.ipynb"
-    pm.execute_notebook(str(NOTEBOOKS / f"{name}.ipynb"), str(out), parameters=params,
-                        kernel_name=KERNEL, cwd=str(NOTEBOOKS), progress_bar=False)
+    pm.execute_notebook(str(notebook), str(out), parameters=params, kernel_name=KERNEL,
+                        cwd=str(NOTEBOOKS), progress_bar=False, kernel_manager_class=QuietKernelManager)
+    for text in warnings_of(out):
+        print(f"{out.name}: {text.rstrip()}", file=sys.stderr, flush=True)
     return out
 
 
@@ -36,25 +66,31 @@ def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m dem.faces.reproduce", description=__doc__)
     ap.add_argument("--fidelity", default="standard", choices=("quick", "standard", "paper"))
     ap.add_argument("--seeds", type=int, nargs="+", default=DEFAULT_SEEDS)
+    ap.add_argument("--figures-dir", type=Path, default=None,
+                    help="where figures and tables go (default: figures/ at the defaults, else build/figures/<label>/)")
     ap.add_argument("--scheduler", default=None,
                     help='dask scheduler address ("tcp://host:8786") or "local"; default: local processes')
     ap.add_argument("--workers", type=int, default=None)
     a = ap.parse_args(argv)
     t0 = time.perf_counter()
     runs = list(dict.fromkeys(campaign.paper_campaign(a.fidelity, a.seeds) + accuracy.runs(a.fidelity)))
-    campaign.ensure(runs, workers=a.workers, scheduler=a.scheduler)
+    done = campaign.ensure(runs, workers=a.workers, scheduler=a.scheduler)
     t1 = time.perf_counter()
-    print(f"campaign: {len(runs)} runs cached in data/runs/{a.fidelity}/ ({t1 - t0:.0f} s)", flush=True)
+    print(f"campaign: {done.summary()} in data/runs/{a.fidelity}/ ({t1 - t0:.0f} s)", flush=True)
     build = ROOT / "build" / a.fidelity
     build.mkdir(parents=True, exist_ok=True)
-    common = {"fidelity": a.fidelity, "seeds": a.seeds, "figures_dir": str(ROOT / "figures"),
-              "scheduler": a.scheduler}
+    common = parameters.check(fidelity=a.fidelity, seeds=a.seeds, figures_dir=a.figures_dir, scheduler=a.scheduler)
+    folder = common["figures_dir"]
+    print(f"figures and tables go to {folder.relative_to(ROOT) if folder.is_relative_to(ROOT) else folder}/",
+          flush=True)
+    common = {**common, "figures_dir": str(folder)}
     for name, extra in PLAN:
         if name == "accuracy_cost" and a.fidelity not in accuracy.STUDIES:
             continue
-        out = execute(name, {**common, **extra}, build)
+        suffix = f"_{extra['factor']}" if "factor" in extra else ""
+        out = execute(NOTEBOOKS / f"{name}.ipynb", build / f"{name}{suffix}.ipynb", {**common, **extra})
         print(f"executed {out.relative_to(ROOT)}", flush=True)
-    if a.fidelity == "standard" and a.seeds == DEFAULT_SEEDS:
+    if folder == FIGURES and parameters.folder(**common) == FIGURES:
         readme.update()                  # the README's numbers are the standard campaign's
     print(f"make reproduce: {time.perf_counter() - t0:.0f} s in all "
           f"({time.perf_counter() - t1:.0f} s for the notebooks and the README)")

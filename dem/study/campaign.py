@@ -302,16 +302,40 @@ def simulate(run: RunSpec, root: Path = RUNS, checkpoint_every: float = CHECKPOI
                       checkpoint_every=checkpoint_every, threads=threads)
 
 
+class Ensured(list):
+    """What ``ensure`` returns: the cache paths, in the order of its runs, and how they came
+    to be there: ``computed`` (not cached: computed here), ``recomputed`` (a damaged file:
+    computed again here) and ``cached`` (read whole as they were, or written meanwhile by
+    another campaign)."""
+
+    def __init__(self, paths, computed: int = 0, recomputed: int = 0):
+        super().__init__(paths)
+        self.computed, self.recomputed = computed, recomputed
+
+    @property
+    def cached(self) -> int:
+        return len(self) - self.computed - self.recomputed
+
+    def summary(self) -> str:
+        """E.g. "76 runs: 1 recomputed (its file was damaged), 75 cached" (counts of 0 are
+        left out, but for the cached)."""
+        damaged = "its file was" if self.recomputed == 1 else "their files were"
+        parts = [f"{self.computed} computed"] * bool(self.computed) + \
+                [f"{self.recomputed} recomputed ({damaged} damaged)"] * bool(self.recomputed)
+        return f"{len(self)} runs: " + ", ".join(parts + [f"{self.cached} cached"])
+
+
 def ensure(runs, root: Path = RUNS, workers: int | None = None, scheduler=None,
            progress: bool | None = None, checkpoint_every: float = CHECKPOINT_SECONDS,
-           recompute_damaged: bool = True, poll: float = POLL_SECONDS) -> list:
+           recompute_damaged: bool = True, poll: float = POLL_SECONDS) -> Ensured:
     """Make sure every run is cached under ``root``; compute the missing ones.
 
     workers: local processes (default: the machine's cores); scheduler: None for local
     processes, "local" for a dask LocalCluster, or a dask scheduler address
     ("tcp://host:8786"). checkpoint_every: wall seconds between a run's checkpoints (a
     remote cluster's workers must see ``root``). Returns the cache paths, in the order of
-    ``runs``, once every one is there and whole.
+    ``runs``, once every one is there and whole, as an ``Ensured`` list (which also counts
+    the runs computed, recomputed and cached).
 
     A cached file that does not read whole is recomputed, with a DamagedRunWarning naming
     it; with ``recompute_damaged=False`` a DamagedRunError naming it is raised instead,
@@ -331,11 +355,12 @@ def ensure(runs, root: Path = RUNS, workers: int | None = None, scheduler=None,
         else:
             pending.append(run)
     if not pending:
-        return [paths[r] for r in runs]
+        return Ensured(paths[r] for r in runs)
     cores = os.cpu_count() or 1
     workers = max(1, min(workers or cores, len(pending)))
     bar = _bar(len(pending), progress)
     held = {}
+    damaged = set()                               # the runs recomputed because damaged
 
     def take():
         """The next pending run to compute here, its lock taken (None: none now)."""
@@ -358,6 +383,7 @@ def ensure(runs, root: Path = RUNS, workers: int | None = None, scheduler=None,
                     raise state
                 warnings.warn(f"cached run {path} cannot be read whole ({state.why}): "
                               f"recomputing it", DamagedRunWarning)
+                damaged.add(run)
             _tidy(path, checkpoint=False)         # the run resumes from its checkpoint
             return run
         return None
@@ -367,8 +393,10 @@ def ensure(runs, root: Path = RUNS, workers: int | None = None, scheduler=None,
     task = partial(simulate, root=Path(root), checkpoint_every=checkpoint_every, threads=1)
     limit = len(pending) if scheduler not in (None, "local") else workers
     done = _execute(task, take, lambda: bool(pending), workers, limit, scheduler, poll)
+    computed = 0
     try:
         for run, ds in done:
+            computed += 1
             write_run(ds, paths[run])
             checkpoint_of(paths[run]).unlink(missing_ok=True)
             _unlock(paths[run], held.pop(run))
@@ -380,7 +408,7 @@ def ensure(runs, root: Path = RUNS, workers: int | None = None, scheduler=None,
             _unlock(paths[run], fd)
         if bar is not None:
             bar.close()
-    return [paths[r] for r in runs]
+    return Ensured((paths[r] for r in runs), computed - len(damaged), len(damaged))
 
 
 def _drive(submit, first_done, take, more, limit, poll):
