@@ -1,6 +1,8 @@
-"""What the figures and tables say: markdown tables print blanks for missing cells and carry
-their caption; sweep titles name what is plotted and take the held factors from the campaign's
-run tables (never typed); labels of a crowded scatter do not overlap."""
+"""What the figures and tables say: markdown tables print blanks for missing cells, floats to
+the project's significant digits, and carry their caption; sweep titles name what is plotted
+and take the held factors from the campaign's run tables (never typed); labels of a crowded
+scatter do not overlap and lie by their own points; Figure 12 draws the seeds' error bars; the
+bench figure ticks every size measured and says what its two-process line counts."""
 import matplotlib
 
 matplotlib.use("Agg")
@@ -25,7 +27,7 @@ def test_markdown_prints_blanks_for_nan_na_and_none():
                        "obj": ["x", None], "n": pd.array([3, pd.NA], dtype="Int64"),
                        "np": [np.float32(2.0), np.float64("nan")]}, index=pd.Index(["a", "b"], name="row"))
     md = markdown(df)
-    assert _cells(md) == [["a", "1.500", "True", "x", "3", "2.000"], ["b", "", "", "", "", ""]]
+    assert _cells(md) == [["a", "1.5", "True", "x", "3", "2"], ["b", "", "", "", "", ""]]
     for word in ("nan", "NaN", "<NA>", "None"):
         assert word not in md
 
@@ -33,6 +35,18 @@ def test_markdown_prints_blanks_for_nan_na_and_none():
 def test_markdown_keeps_strings_ints_and_the_index_as_they_are():
     df = pd.DataFrame({"s": ["nan-free", ""], "i": [0, 7]}, index=pd.Index([0.05, 0.1], name="dt"))
     assert _cells(markdown(df)) == [["0.05", "nan-free", "0"], ["0.1", "", "7"]]
+
+
+def test_floats_are_written_to_the_significant_digits_of_the_rule(tmp_path):
+    from dem.faces.digits import SIGNIFICANT, rounded
+    assert SIGNIFICANT == 4
+    df = pd.DataFrame({"c": [-168.00340095, -168.00337517], "p": [4.7e-12, 0.0019234], "n": [3, 4]},
+                      index=pd.Index([0.6, 0.7], name="cut"))
+    assert _cells(markdown(df)) == [["0.6", "-168", "4.7e-12", "3"], ["0.7", "-168", "0.001923", "4"]]
+    save_table(df, "t", tmp_path)
+    assert (tmp_path / "t.csv").read_text().splitlines()[1:] == ["0.6,-168.0,4.7e-12,3", "0.7,-168.0,0.001923,4"]
+    assert rounded(np.array([12202.0, -0.0, np.nan])).tolist()[:2] == [12200.0, 0.0]
+    assert rounded(155.777) == 155.8 and rounded(7) == 7 and rounded("x") == "x"
 
 
 def test_a_caption_comes_above_the_table_and_lands_in_the_file(tmp_path):
@@ -102,4 +116,44 @@ def test_placed_labels_of_a_crowded_scatter_do_not_overlap():
     boxes = [a.get_window_extent(r) for a in labels]
     assert len(boxes) == 14
     assert not any(boxes[i].overlaps(boxes[j]) for i in range(14) for j in range(i))
+    plt.close(fig)
+
+
+def test_a_label_lies_clearly_nearer_its_own_point_than_a_neighbour():
+    """A neighbour just left of the labelled point: the label goes where the neighbour is
+    farther from it than its own point by ``LABEL_MARGIN`` (Figure A1(b)'s "dt = 0.3 T_R")."""
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.scatter([0.5, 0.45], [0.5, 0.52])
+    ax.set(xlim=(0, 1), ylim=(0, 1))
+    fig.canvas.draw()
+    [label] = plot.place_labels(ax, [0.5], [0.5], ["dt = 0.3 T_R"], avoid=[[0.45, 0.52]])
+    box = label.get_window_extent(fig.canvas.get_renderer())
+    own, other = ax.transData.transform([[0.5, 0.5], [0.45, 0.52]])
+    assert plot._gap(box, other) >= plot._gap(box, own) + plot.LABEL_MARGIN * fig.dpi / 72
+    plt.close(fig)
+
+
+def test_figure_12_draws_the_seeds_error_bars():
+    from dem.study import orthogonal
+    base = np.arange(16.0) + 100.0
+    replicates = np.c_[base, base + 2.0]                  # seed 1 two above seed 0 everywhere
+    levels = study.level_table(orthogonal.range_analysis(orthogonal.L16, replicates.mean(axis=1)), replicates)
+    assert np.allclose(levels.dem_k_sd, np.sqrt(2.0))     # sd of (k, k + 2)
+    assert np.allclose(levels.dem_k_relative_sd, np.sqrt(2.0) / levels.groupby("factor").dem_k.transform("mean"))
+    fig = plot.levels(levels)
+    bars = [c for ax in fig.axes for c in ax.containers if getattr(c, "has_yerr", False)]
+    assert len(bars) == 3                                 # one per factor
+    assert "± 1 sd of k over the seeds" in " ".join(fig.axes[0].get_legend_handles_labels()[1])
+    plt.close(fig)
+
+
+def test_the_bench_figure_ticks_every_size_and_says_what_two_processes_count():
+    rows = [{"n": n, "core": 4e6, "threads_2": 6e6, "settle_2": 7.5e6} for n in (2000, 8000, 32000, 128000)]
+    fig = plot.bench(rows)
+    ax = fig.axes[0]
+    assert list(ax.get_xticks()) == [2000, 8000, 32000, 128000]
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["2 000", "8 000", "32 000", "128 000"]
+    labels = " ".join(t.get_text() for t in fig.legends[0].get_texts())
+    assert "2 processes: their sum" in labels
+    assert "settle bed" not in " ".join(t.get_text() for t in fig.texts).lower()
     plt.close(fig)

@@ -1,5 +1,7 @@
 """Writing figures and tables atomically into figures/ (nothing half-written is ever seen;
-what a killed write left behind is removed by the next write of the same file)."""
+what a killed write left behind is removed by the next write of the same file). Every float
+of a table is written to ``dem.faces.digits.SIGNIFICANT`` significant digits; a figure file
+carries no date or software version, so the same figure gives the same bytes."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -7,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from dem.core.io import atomic_write
+from dem.faces.digits import rounded, text
 from dem.paths import FIGURES
 
 
@@ -25,18 +28,19 @@ def save_figure(fig, name: str, folder=FIGURES) -> list:
 
 
 def save_csv(df, name: str, folder=FIGURES, index: bool = True) -> Path:
-    """Write a pandas DataFrame as <folder>/<name>.csv (a figure's data beside it); returns the path."""
+    """Write a pandas DataFrame as <folder>/<name>.csv (a figure's data beside it), its floats
+    ``rounded``; returns the path."""
     csv = Path(folder) / f"{name}.csv"
-    atomic_write(csv, lambda tmp: df.to_csv(tmp, index=index))
+    atomic_write(csv, lambda tmp: rounded(df).to_csv(tmp, index=index))
     return csv
 
 
-def save_table(df, name: str, folder=FIGURES, floatfmt: str = ".3f", caption: str | None = None) -> list:
+def save_table(df, name: str, folder=FIGURES, caption: str | None = None) -> list:
     """Write a pandas DataFrame as <folder>/<name>.csv and .md (``caption``, if given, as a
     paragraph above the table: what it shows, e.g. its cut size); returns the paths."""
     md = Path(folder) / f"{name}.md"
     csv = save_csv(df, name, folder)
-    atomic_write(md, lambda tmp: Path(tmp).write_text(markdown(df, floatfmt, caption) + "\n"))
+    atomic_write(md, lambda tmp: Path(tmp).write_text(markdown(df, caption) + "\n"))
     return [csv, md]
 
 
@@ -58,22 +62,22 @@ def _missing(v) -> bool:
         return False
 
 
-def cell(v, floatfmt: str = ".3f") -> str:
+def cell(v) -> str:
     """One cell of a ``markdown`` table: blank where missing (None, NaN, pd.NA, NaT), floats
-    (Python or numpy) in ``floatfmt``, anything else as str."""
+    (Python or numpy) rounded (``dem.faces.digits.text``), anything else as str."""
     if _missing(v):
         return ""
     if isinstance(v, (float, np.floating)):
-        return format(float(v), floatfmt)
+        return text(v)
     return str(v)
 
 
-def markdown(df, floatfmt: str = ".3f", caption: str | None = None) -> str:
+def markdown(df, caption: str | None = None) -> str:
     """A pipe table of ``df`` (index included) without extra dependencies; missing cells
-    (None, NaN, pd.NA) are blank, the index is printed as str. ``caption``, if given, is a
+    (None, NaN, pd.NA) are blank, the index cells like the others. ``caption``, if given, is a
     paragraph above the table."""
     cols = [df.index.name or ""] + [str(c) for c in df.columns]
-    rows = [["" if _missing(i) else str(i)] + [cell(v, floatfmt) for v in row]
+    rows = [[cell(i)] + [cell(v) for v in row]
             for i, row in zip(df.index, df.itertuples(index=False))]
     lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     table = "\n".join(lines + ["| " + " | ".join(r) + " |" for r in rows])

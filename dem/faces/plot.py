@@ -15,6 +15,7 @@ from matplotlib.collections import PatchCollection
 from matplotlib.patches import Circle, Ellipse
 from matplotlib.ticker import FuncFormatter
 
+from dem.faces.digits import rounded
 from dem.model.deck import Screen
 
 #: what each swept factor is, in a title
@@ -220,32 +221,36 @@ def _cut_text(cut_size: float) -> str:
 
 
 def sweep(eff, factor: str, results=None, peaks=None, ax=None, label: str = "DEM", paper=None):
-    """η (%/s) against the swept ``factor`` from an ``efficiencies`` frame: every seed's run
+    """η (%/s) against the swept ``factor`` from an ``efficiencies`` frame, drawn from the
+    ``rounded`` values of its ``tables.figure_data`` (what the figure's CSV holds): every seed's run
     (small dots), the mean over seeds with ±1 sd of the seeds (bars, with several seeds), the
     fitted curves of ``results`` (cut size m → ``fits.FitResult``), the peaks of ``peaks``
     (cut size m → a row of ``findings.peak_table``: the fitted peak, dotted, and its bootstrap
     interval, shaded) and, with ``paper`` (True, or the legend's label), the paper's
     single-factor optimum as a dashed blue line. No title, no legend (see ``sweep_legend``).
     Returns the axes."""
-    from dem.study.tables import FACTOR_COLUMNS, FACTOR_LABELS, eta_column, sweep_table
+    from dem.study.tables import FACTOR_COLUMNS, FACTOR_LABELS, figure_data
     from dem.study.fits import EQUATIONS
     from dem.banana.sieving import CUT_SIZES
     ax = ax or plt.figure(figsize=(6.4, 4.2)).gca()
-    table, col = sweep_table(eff, factor), FACTOR_COLUMNS[factor]
-    x = table.index.values
+    col = FACTOR_COLUMNS[factor]
+    curves = None if results is None else {c: r.curve for c, r in results.items()}
+    data = rounded(figure_data(eff, factor, curves))      # what the figure's CSV holds
     for c in CUT_SIZES:
         marker, color = _CUT_STYLE[c]
-        e = eta_column(c)
-        ax.plot(eff[col], eff[e], ".", color=color, alpha=0.35, ms=4)
-        sd = table[f"{e}_sd"].values if table["seeds"].min() > 1 else None
-        ax.errorbar(x, table[e], yerr=sd, fmt=marker, color=color, capsize=3,
+        rows = data[data.cut_size_mm == round(c * 1e3, 3)]
+        runs, mean, fit = (rows[rows.series.str.startswith("seed")], rows[rows.series == "mean"],
+                           rows[rows.series == "fit"])
+        x = mean[col].to_numpy()
+        ax.plot(runs[col], runs.eta, ".", color=color, alpha=0.35, ms=4)
+        sd = mean.sd.to_numpy() if mean.seeds.min() > 1 else None
+        ax.errorbar(x, mean.eta, yerr=sd, fmt=marker, color=color, capsize=3,
                     label=f"{label}, {_cut_text(c)}" + (": mean ± 1 sd of the seeds" if sd is not None else ""))
         if results is not None:
-            xs = np.linspace(x.min(), x.max(), 200)
-            ax.plot(xs, results[c].curve(xs), color=color, lw=1.2,
+            ax.plot(fit[col], fit.eta, color=color, lw=1.2,
                     label=f"Eq. {EQUATIONS[factor].number} fit, {_cut_text(c)} (RelE {results[c].rel_error:.2f} %)")
         if peaks is not None:
-            p = peaks[c]
+            p = rounded(peaks[c])
             ax.axvline(p["peak"], color=color, ls=":", lw=1, label=f"fitted peak, {_cut_text(c)}")
             if np.isfinite(p["lo"]):
                 ax.axvspan(p["lo"], p["hi"], color=color, alpha=0.08, label=f"95 % interval of the peak, {_cut_text(c)}")
@@ -327,16 +332,21 @@ def _any_fit(label: str) -> str:
 
 def levels(table, note: str | None = None, fig=None):
     """Figure 12: the mean η at each level of A, B and C (k of the range analysis) of this
-    project's DEM and of the paper's Table 4, each divided by its own mean over the 16 runs
-    (``table``: a ``findings.level_table``), so that both are read on one axis. Returns the
-    figure."""
+    project's DEM, with ±1 sd of k over the seeds where ``table`` has it, and of the paper's
+    Table 4, each divided by its own mean over the 16 runs (``table``: a
+    ``findings.level_table``, drawn from its ``rounded`` values), so that both are read on
+    one axis. Returns the figure."""
     from dem.study.orthogonal import FACTORS
+    table = rounded(table)
     fig = fig or plt.figure(figsize=(11, 3.6))
     axes = fig.subplots(1, len(FACTORS), sharey=True)
     names = {"A": "frequency (Hz)", "B": "amplitude (mm)", "C": "vibration direction angle (°)"}
+    spread = "dem_k_relative_sd" in table and table.dem_k_relative_sd.notna().any()
     for ax, f in zip(axes, FACTORS):
         rows = table[table.factor == f]
-        ax.plot(rows.value, rows.dem_k_relative, "o-", color="tab:red", label="this DEM")
+        ax.errorbar(rows.value, rows.dem_k_relative, yerr=rows.dem_k_relative_sd if spread else None,
+                    fmt="o-", color="tab:red", capsize=3,
+                    label="this DEM" + (": k of the seed means ± 1 sd of k over the seeds" if spread else ""))
         ax.plot(rows.value, rows.published_k_relative, "s--", color="tab:blue", label="paper's Table 4")
         ax.axhline(1.0, color="0.7", lw=0.8, zorder=0)
         ax.set_xticks(rows.value)
@@ -345,6 +355,8 @@ def levels(table, note: str | None = None, fig=None):
     means = table.groupby("factor")[["dem_k", "published_k"]].mean().iloc[0]
     scale = (f"each divided by its own mean over the 16 runs: this DEM {means.dem_k:.1f} %/s, "
              f"the paper's {means.published_k:.1f} %/s")
+    if spread:
+        scale += "; the sd over the seeds: of k computed from each seed's own 16 runs"
     return finish(fig, "Figure 12: η at each level of the three factors (k: mean over the 4 runs of the L16 "
                   "design at that level)", f"{note}\n{scale}" if note else scale,
                   axes[0].get_legend_handles_labels(), ncol=2)
@@ -352,10 +364,11 @@ def levels(table, note: str | None = None, fig=None):
 
 def sieve_curves(table, title: str | None = None, note: str | None = None, ax=None):
     """Figure 8: the cumulative mass passing (%) each sieve aperture for the feed, the
-    undersize and the oversize (``table``: a ``dem.study.tables.sieve_analysis``), the two cut
-    sizes marked. Returns the figure."""
+    undersize and the oversize (``table``: a ``dem.study.tables.sieve_analysis``, drawn from
+    its ``rounded`` values), the two cut sizes marked. Returns the figure."""
     from dem.banana.sieving import CUT_SIZES
     ax = ax or plt.figure(figsize=(6.4, 4.2)).gca()
+    table = rounded(table)
     for name, style in (("feed", "k-o"), ("undersize", "b-s"), ("oversize", "r-^")):
         ax.plot(table.index, table[name], style, label=name)
     cuts = "cut sizes " + " and ".join(f"{c * 1e3:.1f}" for c in CUT_SIZES) + " mm"
@@ -412,21 +425,27 @@ def _gap(box, point) -> float:
     return float(np.hypot(dx, dy))
 
 
-def _plain_log(axis):
-    """A log axis labelled 1, 2, 3, 5 × 10^k in plain numbers ("0.2", "50"), no minor labels."""
+def _plain_log(axis, subs=(1.0, 2.0, 3.0, 5.0)):
+    """A log axis labelled ``subs`` × 10^k in plain numbers ("0.2", "50"), no minor labels."""
     from matplotlib.ticker import LogLocator, NullFormatter
-    axis.set_major_locator(LogLocator(subs=(1.0, 2.0, 3.0, 5.0)))
+    axis.set_major_locator(LogLocator(subs=subs))
     axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
     axis.set_minor_formatter(NullFormatter())
+
+
+#: how much nearer its own point than any other a label should lie (points): a label
+#: between two points is read as the nearer one's only when the other is clearly farther
+LABEL_MARGIN = 12.0
 
 
 def place_labels(ax, x, y, texts, fontsize: float = 7, avoid=None):
     """Label the points (x, y) of ``ax`` with ``texts`` so that no two labels overlap, none
     covers a point (``avoid``: more (x, y) points to keep clear), each lies nearer its own
-    point than any other and all stay inside the axes:
+    point than any other, by ``LABEL_MARGIN`` where it can, and all stay inside the axes:
     each label takes the first free offset of a fixed list (beside the point, then further
-    out with a thin leader line); a label with no free offset takes the last one. Call it
-    after the figure's layout is final. Returns the annotations."""
+    out with a thin leader line) that keeps the margin, else the first free one nearest its
+    own point, else the last one. Call it after the figure's layout is final. Returns the
+    annotations."""
     from matplotlib.transforms import Bbox
     fig = ax.figure
     r = fig.canvas.get_renderer()
@@ -436,23 +455,33 @@ def place_labels(ax, x, y, texts, fontsize: float = 7, avoid=None):
     taken = [Bbox.from_extents(px - pad, py - pad, px + pad, py + pad) for px, py in ax.transData.transform(keep)]
     inside = ax.get_window_extent(r)
     screen = ax.transData.transform(keep)
+
+    def label(i, dx, dy):
+        far = abs(dx) > 6 or abs(dy) > 8
+        return ax.annotate(texts[i], tuple(pts[i]), xytext=(dx, dy), textcoords="offset points", fontsize=fontsize,
+                           ha="left" if dx > 0 else "right" if dx < 0 else "center", va="bottom" if dy > 0 else "top",
+                           arrowprops=dict(arrowstyle="-", color="0.5", lw=0.5, shrinkA=0, shrinkB=3) if far else None)
+
+    def fits(box, i, margin) -> bool:
+        others = min((_gap(box, q) for j, q in enumerate(screen) if j != i), default=np.inf)
+        return (inside.x0 <= box.x0 and box.x1 <= inside.x1 and inside.y0 <= box.y0 and box.y1 <= inside.y1
+                and not any(box.overlaps(t) for t in taken) and _gap(box, screen[i]) + margin <= others)
+
     out = []
-    for i, ((px, py), text) in enumerate(zip(pts, texts)):
-        for k, (dx, dy) in enumerate(_OFFSETS):
-            far = abs(dx) > 6 or abs(dy) > 8
-            a = ax.annotate(text, (px, py), xytext=(dx, dy), textcoords="offset points", fontsize=fontsize,
-                            ha="left" if dx > 0 else "right" if dx < 0 else "center",
-                            va="bottom" if dy > 0 else "top",
-                            arrowprops=dict(arrowstyle="-", color="0.5", lw=0.5, shrinkA=0, shrinkB=3) if far else None)
-            box = a.get_window_extent(r)
-            free = (inside.x0 <= box.x0 and box.x1 <= inside.x1 and inside.y0 <= box.y0 and box.y1 <= inside.y1
-                    and not any(box.overlaps(t) for t in taken)
-                    and _gap(box, screen[i]) <= np.min([_gap(box, q) for q in screen]) + 0.5)   # its own point nearest
-            if free or k == len(_OFFSETS) - 1:
-                taken.append(box)
-                out.append(a)
+    for i in range(len(pts)):
+        placed = None
+        for margin in (LABEL_MARGIN * fig.dpi / 72, -0.5):
+            for dx, dy in _OFFSETS:
+                a = label(i, dx, dy)
+                if fits(a.get_window_extent(r), i, margin):
+                    placed = a
+                    break
+                a.remove()
+            if placed is not None:
                 break
-            a.remove()
+        placed = placed if placed is not None else label(i, *_OFFSETS[-1])
+        taken.append(placed.get_window_extent(r))
+        out.append(placed)
     return out
 
 
@@ -461,8 +490,10 @@ def accuracy_cost(verification, study, noise, fig=None, note: str | None = None)
     time against the error of η for every screen run of the study, with the Pareto front of
     the setups (the seed runs left out), the presets and the seed noise (``noise_band``)
     marked. (b)'s error axis is symlog (linear below 1 %, logarithmic above), so that the
-    reference's error of 0 is drawn at 0; the labels are placed by ``place_labels``."""
+    reference's error of 0 is drawn at 0; the labels are placed by ``place_labels``. Drawn
+    from the ``rounded`` values of the tables."""
     from dem.study.accuracy import CONDITION, noise_band, pareto
+    verification, study, noise = rounded(verification), rounded(study), rounded(noise)
     fig = fig or plt.figure(figsize=(12, 4.8))
     ax, bx = fig.subplots(1, 2)
     x = verification.index.values
@@ -490,14 +521,14 @@ def accuracy_cost(verification, study, noise, fig=None, note: str | None = None)
             bx.scatter(cost[sel], err[sel], marker=marker, color=color, s=50, label=names[kind], zorder=3)
     order = np.argsort(cost.values[front])
     bx.plot(cost.values[front][order], err.values[front][order], "g--", lw=1, label="Pareto front")
-    band = noise_band(noise)
+    band = rounded(noise_band(noise))
     bx.axhspan(0, band, color="0.88", zorder=0,
                label=f"within seed noise: below 2 sd of a difference of two seeds ({band:.1f} %)")
     bx.set_xscale("log")
     bx.set_yscale("symlog", linthresh=1.0, linscale=0.5)
     bx.set_ylim(-0.3, max(float(err.max()), band) * 1.6)       # 0 (the reference) inside, not on the edge
     bx.set_xlim(float(cost.min()) / 1.15, float(cost.max()) * 1.15)
-    _plain_log(bx.xaxis)
+    _plain_log(bx.xaxis, subs=(1.0, 2.0, 5.0))            # 2000 and 3000 would touch
     bx.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
     bx.set(xlabel="compute time of the run (s, one core)",
            ylabel="largest |η error| against the reference (%)\nsymlog: linear below 1 %, so 0 is drawn at 0",
@@ -515,21 +546,30 @@ def accuracy_cost(verification, study, noise, fig=None, note: str | None = None)
     return fig
 
 
+#: ``bench``'s series: (key of a bench row, legend label, colour, style)
+BENCH_SERIES = (("core", "this engine, one run on one thread, one core", "C0", "-o"),
+                ("threads_2", "this engine, one run on 2 threads", "C0", "-^"),
+                ("settle_2", "this engine, 2 runs at once in 2 processes: their sum", "C0", "--s"),
+                ("liggghts", "LIGGGHTS 3.8, one run on one MPI rank, one core", "C3", "-o"),
+                ("liggghts_2", "LIGGGHTS 3.8, one run on 2 MPI ranks", "C3", "--s"))
+
+
 def bench(rows):
-    """``make bench``'s Figure: sphere-steps per second of the settle bed against its size N,
-    this engine and LIGGGHTS, on one core (the same core, taking turns) and on the whole
-    machine (two threads of one run, two processes or two ranks)."""
+    """``make bench``'s figure: the sphere-steps per second of a bed of sand at rest against
+    its number of spheres N (a tick at each size measured), this engine and LIGGGHTS, on one
+    core (the same core, taking turns) and on the whole machine (one run on two threads or
+    two MPI ranks; two runs at once, one per process, as a campaign runs them, summed)."""
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     n = [r["n"] for r in rows]
-    series = [("core", "this engine, one thread", "C0", "-o"), ("threads_2", "this engine, 2 threads", "C0", "-^"),
-              ("settle_2", "this engine, 2 processes", "C0", "--s"),
-              ("liggghts", "LIGGGHTS 3.8, one rank", "C3", "-o"), ("liggghts_2", "LIGGGHTS 3.8, 2 ranks", "C3", "--s")]
-    for key, label, color, style in series:
+    for key, label, color, style in BENCH_SERIES:
         if all(key in r for r in rows):
             ax.plot(n, [r[key] / 1e6 for r in rows], style, color=color, label=label)
-    ax.set(xscale="log", xlabel="spheres N", ylabel="million sphere-steps per second")
+    ax.set(xscale="log", xlabel="number of spheres N", ylabel="million sphere-steps per second")
+    ax.set_xticks(n, [f"{v:,}".replace(",", " ") for v in n])
+    ax.xaxis.set_minor_locator(plt.NullLocator())
     ax.set_ylim(bottom=0)
-    finish(fig, "Throughput of the settle bed against its size",
-           "polydisperse sand on steel at rest, dt = 1 µs; a single run uses the cores as threads, a campaign as processes",
-           legend=ax.get_legend_handles_labels(), ncol=2)
+    finish(fig, "Speed against size: a bed of sand grains at rest",
+           "sand grains 0.4–1.2 mm come to rest on a steel floor, dt = 1 µs; sphere-steps per second: spheres × "
+           "time steps / wall time; a single run uses the cores as threads (or ranks), a campaign as processes",
+           legend=ax.get_legend_handles_labels(), ncol=1)
     return fig

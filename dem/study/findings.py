@@ -151,18 +151,26 @@ def design_table(replicates: np.ndarray, cut_size: float = ORTHOGONAL_CUT_SIZE) 
         unfinished=np.isnan(reps).sum(axis=1), paper_eta=published.efficiency).set_index("run")
 
 
-def level_table(table: pd.DataFrame) -> pd.DataFrame:
+def level_table(table: pd.DataFrame, replicates=None) -> pd.DataFrame:
     """Figure 12's data: one row per factor A, B, C and level 1-4 with the level's value (Hz,
     mm, °), k of this project's ``orthogonal.range_analysis`` ``table`` (dem_k) and of the
     paper's Table 4 (published_k), in %/s, and each divided by its own mean over the 16 runs
     (dem_k_relative, published_k_relative: the mean of a factor's four k in a balanced
-    design)."""
+    design). With ``replicates`` (η of the 16 runs × the seeds, %/s), the seeds' spread:
+    dem_k_sd, the sd over the seeds of k computed from each seed's own 16 runs, and
+    dem_k_relative_sd, the same divided by dem_k's mean."""
     published = paper.load("table4_summary").set_index("statistic")
     out = pd.DataFrame({"factor": f, "level": k, "value": orthogonal.LEVEL_VALUES[f][k - 1],
                         "dem_k": float(table.loc[f"k{k}", f]), "published_k": float(published.loc[f"k{k}", f])}
                        for f in orthogonal.FACTORS for k in range(1, orthogonal.N_LEVELS + 1))
     means = out.groupby("factor")[["dem_k", "published_k"]].transform("mean")
-    return out.assign(dem_k_relative=out.dem_k / means.dem_k, published_k_relative=out.published_k / means.published_k)
+    out = out.assign(dem_k_relative=out.dem_k / means.dem_k, published_k_relative=out.published_k / means.published_k)
+    if replicates is None:
+        return out
+    per_seed = [orthogonal.range_analysis(orthogonal.L16, y) for y in np.asarray(replicates, float).T]
+    sd = pd.Series([pd.Series([t.loc[f"k{k}", f] for t in per_seed]).std(ddof=1)
+                    for f, k in zip(out.factor, out.level)], index=out.index)
+    return out.assign(dem_k_sd=sd, dem_k_relative_sd=sd / means.dem_k)
 
 
 def scale_argument(times: dict) -> dict:
