@@ -4,6 +4,7 @@ KERNEL    := banana-dem
 FIDELITY  ?= standard
 SCHEDULER ?=
 SEEDS     ?=
+FIGURES_DIR ?=
 LAB_ARGS  ?=
 # Jupyter refuses to start as root unless told; a container's user often is root
 ROOT_ARG  := $(if $(filter 0,$(shell id -u)),--allow-root)
@@ -31,10 +32,11 @@ profile: setup
 	$(PY) -m dem.faces.bench.profile
 
 reproduce: setup
-	$(PY) -m dem.faces.reproduce --fidelity $(FIDELITY) $(if $(SCHEDULER),--scheduler $(SCHEDULER)) $(if $(SEEDS),--seeds $(SEEDS))
+	$(PY) -m dem.faces.reproduce --fidelity $(FIDELITY) $(if $(SCHEDULER),--scheduler $(SCHEDULER)) $(if $(SEEDS),--seeds $(SEEDS)) $(if $(FIGURES_DIR),--figures-dir $(FIGURES_DIR))
 
+# the project's root served (README, figures/, data/ browsable), its notebooks/ opened
 lab: setup
-	.venv/bin/jupyter lab notebooks $(ROOT_ARG) $(LAB_ARGS)
+	.venv/bin/jupyter lab --ServerApp.root_dir=$(CURDIR) --LabApp.default_url=/lab/tree/notebooks $(ROOT_ARG) $(LAB_ARGS)
 
 clean:
 	rm -rf build .pytest_cache

@@ -1,7 +1,10 @@
 """Notebook parameters as papermill passes them: executed from another working directory, a
-relative figures_dir is the project's; list values typed after -p parse; a misspelt name stops
-the notebook and names the notebook's parameters. Real papermill runs in the project's kernel
-(the quick 22 Hz, 2.2 mm, 39° run of seed 0 is shipped, so nothing is simulated)."""
+relative figures_dir is the project's; without one, a rerun at other parameters writes
+build/figures/<label>/, says so on the terminal and leaves the shipped figures alone; list
+values typed after -p parse; a misspelt name stops the notebook and names the notebook's
+parameters. ``make reproduce``'s notebook runs show the cells' warnings on the terminal and no
+kernel chatter. Real papermill runs in the project's kernel (the quick 22 Hz, 2.2 mm, 39° run
+of seed 0 is shipped, so nothing is simulated)."""
 import shutil
 import subprocess
 import sys
@@ -10,7 +13,7 @@ from pathlib import Path
 
 import nbformat
 
-from dem.faces.parameters import ROOT
+from dem.faces.parameters import BUILD, FIGURES, ROOT
 
 PAPERMILL = [sys.executable, "-m", "papermill", "-k", "banana-dem", "--no-progress-bar"]
 NOTEBOOK = str(ROOT / "notebooks" / "sieve_analysis.ipynb")
@@ -49,3 +52,38 @@ def test_a_misspelt_parameter_stops_the_notebook_with_the_allowed_names(tmp_path
     assert ("unknown notebook parameter 'fidelty' (did you mean 'fidelity'?); this notebook's "
             "parameters: fidelity, seeds, figures_dir, scheduler") in message
     assert "fig08" not in " ".join(p.name for p in tmp_path.iterdir())
+
+
+def test_a_rerun_at_other_parameters_leaves_the_shipped_figures_and_says_where_it_writes(tmp_path):
+    """The README's papermill example, run from another folder without a figures_dir."""
+    shipped = {p.name: p.read_bytes() for p in FIGURES.glob("fig08_sieve_analysis.*")}
+    folder = BUILD / "figures" / "quick_seeds-0-1"
+    existed = folder.exists()
+    try:
+        done = _papermill(tmp_path, "-p", "fidelity", "quick", "-p", "seeds", "0,1")
+        assert done.returncode == 0, done.stderr[-2000:]
+        assert f"figures and tables go to {folder} (not figures/" in done.stderr     # on the terminal
+        assert sorted(p.name for p in folder.glob("fig08_sieve_analysis.*")) == sorted(shipped)
+        assert {p.name: p.read_bytes() for p in FIGURES.glob("fig08_sieve_analysis.*")} == shipped
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["out.ipynb"]
+    finally:
+        if not existed:
+            shutil.rmtree(folder, ignore_errors=True)
+
+
+def test_make_reproduces_notebook_runs_show_the_cells_warnings_and_no_kernel_chatter(tmp_path):
+    notebook = tmp_path / "warns.ipynb"
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [nbformat.v4.new_code_cell("import warnings\nwarnings.warn('run 7 did not finish: its η is NaN')")]
+    nbformat.write(nb, notebook)
+    run = ("import sys; from pathlib import Path; from dem.faces.reproduce import execute; "
+           "execute(Path(sys.argv[1]), Path(sys.argv[2]), {})")
+    done = subprocess.run([sys.executable, "-c", run, str(notebook), str(tmp_path / "out.ipynb")],
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "out.ipynb: " in done.stderr and "UserWarning: run 7 did not finish: its η is NaN" in done.stderr
+    for chatter in ("without encryption", "KeyboardInterrupt"):
+        assert chatter not in done.stderr + done.stdout
+    plain = subprocess.run([*PAPERMILL, str(notebook), str(tmp_path / "plain.ipynb")], cwd=tmp_path,
+                           capture_output=True, text=True, timeout=600)
+    assert "Kernel is running over TCP without encryption" in plain.stderr    # what it would say

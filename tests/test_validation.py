@@ -162,6 +162,35 @@ def test_good_notebook_parameters_come_back_normalised(tmp_path):
     assert parameters.check(figures_dir="figures")["figures_dir"] == parameters.ROOT / "figures"
 
 
+def test_without_a_folder_only_make_reproduces_defaults_write_the_shipped_figures():
+    """figures/ is what ``make reproduce`` writes at its defaults; other parameters go to
+    build/figures/<label>/, the label naming what differs; a folder given is used as it is."""
+    assert parameters.check(figures_dir=None)["figures_dir"] == parameters.FIGURES
+    assert parameters.check(fidelity="standard", seeds="0,1,2", reading="residence", cut_size_mm=0.7,
+                            figures_dir=None, factor="angle", scheduler="local")["figures_dir"] == parameters.FIGURES
+    build = parameters.BUILD / "figures"
+    for changed, label in ((dict(fidelity="quick", seeds="0,1"), "quick_seeds-0-1"), (dict(seeds=[3]), "seeds-3"),
+                           (dict(reading="process"), "t-process"), (dict(cut_size_mm=0.6), "cut-0.6mm"),
+                           (dict(fidelity="paper", reading="process"), "paper_t-process")):
+        assert parameters.check(figures_dir=None, **changed)["figures_dir"] == build / label
+    assert parameters.check(figures_dir="figures", fidelity="quick")["figures_dir"] == parameters.FIGURES
+
+
+def test_the_notebooks_defaults_are_make_reproduces():
+    """Each notebook's parameters cell sets the defaults ``parameters.DEFAULTS`` names (what
+    decides whether it writes the shipped figures) and no folder."""
+    import ast
+    import nbformat
+    for path in sorted((parameters.ROOT / "notebooks").glob("*.ipynb")):
+        cell = next(c for c in nbformat.read(path, as_version=4).cells if "parameters" in c.metadata.get("tags", []))
+        values = {t.id: ast.literal_eval(node.value) for node in ast.parse(cell.source).body
+                  for t in node.targets}
+        assert values["figures_dir"] is None, path.name
+        for name, default in parameters.DEFAULTS.items():
+            if name in values:
+                assert values[name] == default, (path.name, name)
+
+
 @pytest.mark.parametrize("typed", ["[0, 1]", "[0,1]", "0,1", "0, 1", "0 1", [0, 1], (0, 1)])
 def test_seeds_parse_as_typed_after_p(typed):
     """``papermill -p seeds "[0, 1]"`` and ``-p seeds 0,1`` pass text; -y YAML passes a list."""
