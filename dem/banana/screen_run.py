@@ -82,7 +82,7 @@ def run_screen(scene, progress: bool | None = None, checkpoint=None,
     if bar is not None:
         bar.close()
     wall, cpu = map(float, elapsed())
-    return _dataset(scene, e, series, snaps, scene.screen.n_panels, wall, cpu, finished, resumed_at)
+    return _dataset(scene, e, series, snaps, wall, cpu, finished, resumed_at)
 
 
 def _sample(e, series, n_panels):
@@ -148,28 +148,48 @@ def _resume(path, scene, e, series, snaps) -> np.ndarray:
     return saved["spent"]
 
 
-def _dataset(scene, e, series, snaps, n_panels, wall, cpu, finished, resumed_at):
-    n = e.bmass.size
+def _dataset(scene, e, series, snaps, wall, cpu, finished, resumed_at):
+    bodies = dict(mass=e.bmass, release_time=e.brelease, landing_time=e.bland, exit_time=e.bexit_t,
+                  fate=e.bfate, exit_panel=e.bpanel, exit_position=e.bexit_x)
+    return screen_dataset(scene, bodies, series, snaps, e.time, finished, {
+        "dt": scene.dt, "steps": e.steps, "wall_seconds": wall, "compile_seconds": e.compile_seconds,
+        "cpu_seconds": cpu - e.compile_cpu_seconds,
+        "sphere_steps_per_second": float(e.sphere_steps / max(wall - e.compile_seconds, 1e-9)),
+        "finished": int(finished), "time_limit": scene.duration, "resumed_at": resumed_at,
+        "end_rule": f"{_left_fraction(scene):.0%} of the fed mass has left the screen", **run_attrs()})
+
+
+def screen_dataset(scene, bodies: dict, series: dict, snaps: dict, end_time: float, finished: bool,
+                   attrs: dict) -> xr.Dataset:
+    """The run dataset of a screen scene, whichever code computed it: ``bodies``, per particle,
+    mass (kg), release_time, landing_time, exit_time (s, NaN: none), fate, exit_panel,
+    exit_position (m, (n, 3)); ``series`` the time series (lists per output interval: time,
+    under (per panel), over, on, fed, ke, ratio, n_under, n_over, on_mass, fed_mass, lost);
+    ``snaps`` time and position (n, 3) per snapshot; ``end_time`` (s) where the run stopped;
+    ``attrs`` what the code says of the run (the scene and seed are added)."""
+    n = bodies["mass"].size
+    n_panels = scene.screen.n_panels
     shape = scene.all_particles("shape").astype(str)
     f32 = np.float32
-    under = e.bfate == UNDERSIZE
-    times = sieving_times(e.bmass, e.brelease, e.bland, e.bexit_t, e.time, finished)
-    eff = {r: [efficiency_parts(scene.all_particles("diameter"), e.bmass, under, times[r], c) for c in CUT_SIZES]
-           for r in READINGS}
+    under = bodies["fate"] == UNDERSIZE
+    times = sieving_times(bodies["mass"], bodies["release_time"], bodies["landing_time"],
+                          bodies["exit_time"], end_time, finished)
+    eff = {r: [efficiency_parts(scene.all_particles("diameter"), bodies["mass"], under, times[r], c)
+               for c in CUT_SIZES] for r in READINGS}
     vars_ = {
         "diameter": ("particle", scene.all_particles("diameter").astype(f32),
                      {"units": "m", "long_name": "virtual diameter (Eq. 9)"}),
         "shape": ("particle", shape, {"long_name": "clump shape"}),
-        "mass": ("particle", e.bmass, {"units": "kg", "long_name": "particle mass"}),
-        "release_time": ("particle", e.brelease, {"units": "s", "long_name": "release time"}),
-        "landing_time": ("particle", e.bland, {"units": "s", "long_name": "time of the first contact with the deck "
+        "mass": ("particle", bodies["mass"], {"units": "kg", "long_name": "particle mass"}),
+        "release_time": ("particle", bodies["release_time"], {"units": "s", "long_name": "release time"}),
+        "landing_time": ("particle", bodies["landing_time"], {"units": "s", "long_name": "time of the first contact with the deck "
                                                 "(or of falling through it untouched); NaN: never reached it"}),
-        "fate": ("particle", e.bfate.astype(np.int8),
+        "fate": ("particle", bodies["fate"].astype(np.int8),
                  {"long_name": "fate", "flag_values": "0 1 2 3",
                   "flag_meanings": "on_screen undersize oversize lost"}),
-        "exit_time": ("particle", e.bexit_t, {"units": "s", "long_name": "time of leaving the screen"}),
-        "exit_panel": ("particle", e.bpanel.astype(np.int8), {"long_name": "panel passed (0 = feed end), -1 none"}),
-        "exit_position": (("particle", "xyz"), e.bexit_x.astype(f32), {"units": "m", "long_name": "centre when leaving"}),
+        "exit_time": ("particle", bodies["exit_time"], {"units": "s", "long_name": "time of leaving the screen"}),
+        "exit_panel": ("particle", bodies["exit_panel"].astype(np.int8), {"long_name": "panel passed (0 = feed end), -1 none"}),
+        "exit_position": (("particle", "xyz"), bodies["exit_position"].astype(f32), {"units": "m", "long_name": "centre when leaving"}),
         "undersize_mass": (("time", "panel"), np.array(series["under"]),
                            {"units": "kg", "long_name": "cumulative undersize mass per panel"}),
         "oversize_mass": ("time", np.array(series["over"]), {"units": "kg", "long_name": "cumulative oversize mass"}),
@@ -200,14 +220,6 @@ def _dataset(scene, e, series, snaps, n_panels, wall, cpu, finished, resumed_at)
         "snapshot": ("snapshot", np.array(snaps["time"]), {"units": "s", "long_name": "snapshot time"}),
         "cut_size": ("cut_size", np.array(CUT_SIZES), {"units": "m", "long_name": "target (cut) size"}),
         "reading": ("reading", list(READINGS), {"long_name": "reading of Eq. 10's t (dem.screening.sieving_times)"})},
-        attrs={
-            "scene": json.dumps(scene.to_dict()),
-            "seed": int(scene.origin["kwargs"]["seed"]) if scene.origin else -1,
-            "dt": scene.dt, "steps": e.steps, "wall_seconds": wall, "compile_seconds": e.compile_seconds,
-            "cpu_seconds": cpu - e.compile_cpu_seconds,
-            "sphere_steps_per_second": float(e.sphere_steps / max(wall - e.compile_seconds, 1e-9)),
-            "finished": int(finished), "time_limit": scene.duration,
-            "resumed_at": resumed_at,
-            "end_rule": f"{_left_fraction(scene):.0%} of the fed mass has left the screen",
-            **run_attrs()})
+        attrs={"scene": json.dumps(scene.to_dict()),
+               "seed": int(scene.origin["kwargs"]["seed"]) if scene.origin else -1, **attrs})
     return ds

@@ -1,0 +1,215 @@
+"""The cross-code check: Table 1's three single-factor sweeps computed by this engine and by
+LIGGGHTS on the same scenes, cached per run, and compared condition by condition.
+
+The scenes: the ``standard`` preset with spheres for clumps (LIGGGHTS takes spheres) and one
+time step for every condition, ``DT_FRACTION`` of the Rayleigh time (the preset's 0.2 is too
+coarse for the spheres' fastest impact at every swept setting: the scene refuses it).
+This engine's runs are ordinary campaign runs (``dem.study.campaign``, keyed by MODEL_VERSION,
+cached in data/runs/standard/); LIGGGHTS' are cached as data/runs/liggghts/<key>.nc, the key
+hashing the scene, the seed, LIGGGHTS' version and the deck's facets (not MODEL_VERSION:
+LIGGGHTS' results do not change with it). A LIGGGHTS run is computed in
+build/liggghts/<key>/ by the process holding the run's lock (``campaign``'s), written
+atomically, and its folder removed: a killed campaign resumes with the runs not yet written.
+"""
+from __future__ import annotations
+
+import shutil
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from dem.banana import liggghts as screen_liggghts
+from dem.banana.presets import banana_screen
+from dem.banana.sieving import CUT_SIZES, UNDERSIZE, efficiency
+from dem.core import liggghts
+from dem.core.io import write_run
+from dem.core.provenance import described, digest
+from dem.paths import ROOT
+from dem.study import campaign
+
+#: the time step of every cross-code scene, as a fraction of the Rayleigh time
+DT_FRACTION = 0.16
+OVERRIDES = dict(spheres_only=True, dt_fraction=DT_FRACTION)
+FIDELITY = "standard"
+ENGINE_SEEDS = (0, 1, 2)
+LIGGGHTS_SEEDS = (0,)
+#: the centre of the sweeps (the one condition all three share), computed with more seeds
+CENTRE = (20.0, 2.0, 45.0)
+CENTRE_SEEDS = (0, 1, 2)
+LIGGGHTS_RUNS = campaign.RUNS / "liggghts"
+WORK = ROOT / "build" / "liggghts"
+#: size classes (m) of the passage table: edges of d_v
+SIZE_EDGES = (0.3e-3, 0.5e-3, 0.6e-3, 0.7e-3, 0.8e-3, 1.0e-3, 1.4e-3)
+
+
+def conditions() -> list:
+    """The 18 distinct (frequency Hz, amplitude mm, angle °) of the three sweeps, the centre first."""
+    found = []
+    for factor, (levels, f, a, ang) in campaign.SWEEPS.items():
+        for x in levels:
+            vals = {"frequency": f, "amplitude": a, "angle": ang, factor: x}
+            found.append((vals["frequency"], vals["amplitude"], vals["angle"]))
+    found = list(dict.fromkeys(found))
+    return [CENTRE] + [c for c in found if c != CENTRE]
+
+
+def engine_runs(seeds=ENGINE_SEEDS) -> list:
+    """This engine's campaign runs of every condition."""
+    return [campaign.spec(*c, FIDELITY, s, **OVERRIDES) for s in seeds for c in conditions()]
+
+
+@dataclass(frozen=True)
+class LiggghtsRun:
+    """One LIGGGHTS run: a condition, a seed and the deck's prisms (``dem.banana.liggghts``)."""
+
+    frequency_hz: float
+    amplitude_mm: float
+    angle_deg: float
+    seed: int = 0
+    facets: int = screen_liggghts.FACETS
+    prism: str = "circumscribed"
+
+    def scene(self):
+        return banana_screen(self.frequency_hz, self.amplitude_mm, self.angle_deg, fidelity=FIDELITY,
+                             seed=self.seed, **OVERRIDES)
+
+    @property
+    def key(self) -> str:
+        """sha256 over the scene, the seed, LIGGGHTS' version and the deck (first 16 hex)."""
+        return _key_of(self)
+
+    def path(self, root: Path = LIGGGHTS_RUNS) -> Path:
+        return Path(root) / f"{self.key}.nc"
+
+
+@lru_cache(maxsize=None)
+def _key_of(run: LiggghtsRun) -> str:
+    return digest({"scene": described(run.scene().to_dict()), "seed": run.seed,
+                   "code": f"LIGGGHTS {liggghts.installed_version()}", "facets": run.facets,
+                   "prism": run.prism})[:16]
+
+
+def liggghts_runs(seeds=LIGGGHTS_SEEDS, centre_seeds=CENTRE_SEEDS) -> list:
+    """LIGGGHTS' runs: every condition with ``seeds``, the centre with ``centre_seeds``; seed 0
+    first, the centre first (the order they are computed in)."""
+    runs = [LiggghtsRun(*CENTRE, s) for s in sorted(set(seeds) | set(centre_seeds))]
+    runs += [LiggghtsRun(*c, s) for s in seeds for c in conditions()]
+    return sorted(dict.fromkeys(runs), key=lambda r: (r.seed, (r.frequency_hz, r.amplitude_mm,
+                                                                r.angle_deg) != CENTRE))
+
+
+def ensure_liggghts(runs, root: Path = LIGGGHTS_RUNS, nice: int = 19, keep: bool = False,
+                    progress=print) -> list:
+    """Compute the LIGGGHTS runs not cached under ``root``, one at a time at niceness ``nice``,
+    each written atomically once finished (its folder in build/liggghts/ removed unless
+    ``keep``); a run another process holds is skipped. Returns the paths cached now."""
+    done = []
+    for run in runs:
+        path = run.path(root)
+        if _cached(path):
+            done.append(path)
+            continue
+        fd = campaign._try_lock(path)
+        if fd is None:
+            continue
+        try:
+            if not _cached(path):
+                work = WORK / run.key
+                shutil.rmtree(work, ignore_errors=True)
+                progress(f"LIGGGHTS {run}: computing in {work}")
+                ds = screen_liggghts.run(run.scene(), work, run.facets, run.prism, nice=nice)
+                write_run(ds, path)
+                if not keep:
+                    shutil.rmtree(work, ignore_errors=True)
+                progress(f"LIGGGHTS {run}: {path} ({ds.attrs['wall_seconds']:.0f} s wall, "
+                         f"{ds.attrs['cpu_seconds']:.0f} s CPU)")
+            done.append(path)
+        finally:
+            campaign._unlock(path, fd)
+    return done
+
+
+def _cached(path: Path) -> bool:
+    try:
+        campaign.read_whole(path)
+        return True
+    except (FileNotFoundError, campaign.DamagedRunError):
+        return False
+
+
+def shipped(runs, root=None) -> dict:
+    """{run: dataset} of the ``runs`` whose files are there (LiggghtsRun or campaign RunSpec)."""
+    out = {}
+    for run in runs:
+        path = run.path(root) if root is not None else run.path()
+        if _cached(path):
+            out[run] = campaign.read_whole(path)
+    return out
+
+
+def summary(ds) -> dict:
+    """What the cross-code table compares of one run: η (%/s) at both cut sizes, the mean
+    residence time (s), the undersize share (% of the fed mass) and the passage (% of each
+    size class's mass in the undersize)."""
+    under = ds["fate"].values == UNDERSIZE
+    mass, d = ds["mass"].values, ds["diameter"].values.astype(float)
+    row = {f"eta_{c * 1e3:g}": efficiency(ds, c) for c in CUT_SIZES}
+    row["residence_s"] = float(ds["sieving_time"].sel(reading="residence"))
+    row["undersize_pct"] = 100.0 * mass[under].sum() / mass.sum()
+    for lo, hi in zip(SIZE_EDGES[:-1], SIZE_EDGES[1:]):
+        cls = (d >= lo) & (d < hi)
+        row[f"pass_{lo * 1e3:g}-{hi * 1e3:g}"] = 100.0 * mass[cls & under].sum() / mass[cls].sum() \
+            if cls.any() else np.nan
+    return row
+
+
+def table(engine: dict, other: dict) -> pd.DataFrame:
+    """Per condition and quantity: each code's mean over its seeds, seed sd and count, and the
+    difference in units of the noise, (L − E) / √(sd_E² + sd_L²) with each sd the condition's
+    own where it has two seeds or more, else the pooled sd of that code over all conditions."""
+    rows = []
+    for code, runs in (("engine", engine), ("liggghts", other)):
+        for run, ds in runs.items():
+            rows.append({"code": code, "frequency_hz": run.frequency_hz, "amplitude_mm": run.amplitude_mm,
+                         "angle_deg": run.angle_deg, "seed": run.seed, **summary(ds)})
+    cols = ["frequency_hz", "amplitude_mm", "angle_deg"]
+    if not rows:
+        return pd.DataFrame(columns=cols + ["quantity"])
+    long = pd.DataFrame(rows).melt(id_vars=["code", *cols, "seed"], var_name="quantity")
+    stats = long.groupby(["code", *cols, "quantity"])["value"].agg(["mean", "std", "count"]).reset_index()
+    pooled = stats.groupby(["code", "quantity"])["std"].apply(lambda s: float(np.sqrt(np.nanmean(s ** 2))))
+    wide = stats.pivot_table(index=[*cols, "quantity"], columns="code", values=["mean", "std", "count"])
+    wide.columns = [f"{a}_{b}" for a, b in wide.columns]
+    wide = wide.reset_index()
+    for code in ("engine", "liggghts"):
+        for k in ("mean", "std", "count"):
+            if f"{k}_{code}" not in wide:
+                wide[f"{k}_{code}"] = np.nan
+        noise = wide.apply(lambda r: r[f"std_{code}"] if r[f"count_{code}"] >= 2 else
+                           pooled.get((code, r["quantity"]), np.nan), axis=1)
+        wide[f"noise_{code}"] = noise
+    wide["difference_in_noise"] = (wide["mean_liggghts"] - wide["mean_engine"]) / np.sqrt(
+        wide["noise_engine"] ** 2 + wide["noise_liggghts"] ** 2)
+    order = {c: i for i, c in enumerate(conditions())}
+    wide["_o"] = [order.get(tuple(x), 99) for x in wide[cols].itertuples(index=False)]
+    return wide.sort_values(["_o", "quantity"]).drop(columns="_o").reset_index(drop=True)
+
+
+def missing(engine: dict, other: dict) -> pd.DataFrame:
+    """Per condition: the seeds each code has shipped and the ones still to compute."""
+    want_e, want_l = engine_runs(), liggghts_runs()
+    rows = []
+    for c in conditions():
+        has_e = sorted(r.seed for r in engine if (r.frequency_hz, r.amplitude_mm, r.angle_deg) == c)
+        has_l = sorted(r.seed for r in other if (r.frequency_hz, r.amplitude_mm, r.angle_deg) == c)
+        need_e = sorted(r.seed for r in want_e if (r.frequency_hz, r.amplitude_mm, r.angle_deg) == c)
+        need_l = sorted(r.seed for r in want_l if (r.frequency_hz, r.amplitude_mm, r.angle_deg) == c)
+        rows.append({"frequency_hz": c[0], "amplitude_mm": c[1], "angle_deg": c[2],
+                     "engine seeds": " ".join(map(str, has_e)) or "none",
+                     "engine to compute": " ".join(str(s) for s in need_e if s not in has_e) or "-",
+                     "LIGGGHTS seeds": " ".join(map(str, has_l)) or "none",
+                     "LIGGGHTS to compute": " ".join(str(s) for s in need_l if s not in has_l) or "-"})
+    return pd.DataFrame(rows)

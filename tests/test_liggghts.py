@@ -1,0 +1,202 @@
+"""The screen in LIGGGHTS beside this engine: the writer's input runs, a few-particle screen
+gives the same fates and landing times in both codes, the reader's dataset takes every
+analysis; and the cases that separate the two codes' contact laws, each against theory.
+
+Skipped, saying so, where Debian's ``liggghts`` is not installed."""
+import math
+import shutil
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import dem
+from dem.banana import liggghts as screen_liggghts
+from dem.core.engine import Engine
+from dem.core.io import read_run, write_run
+from dem.model.deck import Screen
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _dem_theory import G, SAND, STEEL, e_star, interactions, sphere_mass, static_overlap  # noqa: E402
+from _liggghts_cases import run_spheres  # noqa: E402
+
+pytestmark = pytest.mark.skipif(shutil.which("liggghts") is None,
+                                reason="LIGGGHTS is not installed (Debian: apt-get install liggghts): "
+                                       "the cross-code tests are skipped")
+
+SAND_E = dict(shear_modulus=SAND.shear_modulus, poisson=SAND.poisson)
+STEEL_E = dict(shear_modulus=STEEL.shear_modulus, poisson=STEEL.poisson)
+
+
+def rayleigh(radius):
+    """T_R = πR√(ρ/G)/(0.1631ν + 0.8766) of a sand sphere (s)."""
+    return math.pi * radius * math.sqrt(SAND.density / SAND.shear_modulus) / (0.1631 * SAND.poisson + 0.8766)
+
+
+# ------------------------------------------------------------------ the screen, few particles
+@pytest.fixture(scope="module")
+def few():
+    """Eight spheres, fed 50 ms apart (they never meet), fines of 0.3–0.45 mm and coarse of
+    1.1–1.4 mm, at 20 Hz, 0.8 mm, 45° (Γ = 1.3: the particles hop low, so a fine one's fate
+    does not hang on where a high throw lands it); every particle leaves the screen."""
+    scene = dem.scenes.banana_screen(20.0, 0.8, 45.0, fidelity="quick", seed=0, spheres_only=True,
+                                     count=8, rate=20.0, size_means=(0.35e-3, 1.2e-3), dt_fraction=0.16,
+                                     time_limit=4.0, left_fraction=1.0)
+    return scene, screen_liggghts.run(scene), dem.run(scene)
+
+
+def test_few_particles_same_fates_and_landing_times_in_both_codes(few):
+    """Same fates for every particle, and the first touch of the deck (before any bounce can
+    part the codes) within half a sample interval of LIGGGHTS' trace and two steps."""
+    scene, lg, ours = few
+    assert bool(lg.attrs["finished"]) and bool(ours.attrs["finished"])
+    assert lg["fate"].values.tolist() == ours["fate"].values.tolist()
+    assert set(lg["fate"].values.tolist()) == {1, 2}, "fines pass, coarse go over: both fates occur"
+    tol = 0.5 * screen_liggghts.DUMP_INTERVAL + 2 * scene.dt
+    gap = np.abs(lg["landing_time"].values - ours["landing_time"].values)
+    assert np.all(gap <= tol), f"landing times differ by {gap} s (tolerance {tol:.2g} s)"
+    assert np.allclose(lg["release_time"].values, ours["release_time"].values, atol=scene.dt)
+
+
+def test_reader_round_trips_into_a_dataset_every_analysis_takes(few, tmp_path):
+    """The LIGGGHTS run has every variable of this engine's run, survives write_run/read_run,
+    and dem.screening.efficiency gives its η from the file as from memory."""
+    scene, lg, ours = few
+    assert set(ours.variables) <= set(lg.variables)
+    back = read_run(write_run(lg, tmp_path / "run.nc"))
+    for cut in (0.6e-3, 0.7e-3):
+        eta = dem.screening.efficiency(back, cut)
+        assert np.isfinite(eta) and eta == pytest.approx(dem.screening.efficiency(lg, cut), rel=1e-12)
+    assert back.attrs["code"].startswith("LIGGGHTS") and back.attrs["facets"] == screen_liggghts.FACETS
+
+
+# ------------------------------------------------------------------ the facets
+def _rest_height_on_prisms(radius, wire_r, half_pitch, facets, prism):
+    """Height (m) above the mesh plane of a sphere's centre resting over a square aperture on
+    four prisms (``dem.banana.liggghts.prism_triangles``): where its distance to each prism's
+    cross-section polygon equals its radius (bisection)."""
+    rho = wire_r / math.cos(math.pi / facets) if prism == "circumscribed" else wire_r
+    th = math.pi / facets + 2 * math.pi * np.arange(facets) / facets
+    v = np.c_[rho * np.cos(th), rho * np.sin(th)]
+
+    def dist(h):
+        p = np.array([half_pitch, h])
+        out = []
+        for a, b in zip(v, np.roll(v, -1, axis=0)):
+            t = np.clip(np.dot(p - a, b - a) / np.dot(b - a, b - a), 0.0, 1.0)
+            out.append(np.linalg.norm(p - (a + t * (b - a))))
+        return min(out)
+    lo, hi = 0.0, radius + rho
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if dist(mid) < radius else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def test_facet_bracket_a_sphere_rests_between_inscribed_and_circumscribed_prisms():
+    """A 1 mm sand sphere at rest in an aperture of a flat mesh of 0.7 mm wires: on this
+    engine's analytic cylinders its centre is at √((R+r)² − (p/2)²) above the mesh plane; on
+    LIGGGHTS' 8-faced prisms at the polygon's height (theory, the same construction), lower
+    on the inscribed prism, higher on the circumscribed one: the two bracket the cylinder.
+    Tolerance 0.5 µm (the static overlap is 0.1 µm)."""
+    d, r_s = 1e-3, 0.5e-3
+    screen = Screen("steel", slopes_deg=(0.0,), panel_length=8 * 1.4e-3, width=8 * 1.4e-3)
+    p, r_w = screen.pitch, 0.5 * screen.wire_diameter
+    box = ((0.0, 0.0, -3e-3), (8 * p, 8 * p, 3e-3))
+    dt = 0.2 * rayleigh(r_s)
+    steps = int(round(10e-3 / dt))
+    cylinder = math.sqrt((r_s + r_w) ** 2 - (0.5 * p) ** 2)
+    sc = dem.Scene(materials=[SAND, STEEL], interactions=interactions(["sand", "steel"], 0.1, 0.5, 0.01),
+                   particles=dem.Particles("sand", [d], [[4 * p, 4 * p, cylinder + 20e-6]]), screen=screen,
+                   domain=dem.Box(*box), gravity=(0.0, 0.0, -G), duration=10e-3, dt=dt)
+    e = Engine(sc)
+    e.advance(steps)
+    assert e.bx[0, 2] == pytest.approx(cylinder, abs=0.5e-6)
+    heights = {}
+    for prism in screen_liggghts.PRISMS:
+        theory = _rest_height_on_prisms(r_s, r_w, 0.5 * p, screen_liggghts.FACETS, prism)
+        x, v, _ = run_spheres(d, [4 * p, 4 * p, theory + 20e-6], [0, 0, 0], [0, 0, 0], SAND.density, SAND_E,
+                              STEEL_E, (0.1, 0.1), (0.5, 0.5), (0.01, 0.01), dt, steps, box, gravity=G,
+                              deck=screen_liggghts.deck_triangles(screen, screen_liggghts.FACETS, prism))
+        assert x[0, 2] == pytest.approx(theory, abs=0.5e-6), prism
+        heights[prism] = x[0, 2]
+    assert heights["inscribed"] < e.bx[0, 2] - 10e-6 < e.bx[0, 2] + 10e-6 < heights["circumscribed"]
+
+
+# ------------------------------------------------------------------ the contact laws
+D = 5e-4
+R = 0.5 * D
+M = sphere_mass(SAND, D)
+WALL_BOX = ((-1e-3, -1e-3, -1e-4), (2e-3, 1e-3, 2e-3))
+
+
+def _wall_scene(velocity, e, mu, dt, duration):
+    return dem.Scene(materials=[SAND, STEEL], interactions=interactions(["sand", "steel"], e, mu),
+                     particles=dem.Particles("sand", [D], [[0.0, 0.0, R + 1e-6]], [velocity]),
+                     walls=[dem.Plane((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), "steel")], gravity=(0.0, 0.0, 0.0),
+                     duration=duration, dt=dt)
+
+
+def test_normal_damping_implicit_gives_e_where_liggghts_explicit_loses_it():
+    """Normal sand–steel impact at 0.1 m/s, e = 0.1 (Table 1's particle–particle value), dt =
+    0.2 T_R: the rebound/approach ratio of the damped Hertz law is e. This engine's damping
+    (the normal velocity at the end of the step, implicit) gives it within 3 %; LIGGGHTS'
+    (the half-step velocity, explicit) gives ~13 % less, so its particles lose more energy per
+    impact at the time step both codes run."""
+    e, v = 0.1, 0.1
+    dt = 0.2 * rayleigh(R)
+    steps = int(round(3e-4 / dt))
+    ours = dem.run(_wall_scene((0, 0, -v), e, 0.0, dt, steps * dt)).velocity.values[-1, 0, 2] / v
+    _, lv, _ = run_spheres(D, [0, 0, R + 1e-6], [0, 0, -v], [0, 0, 0], SAND.density, SAND_E, STEEL_E,
+                           (e, e), (0, 0), (0, 0), dt, steps, WALL_BOX, floor=0.0)
+    theirs = lv[0, 2] / v
+    assert ours == pytest.approx(e, rel=0.03)
+    assert theirs < 0.92 * e, f"LIGGGHTS' rebound ratio {theirs:.4f} against e = {e}"
+
+
+def test_friction_cap_on_the_elastic_force_gives_coulombs_impulse():
+    """Oblique sand–steel impact in gross sliding (v_n = 0.1, v_t = 1 m/s, μ = 0.3, e = 0.5,
+    dt = 0.1 T_R): Coulomb's law gives the tangential impulse μ(1+e) m v_n. This engine caps
+    the friction at μ F_n(elastic), whose impulse is the whole normal impulse (the damping's
+    integral over a contact that starts and ends at zero overlap is zero), and gives it within
+    2 %; LIGGGHTS caps at μ|F_n + F_dn|, which counts the unclipped pull at the contact's end
+    as pressure too, and gives ~6 % more."""
+    vn, vt, mu, e = 0.1, 1.0, 0.3, 0.5
+    dt = 0.1 * rayleigh(R)
+    steps = int(round(2e-4 / dt))
+    coulomb = mu * (1 + e) * vn
+    ours = vt - dem.run(_wall_scene((vt, 0, -vn), e, mu, dt, steps * dt)).velocity.values[-1, 0, 0]
+    _, lv, _ = run_spheres(D, [0, 0, R + 1e-6], [vt, 0, -vn], [0, 0, 0], SAND.density, SAND_E, STEEL_E,
+                           (e, e), (mu, mu), (0, 0), dt, steps, WALL_BOX, floor=0.0)
+    theirs = vt - lv[0, 0]
+    assert ours == pytest.approx(coulomb, rel=0.02)
+    assert theirs > 1.04 * coulomb, f"LIGGGHTS' tangential Δv {theirs:.5f} against μ(1+e)v_n = {coulomb:.5f}"
+
+
+def test_rolling_friction_between_spheres_uses_each_radius_not_r_star():
+    """Sphere A spinning at 10 rad/s on sphere B on a floor, no sliding friction, μ_r = 0.1
+    between the spheres only, 0.5 ms: Eq. 7, T_i = −μ_r F_n R_i ω̂_i, slows A at
+    μ_r m g R / I and leaves B still. This engine does (within 3 %); LIGGGHTS' cdt model
+    takes R* = R/2 and the relative spin ω_A − ω_B, so A slows half as fast and B spins up."""
+    mur, w0, t = 0.1, 10.0, 0.5e-3
+    inertia = 0.4 * M * R * R
+    zb = R - static_overlap(2 * M * G, R, e_star(SAND, STEEL))
+    za = zb + 2 * R - static_overlap(M * G, R / 2, e_star(SAND, SAND))
+    dt = 0.2 * rayleigh(R)
+    steps = int(round(t / dt))
+    drop = mur * M * G * R * (steps * dt) / inertia           # Eq. 7's loss of spin (rad/s)
+    its = {("sand", "sand"): dem.Interaction(restitution=0.5, friction=0.0, rolling_friction=mur),
+           ("sand", "steel"): dem.Interaction(restitution=0.5, friction=0.0, rolling_friction=0.0)}
+    sc = dem.Scene(materials=[SAND, STEEL], interactions=its,
+                   particles=dem.Particles("sand", [D, D], [[0, 0, zb], [0, 0, za]], [[0, 0, 0]] * 2,
+                                           [[0, 0, 0], [0, w0, 0]]),
+                   walls=[dem.Plane((0, 0, 0), (0, 0, 1), "steel")], gravity=(0, 0, -G),
+                   duration=steps * dt, dt=dt)
+    w = dem.run(sc).angular_velocity.values[-1]
+    assert w0 - w[1, 1] == pytest.approx(drop, rel=0.03) and abs(w[0, 1]) < 1e-9
+    _, _, lw = run_spheres([D, D], [[0, 0, zb], [0, 0, za]], [[0, 0, 0]] * 2, [[0, 0, 0], [0, w0, 0]],
+                           SAND.density, SAND_E, STEEL_E, (0.5, 0.5), (0, 0), (mur, 0.0), dt, steps,
+                           ((-2e-3, -2e-3, -1e-4), (2e-3, 2e-3, 3e-3)), gravity=G, floor=0.0)
+    assert w0 - lw[1, 1] == pytest.approx(0.5 * drop, rel=0.1), "LIGGGHTS: half the loss (R* = R/2)"
+    assert lw[0, 1] == pytest.approx(0.5 * drop, rel=0.1), "LIGGGHTS: B spun up by the relative spin"
