@@ -376,7 +376,7 @@ def _products(scene, release, data, t_sample, amp, omega, t_end, facets, prism, 
         "compile_seconds": 0.0, "sphere_steps_per_second": float("nan"),
         "finished": int(finished), "time_limit": scene.duration, "resumed_at": 0.0,
         "end_rule": f"{fraction:.0%} of the fed mass has left the screen",
-        **run_attrs(), "code": f"LIGGGHTS {liggghts.installed_version()}",
+        **run_attrs(), "code": liggghts.installed_version(),
         "facets": int(facets), "prism": prism, "sample_interval": DUMP_INTERVAL,
         "liggghts_end_time": t_end})
 

@@ -219,9 +219,11 @@ def _cut_text(cut_size: float) -> str:
     return f"{cut_size * 1e3:.1f} mm"
 
 
-def sweep(eff, factor: str, results=None, peaks=None, ax=None, label: str = "DEM", paper=None):
+def sweep(eff, factor: str, results=None, peaks=None, ax=None, label: str = "DEM", paper=None,
+          hollow: bool = False, shift: float = 0.0):
     """η (%/s) against the swept ``factor`` from an ``efficiencies`` frame: every seed's run
-    (small dots), the mean over seeds with ±1 sd of the seeds (bars, with several seeds), the
+    (small dots), the mean over seeds with ±1 sd of the seeds (bars, with several seeds;
+    ``hollow`` markers, all drawn ``shift`` to the right in the factor's unit), the
     fitted curves of ``results`` (cut size m → ``fits.FitResult``), the peaks of ``peaks``
     (cut size m → a row of ``findings.peak_table``: the fitted peak, dotted, and its bootstrap
     interval, shaded) and, with ``paper`` (True, or the legend's label), the paper's
@@ -236,9 +238,10 @@ def sweep(eff, factor: str, results=None, peaks=None, ax=None, label: str = "DEM
     for c in CUT_SIZES:
         marker, color = _CUT_STYLE[c]
         e = eta_column(c)
-        ax.plot(eff[col], eff[e], ".", color=color, alpha=0.35, ms=4)
-        sd = table[f"{e}_sd"].values if table["seeds"].min() > 1 else None
-        ax.errorbar(x, table[e], yerr=sd, fmt=marker, color=color, capsize=3,
+        ax.plot(eff[col] + shift, eff[e], ".", color=color, alpha=0.35, ms=4)
+        sd = table[f"{e}_sd"].values if table["seeds"].max() > 1 else None
+        ax.errorbar(x + shift, table[e], yerr=sd, fmt=marker, color=color, capsize=3,
+                    mfc="white" if hollow else color,
                     label=f"{label}, {_cut_text(c)}" + (": mean ± 1 sd of the seeds" if sd is not None else ""))
         if results is not None:
             xs = np.linspace(x.min(), x.max(), 200)
@@ -292,6 +295,38 @@ def sweep_figure(eff, factor: str, notebook: str, note: str | None = None, resul
         extra = "DEM only: no measured efficiencies in data/experiment (the paper printed them only as plotted points)"
         note = f"{note}\n{extra}" if note else extra
     return finish(fig, sweep_title(notebook, factor, measured is not None), note, sweep_legend(ax), ncol=3)
+
+
+def crosscode_figure(engine, other, factor: str, code: str, note: str | None = None, measured=None):
+    """Figures 9-11 as the cross-code check: η against the swept ``factor`` of this engine
+    (``engine``, an ``efficiencies`` frame, filled markers) and of the independent ``code``
+    (``other``, hollow markers, drawn a little to the right), with ``measured`` efficiencies
+    (a ``dem.study.experiment.load`` frame) where there are any; ``note`` under the title.
+    Either frame may be empty (runs not computed yet): the note says so. Returns the figure."""
+    from dem.banana.sieving import CUT_SIZES
+    from dem.study.campaign import SWEEPS
+    fig = plt.figure(figsize=(6.4, 4.4))
+    ax = fig.gca()
+    levels = np.asarray(SWEEPS[factor][0])
+    step = float(np.min(np.diff(levels)))
+    lacking = []
+    for eff, label, hollow, shift in ((engine, "this engine", False, 0.0), (other, code, True, 0.15 * step)):
+        if len(eff):
+            sweep(eff, factor, ax=ax, label=label, hollow=hollow, shift=shift)
+        else:
+            lacking.append(label)
+    if measured is not None:
+        for c in CUT_SIZES:
+            m = measured[measured.cut_size_mm == round(c * 1e3, 1)]
+            ax.plot(m.value, m.efficiency, "--", marker="x", color=_CUT_STYLE[c][1], label=f"measured, {_cut_text(c)}")
+    ax.set_xticks(levels)
+    extra = [f"{', '.join(lacking)}: no runs shipped yet (make crosscode)"] if lacking else []
+    if measured is None:
+        extra.append("no measured efficiencies in data/experiment (the paper printed them only as plotted points)")
+    note = "\n".join(([note] if note else []) + extra)
+    title = (f"Figure {figure_number('validation', factor)}: this engine against {code}: η against "
+             f"{FACTOR_NAMES[factor]} ({held_fixed(factor, 'sweeps')})")
+    return finish(fig, title, note, sweep_legend(ax), ncol=2)
 
 
 def readings(sweeps: dict, results: dict, peaks, fig=None, note: str | None = None):

@@ -18,7 +18,7 @@ KERNEL = "banana-dem"
 PLAN = [("single_factor", {"factor": "frequency"}), ("single_factor", {"factor": "amplitude"}),
         ("single_factor", {"factor": "angle"}), ("screen_snapshot", {}), ("sieve_analysis", {}),
         ("validation", {"factor": "frequency"}), ("validation", {"factor": "amplitude"}),
-        ("validation", {"factor": "angle"}), ("orthogonal", {}), ("sieving_time", {}), ("accuracy_cost", {})]
+        ("validation", {"factor": "angle"}), ("crosscode", {}), ("orthogonal", {}), ("sieving_time", {}), ("accuracy_cost", {})]
 DEFAULT_SEEDS = campaign.DEFAULT_SEEDS
 
 

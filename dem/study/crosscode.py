@@ -39,6 +39,10 @@ LIGGGHTS_SEEDS = (0,)
 #: the centre of the sweeps (the one condition all three share), computed with more seeds
 CENTRE = (20.0, 2.0, 45.0)
 CENTRE_SEEDS = (0, 1, 2)
+#: the LIGGGHTS that computes (and whose version keys) the shipped runs: Debian's package
+VERSION = "LIGGGHTS-PUBLIC 3.8.0"
+#: its name in figures and tables
+CODE = "LIGGGHTS " + VERSION.split()[-1].rsplit(".", 1)[0]
 LIGGGHTS_RUNS = campaign.RUNS / "liggghts"
 WORK = ROOT / "build" / "liggghts"
 #: size classes (m) of the passage table: edges of d_v
@@ -71,6 +75,7 @@ class LiggghtsRun:
     seed: int = 0
     facets: int = screen_liggghts.FACETS
     prism: str = "circumscribed"
+    version: str = VERSION
 
     def scene(self):
         return banana_screen(self.frequency_hz, self.amplitude_mm, self.angle_deg, fidelity=FIDELITY,
@@ -88,7 +93,7 @@ class LiggghtsRun:
 @lru_cache(maxsize=None)
 def _key_of(run: LiggghtsRun) -> str:
     return digest({"scene": described(run.scene().to_dict()), "seed": run.seed,
-                   "code": f"LIGGGHTS {liggghts.installed_version()}", "facets": run.facets,
+                   "code": f"LIGGGHTS {run.version}", "facets": run.facets,
                    "prism": run.prism})[:16]
 
 
@@ -107,7 +112,11 @@ def ensure_liggghts(runs, root: Path = LIGGGHTS_RUNS, nice: int = 19, keep: bool
     each written atomically once finished (its folder in build/liggghts/ removed unless
     ``keep``); a run another process holds is skipped. Returns the paths cached now."""
     done = []
+    installed = liggghts.installed_version()
     for run in runs:
+        if run.version != installed:
+            raise RuntimeError(f"LiggghtsRun.version = {run.version!r}, but the installed LIGGGHTS is "
+                               f"{installed!r}: its runs would be keyed as another version's")
         path = run.path(root)
         if _cached(path):
             done.append(path)
@@ -138,6 +147,22 @@ def _cached(path: Path) -> bool:
         return True
     except (FileNotFoundError, campaign.DamagedRunError):
         return False
+
+
+def sweep_runs(factor: str, code: str) -> list:
+    """The runs of Table 1's sweep of ``factor`` in ``code`` ("engine" or "liggghts"): every
+    level with that code's seeds (the centre with CENTRE_SEEDS)."""
+    levels, f, a, ang = campaign.SWEEPS[factor]
+    out = []
+    for x in levels:
+        vals = {"frequency": f, "amplitude": a, "angle": ang, factor: x}
+        c = (vals["frequency"], vals["amplitude"], vals["angle"])
+        if code == "engine":
+            out += [campaign.spec(*c, FIDELITY, s, **OVERRIDES) for s in ENGINE_SEEDS]
+        else:
+            seeds = sorted(set(LIGGGHTS_SEEDS) | (set(CENTRE_SEEDS) if c == CENTRE else set()))
+            out += [LiggghtsRun(*c, s) for s in seeds]
+    return out
 
 
 def shipped(runs, root=None) -> dict:
@@ -196,6 +221,19 @@ def table(engine: dict, other: dict) -> pd.DataFrame:
     order = {c: i for i, c in enumerate(conditions())}
     wide["_o"] = [order.get(tuple(x), 99) for x in wide[cols].itertuples(index=False)]
     return wide.sort_values(["_o", "quantity"]).drop(columns="_o").reset_index(drop=True)
+
+
+def method_note(reading: str) -> str:
+    """How the cross-code runs were made, for the line under a figure's title."""
+    return (f"{FIDELITY} fidelity, spheres, dt = {DT_FRACTION:g} T_R; this engine seeds "
+            f"{', '.join(map(str, ENGINE_SEEDS))}, {CODE} seed {', '.join(map(str, LIGGGHTS_SEEDS))} "
+            f"(the centre {', '.join(map(str, CENTRE_SEEDS))}), its wires {screen_liggghts.FACETS}-faced "
+            f"circumscribed prisms; t of Eq. 10: {reading}")
+
+
+def beyond_noise(tab: pd.DataFrame, sigmas: float = 2.0) -> pd.DataFrame:
+    """The rows of a ``table`` where the codes differ by more than ``sigmas`` noise units."""
+    return tab[np.abs(tab["difference_in_noise"]) > sigmas]
 
 
 def missing(engine: dict, other: dict) -> pd.DataFrame:
