@@ -9,7 +9,7 @@ LAB_ARGS  ?=
 ROOT_ARG  := $(if $(filter 0,$(shell id -u)),--allow-root)
 export PYTHONHASHSEED := 0
 
-.PHONY: setup test bench profile reproduce lab clean
+.PHONY: setup test bench profile reproduce crosscode lab clean
 
 setup: .venv/.ready
 
@@ -32,6 +32,11 @@ profile: setup
 
 reproduce: setup
 	$(PY) -m dem.faces.reproduce --fidelity $(FIDELITY) $(if $(SCHEDULER),--scheduler $(SCHEDULER)) $(if $(SEEDS),--seeds $(SEEDS))
+
+# the cross-code campaign (this engine and LIGGGHTS on the sweeps), resumable run by run; not
+# part of reproduce, which only reads the runs it has shipped
+crosscode: setup
+	$(PY) -m dem.faces.crosscode
 
 lab: setup
 	.venv/bin/jupyter lab notebooks $(ROOT_ARG) $(LAB_ARGS)

@@ -200,3 +200,20 @@ def test_rolling_friction_between_spheres_uses_each_radius_not_r_star():
                            ((-2e-3, -2e-3, -1e-4), (2e-3, 2e-3, 3e-3)), gravity=G, floor=0.0)
     assert w0 - lw[1, 1] == pytest.approx(0.5 * drop, rel=0.1), "LIGGGHTS: half the loss (R* = R/2)"
     assert lw[0, 1] == pytest.approx(0.5 * drop, rel=0.1), "LIGGGHTS: B spun up by the relative spin"
+
+
+def test_the_campaign_resumes_run_by_run(few, tmp_path):
+    """``ensure_liggghts`` keeps a run already written (the file untouched) and leaves one that
+    another campaign holds (its lock taken) to that campaign: nothing is computed twice."""
+    from dem.study import campaign, crosscode
+    _, lg, _ = few
+    done, held = crosscode.LiggghtsRun(20.0, 2.0, 45.0, 0), crosscode.LiggghtsRun(15.0, 2.0, 45.0, 0)
+    path = write_run(lg, done.path(tmp_path))
+    stamp = path.stat().st_mtime_ns
+    fd = campaign._try_lock(held.path(tmp_path))
+    try:
+        said = []
+        assert crosscode.ensure_liggghts([done, held], root=tmp_path, progress=said.append) == [path]
+    finally:
+        campaign._unlock(held.path(tmp_path), fd)
+    assert path.stat().st_mtime_ns == stamp and not said and not held.path(tmp_path).exists()

@@ -25,6 +25,7 @@ The reading of each choice (README, "The screen against LIGGGHTS"):
 from __future__ import annotations
 
 import math
+import os
 import re
 import tempfile
 import time
@@ -217,8 +218,11 @@ def input_script(scene, deck: str = "deck.stl") -> str:
     spots = scene.all_particles("position")
     release = scene.all_particles("release_time")
     rho = scene.material(sand).density
+    limit = math.ceil(scene.duration / dt - 1e-9)
     for k in np.argsort(release, kind="stable"):
         step = max(0, math.ceil(release[k] / dt - 1e-9))     # the step whose end time reaches it
+        if step > limit:                                       # due after the time limit: never fed
+            break
         x = spots[k]
         lines += [f"variable px equal {_f(x[0])}-{_f(amp[0])}*sin({_f(omega)}*time)",
                   f"variable py equal {_f(x[1])}-{_f(amp[1])}*sin({_f(omega)}*time)",
@@ -233,7 +237,6 @@ def input_script(scene, deck: str = "deck.stl") -> str:
                   *[f"variable v{c} equal {_f(-amp[c] * omega)}*cos({_f(omega)}*time)" for c in range(3)],
                   f"set atom {k + 1} vx ${{v0}} vy ${{v1}} vz ${{v2}}",
                   f'print "RELEASE {k + 1} ${{t}}"']
-    limit = math.ceil(scene.duration / dt - 1e-9)
     threshold = (1.0 - _left_fraction(scene)) * float(np.sum(rho * math.pi / 6.0 * d ** 3))
     lines += ["label drain",
               f"variable n equal ({every}-step%{every})*(step<{limit})",
@@ -246,25 +249,26 @@ def input_script(scene, deck: str = "deck.stl") -> str:
     return "\n".join(lines) + "\n"
 
 
-def run(scene, workdir=None, facets: int = FACETS, prism: str = "circumscribed", nice: int = 0):
+def run(scene, workdir=None, facets: int = FACETS, prism: str = "circumscribed", nice: int = 0,
+        cpu: int | None = None):
     """Compute the screen scene in LIGGGHTS (in ``workdir``, else a temporary folder removed
     after) and read it into a run dataset (``read``). ``facets``, ``prism``: the deck's wires
-    (``deck_triangles``). Raises RuntimeError with the log's tail where LIGGGHTS fails."""
+    (``deck_triangles``); ``nice``, ``cpu``: the process's niceness and core
+    (``dem.core.liggghts.run``). Raises RuntimeError with the log's tail where LIGGGHTS fails."""
     if workdir is None:
         with tempfile.TemporaryDirectory(prefix="liggghts-screen-") as work:
-            return run(scene, work, facets, prism, nice)
+            return run(scene, work, facets, prism, nice, cpu)
     work = Path(workdir)
     work.mkdir(parents=True, exist_ok=True)
     write_stl(work / "deck.stl", deck_triangles(scene.screen, facets, prism))
-    wall, cpu = time.perf_counter(), _children_cpu()
-    text = liggghts.run(input_script(scene), work, name="in.screen", nice=nice)
-    seconds = dict(wall_seconds=time.perf_counter() - wall, cpu_seconds=_children_cpu() - cpu)
+    wall, used = time.perf_counter(), _children_cpu()
+    text = liggghts.run(input_script(scene), work, name="in.screen", nice=nice, cpu=cpu)
+    seconds = dict(wall_seconds=time.perf_counter() - wall, cpu_seconds=_children_cpu() - used)
     return read(scene, text, work / "trace.txt", facets, prism, seconds)
 
 
 def _children_cpu() -> float:
     """CPU seconds (user + system) of the finished child processes so far."""
-    import os
     t = os.times()
     return t.children_user + t.children_system
 
@@ -282,10 +286,13 @@ def read(scene, log_text: str, trace, facets: int, prism: str, seconds: dict):
     released = {int(i): float(t) for i, t in _RELEASE.findall(log_text)}
     made = [int(s) for s in _SETTINGS.findall(log_text)]
     end = _END.search(log_text)
-    if len(released) != n or made != [1] * n or end is None:
-        raise liggghts.failure(f"released {len(released)} of {n} particles as numbered "
+    drawn = scene.all_particles("release_time")
+    due = int(np.sum(np.ceil(drawn / dt - 1e-9) <= math.ceil(scene.duration / dt - 1e-9)))
+    if sorted(released) != list(range(1, due + 1)) or made != [1] * due or end is None:
+        raise liggghts.failure(f"released {len(released)} of the {due} particles due as numbered "
                                f"({made.count(1)} found by id) or did not end", log_text, trace)
-    release = np.array([released[i + 1] for i in range(n)])
+    # the step LIGGGHTS created each particle at; one due after the time limit keeps its drawn time
+    release = np.array([released.get(i + 1, drawn[i]) for i in range(n)])
     cols = ["id", "x", "y", "z", "vx", "vy", "vz", "touch"]
     rows = pd.read_csv(trace, sep=" ", header=None, names=cols + ["rest"], usecols=range(8),
                        dtype=str, keep_default_na=False, engine="c")

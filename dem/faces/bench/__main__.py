@@ -258,6 +258,50 @@ def screen_run(fidelity: str):
         f"{ds.attrs['sphere_steps_per_second'] / 1e6:.2f} | {float(ds.sieving_time.sel(reading='residence')):.2f} | {eta} |")
 
 
+def screen_scene(seconds: float):
+    """The cross-code centre scene (``dem.study.crosscode``) over its first ``seconds`` s."""
+    from dem.banana.presets import banana_screen
+    from dem.study import crosscode
+    return banana_screen(*crosscode.CENTRE, fidelity=crosscode.FIDELITY, seed=0, **crosscode.OVERRIDES,
+                         time_limit=seconds)
+
+
+def engine_screen_cost(seconds: float, cpu: int) -> dict:
+    """This engine, one thread on core ``cpu``, on ``screen_scene(seconds)``: wall and CPU
+    seconds (compile excluded) per simulated second."""
+    from dem.banana.screen_run import run_screen
+    os.sched_setaffinity(0, {cpu})
+    ds = run_screen(screen_scene(seconds), progress=False, threads=1)
+    simulated = float(ds["time"][-1])
+    return dict(wall=(ds.attrs["wall_seconds"] - ds.attrs["compile_seconds"]) / simulated,
+                cpu=ds.attrs["cpu_seconds"] / simulated, simulated=simulated)
+
+
+def screen_codes(seconds: float, with_liggghts: bool):
+    """The screen in both codes, the same scene in the same sitting, each on one core: wall and
+    CPU seconds per simulated second (this engine in a new process, LIGGGHTS one rank)."""
+    from dem.banana import liggghts as screen_liggghts
+    from dem.study import crosscode
+    cpu = cores()[0]
+    rows = {"this engine (1 thread)": in_new_process(engine_screen_cost, seconds, cpu)}
+    if with_liggghts:
+        ds = screen_liggghts.run(screen_scene(seconds), cpu=cpu)
+        simulated = float(ds["time"][-1])
+        rows[f"{crosscode.CODE} (1 rank)"] = dict(wall=ds.attrs["wall_seconds"] / simulated,
+                                                 cpu=ds.attrs["cpu_seconds"] / simulated, simulated=simulated)
+    out(f"\nThe screen in both codes: the cross-code centre scene (20 Hz, 2 mm, 45°, standard, spheres), "
+        f"its first {seconds:g} s, on cpu {cpu} (wall and CPU seconds per simulated second; this engine's "
+        "without its compile)\n")
+    out("| code | simulated s | wall s per simulated s | CPU s per simulated s |")
+    out("|---|---:|---:|---:|")
+    for name, r in rows.items():
+        out(f"| {name} | {r['simulated']:.2f} | {r['wall']:.1f} | {r['cpu']:.1f} |")
+    if len(rows) == 2:
+        a, b = rows.values()
+        out(f"\nLIGGGHTS / this engine per simulated second: wall {b['wall'] / a['wall']:.1f}×, "
+            f"CPU {b['cpu'] / a['cpu']:.1f}×")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m dem.faces.bench", description=__doc__)
     ap.add_argument("--sizes", type=int, nargs="+", default=[2000, 8000, 32000, 128000],
@@ -270,8 +314,15 @@ def main(argv=None):
     ap.add_argument("--no-liggghts", action="store_true")
     ap.add_argument("--screens", nargs="*", default=["quick", "standard", "paper"],
                     help="fidelities of the screen-run benchmark")
+    ap.add_argument("--screen-seconds", type=float, default=2.0,
+                    help="simulated seconds of the screen in both codes (0: leave it out)")
+    ap.add_argument("--only-screen-codes", action="store_true",
+                    help="only the screen in both codes (a check; writes no bench.md)")
     a = ap.parse_args(argv)
     with_l = not a.no_liggghts and shutil.which("liggghts") is not None
+    if a.only_screen_codes:
+        screen_codes(a.screen_seconds, with_l)
+        return
     out(f"Settle scene: polydisperse sand 0.4–1.2 mm on steel, periodic x, y, a bed at rest "
           f"(a ~10-layer lattice of 2000 collapsed in a preparation run, tiled 2 x 2 for larger N); "
           f"dt = {DT:g} s, skin = "
@@ -313,6 +364,8 @@ def main(argv=None):
     out("|---|---:|---:|---:|---:|---:|---|")
     for fid in a.screens:
         screen_run(fid)
+    if a.screen_seconds > 0:
+        screen_codes(a.screen_seconds, with_l)
     out(f"\npeak resident memory of this process: {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
     save_text("\n".join(LINES), "bench.md")
     readme.update(with_pictures=False)
