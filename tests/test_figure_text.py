@@ -82,9 +82,9 @@ def test_held_factors_come_from_the_campaign_tables(factor, monkeypatch):
 def test_sweep_titles_say_what_is_plotted_and_held():
     assert plot.sweep_title("single_factor", "frequency") == \
         "Figure 4: η against vibration frequency (amplitude 2 mm, angle 45°)"
-    assert plot.sweep_title("validation", "angle") == \
-        "Figure 11: Table 2 conditions: DEM η against vibration direction angle (frequency 20 Hz, amplitude 2 mm)"
-    assert "DEM and measured η" in plot.sweep_title("validation", "amplitude", measured=True)
+    assert plot.sweep_title("validation", "angle", code="LIGGGHTS 3.8") == \
+        "Figure 11: this engine against LIGGGHTS 3.8: η against vibration direction angle (frequency 20 Hz, amplitude 2 mm)"
+    assert "LIGGGHTS 3.8 and measurements" in plot.sweep_title("validation", "amplitude", True, "LIGGGHTS 3.8")
     assert plot.method_note("quick", [0, 1], "residence") == "DEM at the quick fidelity, seeds 0, 1; t of Eq. 10: residence"
     with pytest.raises(ValueError, match="conditions"):
         plot.held_fixed("frequency", "table3")

@@ -1,6 +1,6 @@
 """Pictures of a screen run (a snapshot, the product masses over time), the study's figures
-(the sweeps of Figures 4-6 and 9-11, Figure 12's factor levels, Figure 8's sieve analysis,
-Figures A1 and A2) and what they say: a title naming what is plotted and the factors held
+(the sweeps of Figures 4-6, this engine against LIGGGHTS in 9-11, Figure 12's factor levels,
+Figure 8's sieve analysis, Figures A1 and A2) and what they say: a title naming what is plotted and the factors held
 fixed (``sweep_title``, from ``dem.campaign.SWEEPS`` and ``TABLE2``), a smaller note with
 the fidelity, the seeds and the reading of Eq. 10's t (``method_note``), and legends outside
 the axes (``finish``), so that no text covers data."""
@@ -56,16 +56,16 @@ def figure_number(notebook: str, factor: str) -> int:
     return int(FIGURE_NAMES[notebook, factor][3:5])
 
 
-def sweep_title(notebook: str, factor: str, measured: bool = False) -> str:
+def sweep_title(notebook: str, factor: str, measured: bool = False, code: str = "LIGGGHTS") -> str:
     """The title of a sweep figure: what is plotted against what, with the factors held fixed
-    (notebook "single_factor": Table 1's sweeps; "validation": Table 2's conditions, the DEM
-    alone unless ``measured``), e.g. "Figure 4: η against vibration frequency (amplitude 2 mm,
-    angle 45°)"."""
+    (notebook "single_factor": Figures 4-6; "validation": Figures 9-11, this engine against the
+    independent ``code``, and measurements where ``measured``), e.g. "Figure 4: η against
+    vibration frequency (amplitude 2 mm, angle 45°)"."""
     number = figure_number(notebook, factor)
     if notebook == "single_factor":
         return f"Figure {number}: η against {FACTOR_NAMES[factor]} ({held_fixed(factor, 'sweeps')})"
-    what = "DEM and measured η" if measured else "DEM η"
-    return f"Figure {number}: Table 2 conditions: {what} against {FACTOR_NAMES[factor]} ({held_fixed(factor, 'table2')})"
+    what = f"this engine against {code}" + (" and measurements" if measured else "")
+    return f"Figure {number}: {what}: η against {FACTOR_NAMES[factor]} ({held_fixed(factor, 'sweeps')})"
 
 
 def method_note(fidelity: str, seeds, reading: str | None = None) -> str:
@@ -279,22 +279,13 @@ def sweep_legend(ax, relabel=None):
     return [handles[i] for i in order], [(relabel or (lambda s: s))(labels[i]) for i in order]
 
 
-def sweep_figure(eff, factor: str, notebook: str, note: str | None = None, results=None, measured=None):
-    """Figure 4-6 (``notebook`` "single_factor": with the fitted curves ``results`` and the
-    paper's optimum) or 9-11 ("validation": the DEM at Table 2's conditions, with ``measured``
-    efficiencies, a ``dem.study.experiment.load`` frame, where there are any), titled by
-    ``sweep_title``, ``note`` under the title, the legend under the axes. Returns the figure."""
-    from dem.banana.sieving import CUT_SIZES
+def sweep_figure(eff, factor: str, notebook: str, note: str | None = None, results=None):
+    """Figures 4-6: η against the swept ``factor`` with the fitted curves ``results`` and the
+    paper's optimum, titled by ``sweep_title``, ``note`` under the title, the legend under the
+    axes. Returns the figure."""
     fig = plt.figure(figsize=(6.4, 4.2))
     ax = sweep(eff, factor, results, ax=fig.gca(), paper=notebook == "single_factor")
-    if measured is not None:
-        for c in CUT_SIZES:
-            m = measured[measured.cut_size_mm == round(c * 1e3, 1)]
-            ax.plot(m.value, m.efficiency, "--", marker="x", color=_CUT_STYLE[c][1], label=f"measured, {_cut_text(c)}")
-    elif notebook == "validation":
-        extra = "DEM only: no measured efficiencies in data/experiment (the paper printed them only as plotted points)"
-        note = f"{note}\n{extra}" if note else extra
-    return finish(fig, sweep_title(notebook, factor, measured is not None), note, sweep_legend(ax), ncol=3)
+    return finish(fig, sweep_title(notebook, factor), note, sweep_legend(ax), ncol=3)
 
 
 def crosscode_figure(engine, other, factor: str, code: str, note: str | None = None, measured=None):
@@ -324,9 +315,7 @@ def crosscode_figure(engine, other, factor: str, code: str, note: str | None = N
     if measured is None:
         extra.append("no measured efficiencies in data/experiment (the paper printed them only as plotted points)")
     note = "\n".join(([note] if note else []) + extra)
-    title = (f"Figure {figure_number('validation', factor)}: this engine against {code}: η against "
-             f"{FACTOR_NAMES[factor]} ({held_fixed(factor, 'sweeps')})")
-    return finish(fig, title, note, sweep_legend(ax), ncol=2)
+    return finish(fig, sweep_title("validation", factor, measured is not None, code), note, sweep_legend(ax), ncol=2)
 
 
 def readings(sweeps: dict, results: dict, peaks, fig=None, note: str | None = None):
