@@ -49,15 +49,20 @@ WORK = ROOT / "build" / "liggghts"
 SIZE_EDGES = (0.3e-3, 0.5e-3, 0.6e-3, 0.7e-3, 0.8e-3, 1.0e-3, 1.4e-3)
 
 
+#: computed right after the centre: the highest frequency, where the codes are most likely to part
+NEXT = (40.0, 2.0, 45.0)
+
+
 def conditions() -> list:
-    """The 18 distinct (frequency Hz, amplitude mm, angle °) of the three sweeps, the centre first."""
+    """The 18 distinct (frequency Hz, amplitude mm, angle °) of the three sweeps, the centre
+    first, then ``NEXT``."""
     found = []
     for factor, (levels, f, a, ang) in campaign.SWEEPS.items():
         for x in levels:
             vals = {"frequency": f, "amplitude": a, "angle": ang, factor: x}
             found.append((vals["frequency"], vals["amplitude"], vals["angle"]))
     found = list(dict.fromkeys(found))
-    return [CENTRE] + [c for c in found if c != CENTRE]
+    return [CENTRE, NEXT] + [c for c in found if c not in (CENTRE, NEXT)]
 
 
 def engine_runs(seeds=ENGINE_SEEDS) -> list:
@@ -98,12 +103,12 @@ def _key_of(run: LiggghtsRun) -> str:
 
 
 def liggghts_runs(seeds=LIGGGHTS_SEEDS, centre_seeds=CENTRE_SEEDS) -> list:
-    """LIGGGHTS' runs: every condition with ``seeds``, the centre with ``centre_seeds``; seed 0
-    first, the centre first (the order they are computed in)."""
+    """LIGGGHTS' runs: every condition with ``seeds``, the centre with ``centre_seeds``; by seed,
+    then in the order of ``conditions`` (the order they are computed in)."""
     runs = [LiggghtsRun(*CENTRE, s) for s in sorted(set(seeds) | set(centre_seeds))]
     runs += [LiggghtsRun(*c, s) for s in seeds for c in conditions()]
-    return sorted(dict.fromkeys(runs), key=lambda r: (r.seed, (r.frequency_hz, r.amplitude_mm,
-                                                                r.angle_deg) != CENTRE))
+    order = {c: i for i, c in enumerate(conditions())}
+    return sorted(dict.fromkeys(runs), key=lambda r: (r.seed, order[r.frequency_hz, r.amplitude_mm, r.angle_deg]))
 
 
 def ensure_liggghts(runs, root: Path = LIGGGHTS_RUNS, nice: int = 19, keep: bool = False,

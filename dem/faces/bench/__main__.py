@@ -2,7 +2,8 @@
 
 Tables: the settle scene at 2 000, 8 000, 32 000 spheres; the same beds on a plane vibrating at
 20 Hz, 2 mm, 45°; the cost of each effect switched on and off; and, when Debian's ``liggghts``
-is installed, the settle scene run by LIGGGHTS on the same particles, dt and skin.
+is installed, the settle scene run by LIGGGHTS on the same particles, dt and skin, and the
+screen in both codes (the cross-code centre scene's first ``--screen-seconds``, one core each).
 Numba compile time is reported apart from run time, and the step's compile in a new process
 with an empty kernel cache (cold) and in a second one that loads it (warm).
 """
