@@ -19,7 +19,7 @@ def main(argv=None):
     a = ap.parse_args(argv)
     centre = lambda r: (r.frequency_hz, r.amplitude_mm, r.angle_deg) == crosscode.CENTRE  # noqa: E731
     if a.code in ("liggghts", "both"):
-        runs = [r for r in crosscode.liggghts_runs(a.liggghts_seeds) if centre(r) or not a.centre_only]
+        runs = [r for r in crosscode.campaign_runs(a.liggghts_seeds) if centre(r) or not a.centre_only]
         done = crosscode.ensure_liggghts(runs, nice=a.nice, keep=a.keep_work)
         print(f"LIGGGHTS: {len(done)} of {len(runs)} runs cached in {crosscode.LIGGGHTS_RUNS}", flush=True)
     if a.code in ("engine", "both"):

@@ -111,6 +111,19 @@ def liggghts_runs(seeds=LIGGGHTS_SEEDS, centre_seeds=CENTRE_SEEDS) -> list:
     return sorted(dict.fromkeys(runs), key=lambda r: (r.seed, order[r.frequency_hz, r.amplitude_mm, r.angle_deg]))
 
 
+def bracket_run() -> LiggghtsRun:
+    """The facet bracket's other side: the centre, seed 0, on prisms inscribed in the wires
+    (the campaign's are circumscribed); the two bracket this engine's analytic cylinders."""
+    return LiggghtsRun(*CENTRE, 0, prism="inscribed")
+
+
+def campaign_runs(seeds=LIGGGHTS_SEEDS) -> list:
+    """What ``make crosscode`` computes in LIGGGHTS, in order: the centre, the bracket run, then
+    the rest of ``liggghts_runs``."""
+    runs = liggghts_runs(seeds)
+    return runs[:1] + [bracket_run()] + runs[1:]
+
+
 def ensure_liggghts(runs, root: Path = LIGGGHTS_RUNS, nice: int = 19, keep: bool = False,
                     progress=print) -> list:
     """Compute the LIGGGHTS runs not cached under ``root``, one at a time at niceness ``nice``,
@@ -199,7 +212,9 @@ def summary(ds) -> dict:
 def table(engine: dict, other: dict) -> pd.DataFrame:
     """Per condition and quantity: each code's mean over its seeds, seed sd and count, and the
     difference in units of the noise, (L − E) / √(sd_E² + sd_L²) with each sd the condition's
-    own where it has two seeds or more, else the pooled sd of that code over all conditions."""
+    own where it has two seeds or more, else the pooled sd of that code over all conditions,
+    else (a code without any replicate yet) the other code's: the two codes simulate the same
+    random feed, so their seed noise is alike."""
     rows = []
     for code, runs in (("engine", engine), ("liggghts", other)):
         for run, ds in runs.items():
@@ -214,18 +229,37 @@ def table(engine: dict, other: dict) -> pd.DataFrame:
     wide = stats.pivot_table(index=[*cols, "quantity"], columns="code", values=["mean", "std", "count"])
     wide.columns = [f"{a}_{b}" for a, b in wide.columns]
     wide = wide.reset_index()
-    for code in ("engine", "liggghts"):
+    codes = ("engine", "liggghts")
+    for code in codes:
         for k in ("mean", "std", "count"):
             if f"{k}_{code}" not in wide:
                 wide[f"{k}_{code}"] = np.nan
-        noise = wide.apply(lambda r: r[f"std_{code}"] if r[f"count_{code}"] >= 2 else
-                           pooled.get((code, r["quantity"]), np.nan), axis=1)
-        wide[f"noise_{code}"] = noise
+    for code, other_code in zip(codes, codes[::-1]):
+        def noise(r):
+            if r[f"count_{code}"] >= 2:
+                return r[f"std_{code}"]
+            own = pooled.get((code, r["quantity"]), np.nan)
+            return own if np.isfinite(own) else pooled.get((other_code, r["quantity"]), np.nan)
+        wide[f"noise_{code}"] = wide.apply(noise, axis=1)
     wide["difference_in_noise"] = (wide["mean_liggghts"] - wide["mean_engine"]) / np.sqrt(
         wide["noise_engine"] ** 2 + wide["noise_liggghts"] ** 2)
     order = {c: i for i, c in enumerate(conditions())}
     wide["_o"] = [order.get(tuple(x), 99) for x in wide[cols].itertuples(index=False)]
     return wide.sort_values(["_o", "quantity"]).drop(columns="_o").reset_index(drop=True)
+
+
+def bracket(engine: dict, other: dict) -> pd.DataFrame:
+    """The facet bracket at the centre: each quantity of ``summary`` for this engine's
+    cylinders (mean over its shipped seeds) and LIGGGHTS' circumscribed and inscribed prisms
+    (seed 0), where shipped."""
+    cols = {}
+    ours = [summary(ds) for r, ds in engine.items() if (r.frequency_hz, r.amplitude_mm, r.angle_deg) == CENTRE]
+    if ours:
+        cols[f"this engine, cylinders ({len(ours)} seeds)"] = pd.DataFrame(ours).mean()
+    for run in (LiggghtsRun(*CENTRE, 0), bracket_run()):
+        if run in other:
+            cols[f"{CODE}, {run.facets}-faced {run.prism} prisms"] = pd.Series(summary(other[run]))
+    return pd.DataFrame(cols)
 
 
 def method_note(reading: str) -> str:

@@ -1,0 +1,44 @@
+"""The cross-code campaign's design: its settings, its scenes' time step, and LIGGGHTS' run keys."""
+import pytest
+
+from dem.banana.presets import banana_screen
+from dem.errors import StepTooLargeError
+from dem.study import campaign, crosscode
+
+
+def test_the_three_sweeps_give_18_distinct_settings_the_centre_first():
+    conds = crosscode.conditions()
+    swept = {(r.frequency_hz, r.amplitude_mm, r.angle_deg) for f in campaign.SWEEPS for r in campaign.single_factor(f)}
+    assert len(conds) == len(set(conds)) == 18 and set(conds) == swept
+    assert conds[0] == crosscode.CENTRE
+    lg = crosscode.liggghts_runs()
+    assert lg[0] == crosscode.LiggghtsRun(*crosscode.CENTRE, 0)
+    assert sorted(r.seed for r in lg if (r.frequency_hz, r.amplitude_mm, r.angle_deg) == crosscode.CENTRE) == [0, 1, 2]
+    assert len(crosscode.engine_runs()) == 18 * len(crosscode.ENGINE_SEEDS)
+
+
+def test_every_cross_code_scene_takes_its_time_step_where_the_presets_is_refused():
+    """Spheres for clumps lengthen the Rayleigh time but not the fastest impact: the preset's
+    0.2 T_R is refused at the centre; DT_FRACTION is accepted at all 18 settings."""
+    with pytest.raises(StepTooLargeError, match="dt_fraction"):
+        banana_screen(*crosscode.CENTRE, fidelity="standard", spheres_only=True)
+    steps = {banana_screen(*c, fidelity="standard", **crosscode.OVERRIDES).dt for c in crosscode.conditions()}
+    assert len(steps) == 1, "one time step for every setting"
+
+
+def test_a_liggghts_key_names_the_version_and_the_deck_not_the_model_version(monkeypatch):
+    base = crosscode.LiggghtsRun(*crosscode.CENTRE, 0)
+    others = [crosscode.LiggghtsRun(*crosscode.CENTRE, 0, facets=12), crosscode.bracket_run(),
+              crosscode.LiggghtsRun(*crosscode.CENTRE, 0, version="LIGGGHTS-PUBLIC 3.7.0"),
+              crosscode.LiggghtsRun(*crosscode.CENTRE, 1)]
+    assert len({base.key, *(r.key for r in others)}) == 5
+    ours = crosscode.engine_runs((0,))[0]
+    before = (base.key, ours.key)
+    monkeypatch.setattr(campaign, "MODEL_VERSION", "next")
+    crosscode._key_of.cache_clear()
+    campaign._key_of.cache_clear()
+    try:
+        assert base.key == before[0] and ours.key != before[1]
+    finally:
+        crosscode._key_of.cache_clear()
+        campaign._key_of.cache_clear()
