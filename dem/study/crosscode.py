@@ -225,7 +225,8 @@ def table(engine: dict, other: dict) -> pd.DataFrame:
         return pd.DataFrame(columns=cols + ["quantity"])
     long = pd.DataFrame(rows).melt(id_vars=["code", *cols, "seed"], var_name="quantity")
     stats = long.groupby(["code", *cols, "quantity"])["value"].agg(["mean", "std", "count"]).reset_index()
-    pooled = stats.groupby(["code", "quantity"])["std"].apply(lambda s: float(np.sqrt(np.nanmean(s ** 2))))
+    pooled = stats.groupby(["code", "quantity"])["std"].apply(
+        lambda s: float(np.sqrt(np.mean(s.dropna() ** 2))) if s.notna().any() else np.nan)
     wide = stats.pivot_table(index=[*cols, "quantity"], columns="code", values=["mean", "std", "count"])
     wide.columns = [f"{a}_{b}" for a, b in wide.columns]
     wide = wide.reset_index()
