@@ -300,10 +300,13 @@ def crosscode_figure(engine, other, factor: str, code: str, note: str | None = N
     ax = fig.gca()
     levels = np.asarray(SWEEPS[factor][0])
     step = float(np.min(np.diff(levels)))
-    lacking = []
+    lacking, unfinished = [], []
+    col = {"frequency": "frequency_hz", "amplitude": "amplitude_mm", "angle": "angle_deg"}[factor]
     for eff, label, hollow, shift in ((engine, "this engine", False, 0.0), (other, code, True, 0.15 * step)):
         if len(eff):
             sweep(eff, factor, ax=ax, label=label, hollow=hollow, shift=shift)
+            unfinished += [f"{label} at {value_text(factor, getattr(r, col))}, seed {r.seed}"
+                           for r in eff[~eff["finished"]].itertuples()]
         else:
             lacking.append(label)
     if measured is not None:
@@ -312,10 +315,16 @@ def crosscode_figure(engine, other, factor: str, code: str, note: str | None = N
             ax.plot(m.value, m.efficiency, "--", marker="x", color=_CUT_STYLE[c][1], label=f"measured, {_cut_text(c)}")
     ax.set_xticks(levels)
     extra = [f"{', '.join(lacking)}: no runs shipped yet (make crosscode)"] if lacking else []
+    if unfinished:
+        extra.append(f"no η (the run reached its time limit with particles on the screen): {'; '.join(unfinished)}")
     if measured is None:
         extra.append("no measured efficiencies in data/experiment (the paper printed them only as plotted points)")
     note = "\n".join(([note] if note else []) + extra)
-    return finish(fig, sweep_title("validation", factor, measured is not None, code), note, sweep_legend(ax), ncol=2)
+    handles, labels = sweep_legend(ax)
+    first = {lab: i for i, lab in reversed(list(enumerate(labels)))}     # each label once (both codes draw "one seed's run")
+    keep = sorted(first.values())
+    legend = ([handles[i] for i in keep], [labels[i] for i in keep])
+    return finish(fig, sweep_title("validation", factor, measured is not None, code), note, legend, ncol=2)
 
 
 def readings(sweeps: dict, results: dict, peaks, fig=None, note: str | None = None):
