@@ -10,7 +10,7 @@ LAB_ARGS  ?=
 ROOT_ARG  := $(if $(filter 0,$(shell id -u)),--allow-root)
 export PYTHONHASHSEED := 0
 
-.PHONY: setup test bench profile reproduce lab clean
+.PHONY: setup test bench profile reproduce crosscode lab clean
 
 setup: .venv/.ready
 
@@ -33,6 +33,11 @@ profile: setup
 
 reproduce: setup
 	$(PY) -m dem.faces.reproduce --fidelity $(FIDELITY) $(if $(SCHEDULER),--scheduler $(SCHEDULER)) $(if $(SEEDS),--seeds $(SEEDS)) $(if $(FIGURES_DIR),--figures-dir $(FIGURES_DIR))
+
+# the cross-code campaign (this engine and LIGGGHTS on the sweeps), resumable run by run; not
+# part of reproduce, which only reads the runs it has shipped
+crosscode: setup
+	$(PY) -m dem.faces.crosscode
 
 # the project's root served (README, figures/, data/ browsable), its notebooks/ opened
 lab: setup

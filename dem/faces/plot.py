@@ -1,6 +1,6 @@
 """Pictures of a screen run (a snapshot, the product masses over time), the study's figures
-(the sweeps of Figures 4-6 and 9-11, Figure 12's factor levels, Figure 8's sieve analysis,
-Figures A1 and A2) and what they say: a title naming what is plotted and the factors held
+(the sweeps of Figures 4-6, this engine against LIGGGHTS in 9-11, Figure 12's factor levels,
+Figure 8's sieve analysis, Figures A1 and A2) and what they say: a title naming what is plotted and the factors held
 fixed (``sweep_title``, from ``dem.campaign.SWEEPS`` and ``TABLE2``), a smaller note with
 the fidelity, the seeds and the reading of Eq. 10's t (``method_note``), and legends outside
 the axes (``finish``), so that no text covers data."""
@@ -57,16 +57,16 @@ def figure_number(notebook: str, factor: str) -> int:
     return int(FIGURE_NAMES[notebook, factor][3:5])
 
 
-def sweep_title(notebook: str, factor: str, measured: bool = False) -> str:
+def sweep_title(notebook: str, factor: str, measured: bool = False, code: str = "LIGGGHTS") -> str:
     """The title of a sweep figure: what is plotted against what, with the factors held fixed
-    (notebook "single_factor": Table 1's sweeps; "validation": Table 2's conditions, the DEM
-    alone unless ``measured``), e.g. "Figure 4: η against vibration frequency (amplitude 2 mm,
-    angle 45°)"."""
+    (notebook "single_factor": Figures 4-6; "validation": Figures 9-11, this engine against the
+    independent ``code``, and measurements where ``measured``), e.g. "Figure 4: η against
+    vibration frequency (amplitude 2 mm, angle 45°)"."""
     number = figure_number(notebook, factor)
     if notebook == "single_factor":
         return f"Figure {number}: η against {FACTOR_NAMES[factor]} ({held_fixed(factor, 'sweeps')})"
-    what = "DEM and measured η" if measured else "DEM η"
-    return f"Figure {number}: Table 2 conditions: {what} against {FACTOR_NAMES[factor]} ({held_fixed(factor, 'table2')})"
+    what = f"this engine against {code}" + (" and measurements" if measured else "")
+    return f"Figure {number}: {what}: η against {FACTOR_NAMES[factor]} ({held_fixed(factor, 'sweeps')})"
 
 
 def method_note(fidelity: str, seeds, reading: str | None = None) -> str:
@@ -220,10 +220,12 @@ def _cut_text(cut_size: float) -> str:
     return f"{cut_size * 1e3:.1f} mm"
 
 
-def sweep(eff, factor: str, results=None, peaks=None, ax=None, label: str = "DEM", paper=None):
+def sweep(eff, factor: str, results=None, peaks=None, ax=None, label: str = "DEM", paper=None,
+          hollow: bool = False, shift: float = 0.0):
     """η (%/s) against the swept ``factor`` from an ``efficiencies`` frame, drawn from the
     ``rounded`` values of its ``tables.figure_data`` (what the figure's CSV holds): every seed's run
-    (small dots), the mean over seeds with ±1 sd of the seeds (bars, with several seeds), the
+    (small dots), the mean over seeds with ±1 sd of the seeds (bars, where a level has several
+    seeds; ``hollow`` markers, all drawn ``shift`` to the right in the factor's unit), the
     fitted curves of ``results`` (cut size m → ``fits.FitResult``), the peaks of ``peaks``
     (cut size m → a row of ``findings.peak_table``: the fitted peak, dotted, and its bootstrap
     interval, shaded) and, with ``paper`` (True, or the legend's label), the paper's
@@ -242,9 +244,10 @@ def sweep(eff, factor: str, results=None, peaks=None, ax=None, label: str = "DEM
         runs, mean, fit = (rows[rows.series.str.startswith("seed")], rows[rows.series == "mean"],
                            rows[rows.series == "fit"])
         x = mean[col].to_numpy()
-        ax.plot(runs[col], runs.eta, ".", color=color, alpha=0.35, ms=4)
-        sd = mean.sd.to_numpy() if mean.seeds.min() > 1 else None
-        ax.errorbar(x, mean.eta, yerr=sd, fmt=marker, color=color, capsize=3,
+        ax.plot(runs[col] + shift, runs.eta, ".", color=color, alpha=0.35, ms=4)
+        sd = mean.sd.to_numpy() if mean.seeds.max() > 1 else None
+        ax.errorbar(x + shift, mean.eta, yerr=sd, fmt=marker, color=color, capsize=3,
+                    mfc="white" if hollow else color,
                     label=f"{label}, {_cut_text(c)}" + (": mean ± 1 sd of the seeds" if sd is not None else ""))
         if results is not None:
             ax.plot(fit[col], fit.eta, color=color, lw=1.2,
@@ -281,22 +284,52 @@ def sweep_legend(ax, relabel=None):
     return [handles[i] for i in order], [(relabel or (lambda s: s))(labels[i]) for i in order]
 
 
-def sweep_figure(eff, factor: str, notebook: str, note: str | None = None, results=None, measured=None):
-    """Figure 4-6 (``notebook`` "single_factor": with the fitted curves ``results`` and the
-    paper's optimum) or 9-11 ("validation": the DEM at Table 2's conditions, with ``measured``
-    efficiencies, a ``dem.study.experiment.load`` frame, where there are any), titled by
-    ``sweep_title``, ``note`` under the title, the legend under the axes. Returns the figure."""
-    from dem.banana.sieving import CUT_SIZES
+def sweep_figure(eff, factor: str, notebook: str, note: str | None = None, results=None):
+    """Figures 4-6: η against the swept ``factor`` with the fitted curves ``results`` and the
+    paper's optimum, titled by ``sweep_title``, ``note`` under the title, the legend under the
+    axes. Returns the figure."""
     fig = plt.figure(figsize=(6.4, 4.2))
     ax = sweep(eff, factor, results, ax=fig.gca(), paper=notebook == "single_factor")
+    return finish(fig, sweep_title(notebook, factor), note, sweep_legend(ax), ncol=3)
+
+
+def crosscode_figure(engine, other, factor: str, code: str, note: str | None = None, measured=None):
+    """Figures 9-11 as the cross-code check: η against the swept ``factor`` of this engine
+    (``engine``, an ``efficiencies`` frame, filled markers) and of the independent ``code``
+    (``other``, hollow markers, drawn a little to the right), with ``measured`` efficiencies
+    (a ``dem.study.experiment.load`` frame) where there are any; ``note`` under the title.
+    Either frame may be empty (runs not computed yet): the note says so. Returns the figure."""
+    from dem.banana.sieving import CUT_SIZES
+    from dem.study.campaign import SWEEPS
+    fig = plt.figure(figsize=(6.4, 4.4))
+    ax = fig.gca()
+    levels = np.asarray(SWEEPS[factor][0])
+    step = float(np.min(np.diff(levels)))
+    lacking, unfinished = [], []
+    col = {"frequency": "frequency_hz", "amplitude": "amplitude_mm", "angle": "angle_deg"}[factor]
+    for eff, label, hollow, shift in ((engine, "this engine", False, 0.0), (other, code, True, 0.15 * step)):
+        if len(eff):
+            sweep(eff, factor, ax=ax, label=label, hollow=hollow, shift=shift)
+            unfinished += [f"{label} at {value_text(factor, getattr(r, col))}, seed {r.seed}"
+                           for r in eff[~eff["finished"]].itertuples()]
+        else:
+            lacking.append(label)
     if measured is not None:
         for c in CUT_SIZES:
             m = measured[measured.cut_size_mm == round(c * 1e3, 1)]
             ax.plot(m.value, m.efficiency, "--", marker="x", color=_CUT_STYLE[c][1], label=f"measured, {_cut_text(c)}")
-    elif notebook == "validation":
-        extra = "DEM only: no measured efficiencies in data/experiment (the paper printed them only as plotted points)"
-        note = f"{note}\n{extra}" if note else extra
-    return finish(fig, sweep_title(notebook, factor, measured is not None), note, sweep_legend(ax), ncol=3)
+    ax.set_xticks(levels)
+    extra = [f"{', '.join(lacking)}: no runs shipped yet (make crosscode)"] if lacking else []
+    if unfinished:
+        extra.append(f"no η (the run reached its time limit with particles on the screen): {'; '.join(unfinished)}")
+    if measured is None:
+        extra.append("no measured efficiencies in data/experiment (the paper printed them only as plotted points)")
+    note = "\n".join(([note] if note else []) + extra)
+    handles, labels = sweep_legend(ax)
+    first = {lab: i for i, lab in reversed(list(enumerate(labels)))}     # each label once (both codes draw "one seed's run")
+    keep = sorted(first.values())
+    legend = ([handles[i] for i in keep], [labels[i] for i in keep])
+    return finish(fig, sweep_title("validation", factor, measured is not None, code), note, legend, ncol=2)
 
 
 def readings(sweeps: dict, results: dict, peaks, fig=None, note: str | None = None):
