@@ -9,7 +9,7 @@ LAB_ARGS  ?=
 ROOT_ARG  := $(if $(filter 0,$(shell id -u)),--allow-root)
 export PYTHONHASHSEED := 0
 
-.PHONY: setup test bench profile reproduce lab clean
+.PHONY: setup test bench profile reproduce timings lab clean
 
 setup: .venv/.ready
 
@@ -21,8 +21,9 @@ setup: .venv/.ready
 	$(PY) -m ipykernel install --sys-prefix --name $(KERNEL) --display-name "banana-screen DEM" >/dev/null
 	touch $@
 
+# in parallel, one worker per core; a module's tests stay on one worker (its fixtures run once)
 test: setup
-	$(PY) -m pytest -q tests
+	$(PY) -m pytest -q -n auto --dist loadscope tests
 
 bench: setup
 	$(PY) -m dem.faces.bench
@@ -32,6 +33,9 @@ profile: setup
 
 reproduce: setup
 	$(PY) -m dem.faces.reproduce --fidelity $(FIDELITY) $(if $(SCHEDULER),--scheduler $(SCHEDULER)) $(if $(SEEDS),--seeds $(SEEDS))
+
+timings: setup
+	$(PY) -m dem.faces.timings
 
 lab: setup
 	.venv/bin/jupyter lab notebooks $(ROOT_ARG) $(LAB_ARGS)

@@ -24,7 +24,9 @@ FINE_STEP = dict(dt_fraction=0.15)
 
 
 def run(freq, amp, angle, seed=0, **kw):
-    return run_screen(scenes.banana_screen(freq, amp, angle, seed=seed, **{**TINY, **kw}), progress=False)
+    """The extreme setting run as meant (a vibration that lifts nothing, a screen at rest too)."""
+    scene = scenes.banana_screen(freq, amp, angle, seed=seed, allow_weak_vibration=True, **{**TINY, **kw})
+    return run_screen(scene, progress=False)
 
 
 def assert_valid(ds):
@@ -124,7 +126,7 @@ def test_a_feed_of_only_the_coarsest_particles_is_refused():
 def test_a_screen_at_rest():
     still = run(20.0, 0.0, 45.0)
     assert_valid(still)
-    assert not scenes.banana_screen(20.0, 0.0, 45.0, **TINY).effects.moving_walls
+    assert not scenes.banana_screen(20.0, 0.0, 45.0, allow_weak_vibration=True, **TINY).effects.moving_walls
     # with no amplitude the frequency is irrelevant: the same run, bit for bit
     xr.testing.assert_identical(run(0.0, 0.0, 45.0).drop_attrs(), still.drop_attrs())
     stopped = run(0.0, 2.0, 45.0)               # amplitude set, frequency 0: nothing moves either

@@ -2,6 +2,7 @@
 relative figures_dir is the project's; list values typed after -p parse; a misspelt name stops
 the notebook and names the notebook's parameters. Real papermill runs in the project's kernel
 (the quick 22 Hz, 2.2 mm, 39° run of seed 0 is shipped, so nothing is simulated)."""
+import ast
 import shutil
 import subprocess
 import sys
@@ -9,8 +10,9 @@ import uuid
 from pathlib import Path
 
 import nbformat
+import papermill
 
-from dem.faces.parameters import ROOT
+from dem.faces.parameters import CHECKS, ROOT
 
 PAPERMILL = [sys.executable, "-m", "papermill", "-k", "banana-dem", "--no-progress-bar"]
 NOTEBOOK = str(ROOT / "notebooks" / "sieve_analysis.ipynb")
@@ -49,3 +51,22 @@ def test_a_misspelt_parameter_stops_the_notebook_with_the_allowed_names(tmp_path
     assert ("unknown notebook parameter 'fidelty' (did you mean 'fidelity'?); this notebook's "
             "parameters: fidelity, seeds, figures_dir, scheduler") in message
     assert "fig08" not in " ".join(p.name for p in tmp_path.iterdir())
+
+
+#: the type a parameter's comment names, as a check of its default value
+TYPE_OF = {"str": lambda v: isinstance(v, str), "float": lambda v: isinstance(v, float),
+           "list[int]": lambda v: isinstance(v, list) and all(isinstance(s, int) for s in v),
+           "Optional[str]": lambda v: v is None or isinstance(v, str)}
+
+
+def test_every_notebook_parameter_names_its_type_for_papermill_help():
+    """``papermill --help-notebook`` shows the type of each parameter (its ``# type:``
+    comment), one that fits the default value, and each parameter is one ``check`` knows."""
+    for path in sorted((ROOT / "notebooks").glob("*.ipynb")):
+        params = papermill.inspect_notebook(str(path))
+        assert params, path.name
+        for name, p in params.items():
+            assert p["inferred_type_name"] in TYPE_OF, f"{path.name}: {name} has type {p['inferred_type_name']}"
+            default = ast.literal_eval(p["default"])
+            assert TYPE_OF[p["inferred_type_name"]](default), f"{path.name}: {name} = {p['default']}"
+            assert name in CHECKS and p["help"], f"{path.name}: {name}"

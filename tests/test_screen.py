@@ -1,5 +1,8 @@
 """The banana-screen scene: geometry, kinematics, products, determinism, Eq. 10, netCDF."""
+import contextlib
+import io
 import math
+import re
 
 import numpy as np
 import pytest
@@ -7,11 +10,13 @@ import xarray as xr
 
 import dem
 from dem.banana import presets as scenes
+from dem.banana.screen_run import BAR_WORDS, run_screen
 from dem.banana.sieving import LOST, OVERSIZE, UNDERSIZE, efficiency, efficiency_parts
 from dem.core.engine import Engine
 from dem.core.io import read_run, write_run
 from dem.core.provenance import result_attrs
 from dem.faces import plot
+from dem.study import campaign
 from dem.model.deck import Screen, vibration_direction
 
 SMALL = dict(fidelity="quick", count=30, time_limit=1.5)
@@ -20,6 +25,16 @@ SMALL = dict(fidelity="quick", count=30, time_limit=1.5)
 @pytest.fixture(scope="module")
 def run0():
     return dem.run(scenes.banana_screen(22.0, 2.2, 39.0, seed=0, **SMALL))
+
+
+@pytest.fixture(scope="module")
+def with_bar():
+    """run0's scene again, its progress bar drawn (to a string, not a terminal): the dataset and
+    what the bar wrote."""
+    out = io.StringIO()
+    with contextlib.redirect_stderr(out):
+        ds = run_screen(scenes.banana_screen(22.0, 2.2, 39.0, seed=0, **SMALL), progress=True)
+    return ds, out.getvalue()
 
 
 # ----------------------------------------------------------------------------- conservation
@@ -122,12 +137,39 @@ def test_screen_motion_is_A_sin_wt_along_the_requested_direction(angle):
 
 
 # ----------------------------------------------------------------------------- determinism
-def test_same_seed_same_dataset_other_seed_other_feed(run0):
-    again = dem.run(scenes.banana_screen(22.0, 2.2, 39.0, seed=0, **SMALL))
+def test_same_seed_same_dataset_other_seed_other_feed(run0, with_bar):
+    again = with_bar[0]                       # the same scene, with its progress bar on
     xr.testing.assert_identical(again.drop_attrs(), run0.drop_attrs())
     assert result_attrs(again) == result_attrs(run0)
     other = scenes.banana_screen(22.0, 2.2, 39.0, seed=1, **SMALL)
     assert not np.array_equal(other.all_particles("diameter"), run0.diameter.values.astype(float))
+
+
+def test_the_progress_bar_fills_toward_the_end_rule_and_ends_full_when_the_mass_has_left(with_bar):
+    """The bar counts toward 90 % (quick) of the fed mass off the screen, not toward the time
+    limit: the run ends by that rule well before its limit, at 100 %."""
+    ds, text = with_bar
+    frames = [f for f in re.split(r"[\r\n]", text) if "%|" in f]
+    shares = [float(f.split("%|")[0].split()[-1]) for f in frames]
+    assert shares == sorted(shares) and shares[-1] == 100.0
+    end = float(ds.time[-1])
+    assert ds.attrs["finished"] == 1 and end < 0.9 * SMALL["time_limit"]
+    off = 1.0 - float(ds.on_screen_mass[-1]) / float(ds.mass.sum())
+    assert frames[-1].endswith(f"mass off {off:.0%}/90%, t {end:.2f}/{SMALL['time_limit']:g} s, fed 30, "
+                               f"on {int(ds.on_screen[-1])}, under {int(ds.undersize_count[-1])}, "
+                               f"over {int(ds.oversize_count[-1])}]")
+    for word in BAR_WORDS:                    # each word after the bar is explained in --help
+        assert f" {word} " in frames[-1]
+
+
+def test_every_coordinate_and_variable_of_a_run_dataset_has_units(run0):
+    """Fresh or shipped (files written before every index had units get them on loading);
+    lengths are in m, cut sizes included, as the coordinate's long_name says."""
+    shipped = campaign.load([campaign.spec(22.0, 2.2, 39.0, "quick", 0)])[0]
+    for ds in (run0, shipped):
+        assert [name for name, var in ds.variables.items() if "units" not in var.attrs] == []
+    assert run0.cut_size.attrs["units"] == "m" and ".sel(cut_size=0.6e-3)" in run0.cut_size.attrs["long_name"]
+    assert float(run0.efficiency.sel(reading="residence", cut_size=0.6e-3)) == float(run0.efficiency[0, 0])
 
 
 # ----------------------------------------------------------------------------- Eq. 10

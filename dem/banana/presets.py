@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import asdict, dataclass, fields, replace
 
 import numpy as np
@@ -23,7 +22,8 @@ DECK = dict(density=7861.0, shear_modulus=79.98e9, poisson=0.29)
 PARTICLE_PARTICLE = dict(restitution=0.1, friction=0.545, rolling_friction=0.01)
 PARTICLE_DECK = dict(restitution=0.2, friction=0.5, rolling_friction=0.01)
 PAPER_COUNT, PAPER_RATE, PAPER_WIDTH = 10_000, 1666.0, 30e-3
-#: below this peak screen acceleration (in g) a scene warns that its vibration lifts nothing
+#: below this peak screen acceleration (in g) a scene refuses a vibration that lifts nothing
+#: (unless told ``allow_weak_vibration=True``)
 LIFT_WARNING = 0.5
 
 
@@ -86,15 +86,22 @@ def setup_for(fidelity: str, **overrides) -> ScreenSetup:
 
 
 def banana_screen(frequency_hz: float, amplitude_mm: float, angle_deg: float,
-                  fidelity: str = "standard", seed: int = 0, **overrides) -> Scene:
+                  fidelity: str = "standard", seed: int = 0, allow_weak_vibration: bool = False,
+                  **overrides) -> Scene:
     """The banana screen vibrating at ``frequency_hz`` (Hz), ``amplitude_mm`` (mm) and
-    ``angle_deg`` (° from the reference deck), fed by the factory of Table 1, as a Scene."""
+    ``angle_deg`` (° from the reference deck), fed by the factory of Table 1, as a Scene.
+
+    A vibration whose peak deck acceleration Γ = Aω²/g is below ``LIFT_WARNING`` cannot lift a
+    particle (an amplitude typed in metres, say): it is refused with ValueError, unless
+    ``allow_weak_vibration`` says it is meant (a screen at rest included). ``overrides``:
+    fields of ``ScreenSetup``."""
     check_range("frequency_hz", frequency_hz, 0.0, 100.0, "Hz", closed_low=True, closed_high=True)
     check_range("amplitude_mm", amplitude_mm, 0.0, 10.0, "mm", closed_low=True, closed_high=True)
     check_range("angle_deg", angle_deg, 0.0, 90.0, "°", closed_low=True, closed_high=True)
     if int(seed) != seed or seed < 0:
         raise ValueError(f"seed = {seed!r}: expected a whole number >= 0")
-    _warn_without_lift(frequency_hz, amplitude_mm)
+    if not allow_weak_vibration:
+        _refuse_without_lift(frequency_hz, amplitude_mm)
     s = setup_for(fidelity, **overrides)
     sand = Material("sand", density=PARTICLE["density"], poisson=PARTICLE["poisson"],
                     shear_modulus=PARTICLE["shear_modulus"] * s.shear_modulus_scale)
@@ -136,6 +143,7 @@ def banana_screen(frequency_hz: float, amplitude_mm: float, angle_deg: float,
         origin={"function": "dem.scenes.banana_screen",
                 "kwargs": dict(frequency_hz=float(frequency_hz), amplitude_mm=float(amplitude_mm),
                                angle_deg=float(angle_deg), fidelity=fidelity, seed=int(seed),
+                               **({"allow_weak_vibration": True} if allow_weak_vibration else {}),
                                **overrides)},
     )
     try:
@@ -149,17 +157,18 @@ def banana_screen(frequency_hz: float, amplitude_mm: float, angle_deg: float,
     return scene
 
 
-def _warn_without_lift(frequency_hz: float, amplitude_mm: float):
-    """Warn when Γ = Aω²/g is well below 1: the deck cannot throw a particle, the material
-    only creeps (the paper's settings have Γ = 1.4–7.3)."""
+def _refuse_without_lift(frequency_hz: float, amplitude_mm: float):
+    """Refuse a Γ = Aω²/g well below 1: the deck cannot throw a particle, the material only
+    creeps (the paper's settings have Γ = 1.4–7.3), and the run would last its time limit."""
     gamma = amplitude_mm * 1e-3 * (2.0 * math.pi * frequency_hz) ** 2 / 9.81
     if gamma >= LIFT_WARNING:
         return
     slip = (" amplitude_mm is in millimetres: was it given in metres?" if 0.0 < amplitude_mm < 0.1
             else " frequency_hz is in Hz: was it given in kHz?" if 0.0 < frequency_hz < 1.0 else "")
-    warnings.warn(f"banana_screen: frequency_hz = {frequency_hz:g} Hz and amplitude_mm = {amplitude_mm:g} mm "
-                  f"give a peak deck acceleration Γ = Aω²/g = {gamma:.3g}, well below 1: the vibration "
-                  f"cannot lift a particle off the deck.{slip}", stacklevel=3)
+    raise ValueError(f"banana_screen: frequency_hz = {frequency_hz:g} Hz and amplitude_mm = {amplitude_mm:g} mm "
+                     f"give a peak deck acceleration Γ = Aω²/g = {gamma:.3g}, well below 1: the vibration "
+                     f"cannot lift a particle off the deck.{slip} If it is meant, say so: "
+                     "allow_weak_vibration=True (--allow-weak-vibration on the command line).")
 
 
 def _check_feed_sizes(diameter, sizes: SizeDistribution, s: ScreenSetup, seed: int):

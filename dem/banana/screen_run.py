@@ -3,7 +3,9 @@ from __future__ import annotations
 
 import json
 import sys
+import threading
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -11,26 +13,114 @@ import xarray as xr
 
 from dem.banana.sieving import CUT_SIZES, LOST, OVERSIZE, READINGS, UNDERSIZE, efficiency_parts, sieving_times
 from dem.core.engine import ACTIVE, REMOVED, Engine
+from dem.core.kernels.compiled import CACHE as KERNEL_CACHE, compile_estimate
 from dem.core.io import CHECKPOINT_SECONDS, read_checkpoint, write_checkpoint
 from dem.core.provenance import digest, run_attrs
 from dem.version import MODEL_VERSION
 
 LEFT_FRACTION = 0.99   # the run ends when this share of the fed mass has left the screen (default)
+#: the words after the progress bar and what each counts (``python -m dem run --help`` lists them)
+BAR_WORDS = {
+    "mass off": "the share of the fed mass that has left the screen / the share that ends the run (%)",
+    "t": "simulated time / the time limit (s), where the run stops unfinished",
+    "fed": "particles released so far",
+    "on": "particles on the screen now",
+    "under": "particles that fell through the mesh (undersize)",
+    "over": "particles that left over the discharge end (oversize)",
+}
 
 
-def _progress(total_s: float, show: bool | None):
-    """A tqdm bar over simulated time on a terminal (None: only when stderr is a terminal)."""
+#: the attrs of the run dataset's indices and labels: with them every coordinate and variable
+#: has units (``with_units`` adds them to a run file written before they were)
+LABEL_ATTRS = {
+    "particle": {"units": "1", "long_name": "particle index, in the feed's order"},
+    "xyz": {"units": "1", "long_name": "axis: x along the flow, y across, z up (the screen at rest)"},
+    "panel": {"units": "1", "long_name": "panel index, 0 = the feed end"},
+    "reading": {"units": "1", "long_name": "reading of Eq. 10's t (dem.screening.sieving_times)"},
+    "shape": {"units": "1", "long_name": "clump shape"},
+    "fate": {"units": "1", "long_name": "fate", "flag_values": "0 1 2 3",
+             "flag_meanings": "on_screen undersize oversize lost"},
+    "exit_panel": {"units": "1", "long_name": "panel passed (0 = feed end), -1 none"},
+}
+
+
+def with_units(ds: xr.Dataset) -> xr.Dataset:
+    """``ds`` with the ``LABEL_ATTRS`` of a run dataset where its file lacks them (in place)."""
+    for name, attrs in LABEL_ATTRS.items():
+        if name in ds.variables and "units" not in ds[name].attrs:
+            ds[name].attrs.update(attrs)
+    return ds
+
+
+def _progress(show: bool | None):
+    """A tqdm bar in % of the way to the run's end (``_share``), the ``BAR_WORDS`` after it,
+    on a terminal (None: only when stderr is a terminal)."""
     if show is None:
         show = sys.stderr.isatty()
     if not show:
         return None
     from tqdm import tqdm
-    return tqdm(total=round(total_s, 3), unit="s sim", bar_format="{l_bar}{bar}| {n:.2f}/{total} s [{elapsed}{postfix}]")
+    return tqdm(total=100.0, bar_format="{l_bar}{bar}| [{elapsed}{postfix}]")
+
+
+def _share(e, fraction: float, limit: int) -> float:
+    """How far the run is toward its end, 0–1: the mass off the screen over ``fraction`` of
+    the feed's mass (the end rule), or the steps done over ``limit`` steps (the time limit,
+    the cap), whichever is further."""
+    off = e.bmass[e.bstate == REMOVED].sum() / (fraction * e.bmass.sum())
+    return float(min(1.0, max(off, e.steps / limit)))
+
+
+def _bar_words(e, series, fraction: float, scene) -> str:
+    """The bar's postfix: the ``BAR_WORDS`` now."""
+    off = e.bmass[e.bstate == REMOVED].sum() / e.bmass.sum()
+    return (f"mass off {off:.0%}/{fraction:.0%}, t {e.time:.2f}/{scene.duration:g} s, fed {series['fed'][-1]}, "
+            f"on {series['on'][-1]}, under {series['n_under'][-1]}, over {series['n_over'][-1]}")
+
+
+def _compile_note(e, bar) -> bool:
+    """Whether the next ``advance`` compiles (or loads) the step; if so, say it on the bar,
+    else (a compile) as one line on stderr with about how long it takes."""
+    state = e.compile_state
+    if state == "compiled":
+        return False
+    about = f"about {compile_estimate():.0f} s"
+    if bar is not None:
+        bar.set_postfix_str({"cached": "loading the compiled step",
+                             "compile": f"compiling the step, {about} (once per machine)"}[state])
+    elif state == "compile":
+        print(f"compiling the step for this scene's effects, {about}, once per machine "
+              f"(cached in {KERNEL_CACHE})", file=sys.stderr, flush=True)
+    return True
+
+
+@contextmanager
+def _ticking(bar, every: float = 0.5):
+    """Redraw ``bar`` every ``every`` s meanwhile, so that its clock runs while the step compiles."""
+    if bar is None:
+        yield
+        return
+    stop = threading.Event()
+
+    def tick():
+        while not stop.wait(every):
+            bar.refresh()
+
+    ticker = threading.Thread(target=tick, daemon=True)
+    ticker.start()
+    try:
+        yield
+    finally:
+        stop.set()
+        ticker.join()
 
 
 def run_screen(scene, progress: bool | None = None, checkpoint=None,
                checkpoint_every: float = CHECKPOINT_SECONDS, threads: int | None = None) -> xr.Dataset:
     """Simulate a screen scene until 99 % of the fed mass has left it (or its time limit).
+
+    progress: a bar toward the run's end (None: on a terminal only); without it, a run that
+    compiles the step says so on stderr in one line, with about how long it takes.
 
     checkpoint: a file (.npz) where the run saves its whole state, atomically, every
     ``checkpoint_every`` s of wall time, at the end of an output interval; a run that finds
@@ -55,25 +145,24 @@ def run_screen(scene, progress: bool | None = None, checkpoint=None,
     if checkpoint is not None and Path(checkpoint).exists():
         spent = _resume(checkpoint, scene, e, series, snaps)
         resumed_at = e.time
-    bar = _progress(scene.duration, progress)
-    if bar is not None and e.compile_state != "compiled":
-        bar.set_postfix_str({"cached": "loading the compiled step",
-                             "compile": "compiling the step (once per machine)"}[e.compile_state])
+    bar = _progress(progress)
+    fraction = _left_fraction(scene)
     elapsed = _clock(spent)
     saved = elapsed()[0]
     finished = False
     while e.steps < limit:
         e.max_overlap_ratio = 0.0
-        e.advance(min(every, limit - e.steps))
+        loading = _compile_note(e, bar)          # this advance compiles (or loads) the step
+        with _ticking(bar if loading else None):
+            e.advance(min(every, limit - e.steps))
         _sample(e, series, scene.screen.n_panels)
         if len(series["time"]) % snap_every == 0 and len(snaps["time"]) < n_snap:
             snaps["time"].append(e.time)
             snaps["position"].append(np.where(e.active[:, None], e.bx, np.nan))
         if bar is not None:
-            bar.set_postfix_str(f"fed {series['fed'][-1]}, on {series['on'][-1]}, passed {series['n_under'][-1]}",
-                                refresh=False)
-            bar.update(e.time - bar.n)
-        finished = _finished(e, _left_fraction(scene))
+            bar.set_postfix_str(_bar_words(e, series, fraction, scene), refresh=False)
+            bar.update(100.0 * _share(e, fraction, limit) - bar.n)
+        finished = _finished(e, fraction)
         if finished:
             break
         if checkpoint is not None and elapsed()[0] - saved >= checkpoint_every:
@@ -159,16 +248,14 @@ def _dataset(scene, e, series, snaps, n_panels, wall, cpu, finished, resumed_at)
     vars_ = {
         "diameter": ("particle", scene.all_particles("diameter").astype(f32),
                      {"units": "m", "long_name": "virtual diameter (Eq. 9)"}),
-        "shape": ("particle", shape, {"long_name": "clump shape"}),
+        "shape": ("particle", shape, LABEL_ATTRS["shape"]),
         "mass": ("particle", e.bmass, {"units": "kg", "long_name": "particle mass"}),
         "release_time": ("particle", e.brelease, {"units": "s", "long_name": "release time"}),
         "landing_time": ("particle", e.bland, {"units": "s", "long_name": "time of the first contact with the deck "
                                                 "(or of falling through it untouched); NaN: never reached it"}),
-        "fate": ("particle", e.bfate.astype(np.int8),
-                 {"long_name": "fate", "flag_values": "0 1 2 3",
-                  "flag_meanings": "on_screen undersize oversize lost"}),
+        "fate": ("particle", e.bfate.astype(np.int8), LABEL_ATTRS["fate"]),
         "exit_time": ("particle", e.bexit_t, {"units": "s", "long_name": "time of leaving the screen"}),
-        "exit_panel": ("particle", e.bpanel.astype(np.int8), {"long_name": "panel passed (0 = feed end), -1 none"}),
+        "exit_panel": ("particle", e.bpanel.astype(np.int8), LABEL_ATTRS["exit_panel"]),
         "exit_position": (("particle", "xyz"), e.bexit_x.astype(f32), {"units": "m", "long_name": "centre when leaving"}),
         "undersize_mass": (("time", "panel"), np.array(series["under"]),
                            {"units": "kg", "long_name": "cumulative undersize mass per panel"}),
@@ -195,11 +282,15 @@ def _dataset(scene, e, series, snaps, n_panels, wall, cpu, finished, resumed_at)
                            ("m_l1", "coarse mass in the undersize"), ("m_l2", "coarse mass fed"))},
     }
     ds = xr.Dataset(vars_, coords={
-        "particle": np.arange(n), "xyz": ["x", "y", "z"], "panel": np.arange(n_panels),
+        "particle": ("particle", np.arange(n), LABEL_ATTRS["particle"]),
+        "xyz": ("xyz", ["x", "y", "z"], LABEL_ATTRS["xyz"]),
+        "panel": ("panel", np.arange(n_panels), LABEL_ATTRS["panel"]),
         "time": ("time", np.array(series["time"]), {"units": "s", "long_name": "simulated time"}),
         "snapshot": ("snapshot", np.array(snaps["time"]), {"units": "s", "long_name": "snapshot time"}),
-        "cut_size": ("cut_size", np.array(CUT_SIZES), {"units": "m", "long_name": "target (cut) size"}),
-        "reading": ("reading", list(READINGS), {"long_name": "reading of Eq. 10's t (dem.screening.sieving_times)"})},
+        "cut_size": ("cut_size", np.array(CUT_SIZES),
+                     {"units": "m", "long_name": "target (cut) size, in m like every length here: "
+                                                 "0.6 mm is .sel(cut_size=0.6e-3)"}),
+        "reading": ("reading", list(READINGS), LABEL_ATTRS["reading"])},
         attrs={
             "scene": json.dumps(scene.to_dict()),
             "seed": int(scene.origin["kwargs"]["seed"]) if scene.origin else -1,

@@ -3,17 +3,36 @@ from __future__ import annotations
 
 import argparse
 import difflib
+import re
 import sys
 import warnings
 
 from dem.banana.presets import FIDELITY, banana_screen
-from dem.banana.screen_run import run_screen
+from dem.banana.screen_run import BAR_WORDS, run_screen
 from dem.banana.sieving import CUT_SIZES, READINGS, unfinished
 from dem.core.io import write_run
 
 #: exit status of a run that ended at its time limit (without --keep-unfinished)
 UNFINISHED = 3
 REQUIRED = ("--frequency", "--amplitude", "--angle", "--output")
+#: the scene's names of what the options set, as the errors from the scene put them
+OPTION_OF = {"allow_weak_vibration=True (--allow-weak-vibration on the command line)": "--allow-weak-vibration",
+             "banana_screen: ": "", "frequency_hz": "--frequency", "amplitude_mm": "--amplitude",
+             "angle_deg": "--angle", "time_limit": "--time-limit", "seed": "--seed", "fidelity": "--fidelity"}
+
+
+def in_options(message: str) -> str:
+    """A scene error in the command line's words: each field named by the option that sets it."""
+    names = (rf"(?<![\w-]){re.escape(k)}" + (r"(?!\w)" if k[-1].isalnum() else "") for k in OPTION_OF)
+    return re.sub("|".join(names), lambda m: OPTION_OF[m.group(0)], message)
+
+
+def _bar_help() -> str:
+    """What the progress bar counts and what the words after it mean."""
+    shares = ", ".join(f"{s.left_fraction:.0%} {name}" for name, s in FIDELITY.items())
+    words = "; ".join(f"{w}: {meaning}" for w, meaning in BAR_WORDS.items())
+    return (f"The progress bar fills toward the run's end: its preset's share of the fed mass off the "
+            f"screen ({shares}), or the time limit where that comes first. After it: {words}.")
 
 
 def parser() -> tuple:
@@ -23,17 +42,22 @@ def parser() -> tuple:
     r = sub.add_parser("run", help="simulate one vibration setting and write its dataset",
                        description="Simulate the banana screen at one vibration setting and write its "
                                    "run dataset (netCDF). Exits 3 when the run ends at its time limit "
-                                   "with particles on the screen (the file is written all the same).")
+                                   "with particles on the screen (the file is written all the same).",
+                       epilog=_bar_help())
     r.add_argument("--frequency", type=float, help="Hz (required)")
     r.add_argument("--amplitude", type=float, help="mm (required)")
     r.add_argument("--angle", type=float, help="degrees from the reference deck (required)")
-    r.add_argument("--fidelity", choices=sorted(FIDELITY), default="standard")
-    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--fidelity", choices=sorted(FIDELITY), default="standard",
+                   help="the preset (default: %(default)s; `quick` is a smoke test)")
+    r.add_argument("--seed", type=int, default=0, help="of the feed (default: %(default)s)")
     r.add_argument("--threads", type=int, default=None,
                    help="threads of the step (default: every core; any count gives the same results)")
     r.add_argument("--time-limit", type=float, default=None,
                    help="s of simulated time before the run stops unfinished (default: the preset's)")
     r.add_argument("-o", "--output", help="netCDF file to write (required)")
+    r.add_argument("--allow-weak-vibration", action="store_true",
+                   help="run a vibration too weak to lift a particle (Γ = Aω²/g well below 1), "
+                        "refused otherwise")
     r.add_argument("--keep-unfinished", action="store_true",
                    help="exit 0 for a run that ended at its time limit (its η is NaN)")
     bar = r.add_mutually_exclusive_group()
@@ -68,9 +92,10 @@ def _main(argv) -> int:
     a = _arguments(ap, r, argv)
     try:
         limit = {} if a.time_limit is None else {"time_limit": a.time_limit}
-        scene = banana_screen(a.frequency, a.amplitude, a.angle, fidelity=a.fidelity, seed=a.seed, **limit)
+        scene = banana_screen(a.frequency, a.amplitude, a.angle, fidelity=a.fidelity, seed=a.seed,
+                              allow_weak_vibration=a.allow_weak_vibration, **limit)
     except ValueError as err:
-        r.error(str(err))
+        r.error(in_options(str(err)))
     try:
         ds = run_screen(scene, progress=a.progress, threads=a.threads)
     except ValueError as err:            # a thread count out of range

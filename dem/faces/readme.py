@@ -130,7 +130,8 @@ def update(path=README, with_pictures: bool = True):
     if with_pictures:
         pictures()
     blocks = {"presets": presets_block, "headline": headline_block, "accuracy": accuracy_block,
-              "timings": timings_block, "bench": lambda: file_block("bench.md")}
+              "timings": timings_block, "bench": lambda: file_block("bench.md"),
+              "commands": lambda: file_block("timings.md")}
     text = Path(path).read_text()
     for name, make in blocks.items():
         text = re.sub(rf"(<!-- BEGIN {name} -->\n).*?(\n<!-- END {name} -->)",

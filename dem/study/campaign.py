@@ -190,6 +190,8 @@ def read_whole(path: Path):
     A file read before and unchanged since (same inode, size and mtime) is not read again:
     the caller gets its own deep copy."""
     import netCDF4  # noqa: F401  (a missing library is not a damaged file: let it raise)
+
+    from dem.banana.screen_run import with_units
     path = Path(path)
     try:
         st = path.stat()
@@ -207,7 +209,7 @@ def read_whole(path: Path):
               [f"attr {a}" for a in RUN_ATTRS if a not in ds.attrs]
     if missing:
         raise DamagedRunError(path, f"not a run dataset: no {', '.join(missing)}")
-    _READ[seen] = ds
+    _READ[seen] = with_units(ds)
     while len(_READ) > _READ_KEPT:
         _READ.popitem(last=False)
     return ds.copy(deep=True)
