@@ -1,8 +1,11 @@
 """The README's cost estimate of a campaign: a run's work scales with its spheres and with one
-over its time step."""
+over its time step; its measured times of the two commands (``make timings``)."""
+import sys
+
 import pytest
 
 from dem.faces.readme import run_work
+from dem.faces.timings import CLOSING, timed
 from dem.study import campaign
 
 
@@ -13,3 +16,15 @@ def test_a_run_with_a_tenth_of_the_time_step_or_twice_the_particles_is_that_much
     ratio_dt = base.scene().dt / finer.scene().dt
     assert run_work(finer) / run_work(base) == pytest.approx(ratio_dt, rel=1e-12)
     assert run_work(more) / run_work(base) == pytest.approx(2.0, rel=0.1)   # the same size mix
+
+
+def test_make_timings_counts_the_cpu_of_the_whole_process_tree_and_reads_pytests_closing_line():
+    """``make timings`` times a command from outside: a grandchild's CPU counts; a command that
+    fails records nothing."""
+    burn = "import time; t = time.process_time(); exec('while time.process_time() - t < 0.6: pass')"
+    child = f"import subprocess, sys; subprocess.run([sys.executable, '-c', {burn!r}], check=True)"
+    t = timed([sys.executable, "-c", child])
+    assert t["cpu"] >= 0.6 and t["wall"] >= 0.6
+    assert CLOSING.search("\n276 passed, 1 xfailed in 1417.25s (0:23:37)\n").group(1) == "276 passed, 1 xfailed"
+    with pytest.raises(SystemExit, match="exited 3: nothing recorded"):
+        timed([sys.executable, "-c", "import sys; sys.exit(3)"])
