@@ -2,8 +2,9 @@
 
 Runs ``make test``, then ``make reproduce`` with every run cached (the default standard
 campaign; it must compute nothing, or nothing is recorded), each timed from outside: wall
-time and the CPU time of the whole process tree. Writes ``figures/timings.md`` (atomically)
-and the README's block of it; rerun it on a quiet machine to refresh them.
+time and the CPU time of the whole process tree, with the machine's load average when it
+started (other work on the machine stretches the wall time). Writes ``figures/timings.md``
+(atomically) and the README's block of it; rerun it on a quiet machine to refresh them.
 """
 from __future__ import annotations
 
@@ -55,14 +56,14 @@ def measure() -> pd.DataFrame:
     """Both commands timed, one row each."""
     rows = {}
     for label, argv in COMMANDS:
-        runs = run_files()
+        runs, load = run_files(), os.getloadavg()[0]
         t = timed(argv)
         if argv[-1] == "reproduce" and run_files() != runs:
             sys.exit("make reproduce computed runs: not the cached time; run `make timings` again")
         closing = CLOSING.search(t["output"])
         rows[label] = {"wall (s)": f"{t['wall']:.0f}", "CPU (s)": f"{t['cpu']:.0f}",
                        "what": closing.group(1) if closing else "the notebooks, figures and tables",
-                       "cores": os.cpu_count(),
+                       "cores": os.cpu_count(), "load average at the start": f"{load:.1f}",
                        "measured": datetime.now(timezone.utc).strftime("%Y-%m-%d")}
     df = pd.DataFrame(rows).T
     df.index.name = "command"
