@@ -23,10 +23,12 @@ TINY = dict(fidelity="quick", count=12, time_limit=0.3)
 FINE_STEP = dict(dt_fraction=0.15)
 
 
+#: a vibration that lifts nothing (a screen at rest too) run as meant
+MEANT = dict(allow_weak_vibration=True)
+
+
 def run(freq, amp, angle, seed=0, **kw):
-    """The extreme setting run as meant (a vibration that lifts nothing, a screen at rest too)."""
-    scene = scenes.banana_screen(freq, amp, angle, seed=seed, allow_weak_vibration=True, **{**TINY, **kw})
-    return run_screen(scene, progress=False)
+    return run_screen(scenes.banana_screen(freq, amp, angle, seed=seed, **{**TINY, **kw}), progress=False)
 
 
 def assert_valid(ds):
@@ -76,14 +78,17 @@ TOO_FAST = {(60.0, 6.0)}
 
 @pytest.mark.parametrize("freq,amp,angle", CORNERS + [(0.0, 10.0, 45.0), (100.0, 0.5, 45.0)])
 def test_corners_of_the_sweeps_run_or_are_refused(freq, amp, angle):
+    if amp * 1e-3 * (2 * np.pi * freq) ** 2 / 9.81 < scenes.LIFT_WARNING:     # 5 Hz with 0.5 mm
+        with pytest.raises(ValueError, match=r"cannot lift a particle off the deck\. If it is meant"):
+            scenes.banana_screen(freq, amp, angle, **TINY)
     if (freq, amp) in TOO_FAST:
         with pytest.raises(dem.StepTooLargeError,
                            match=rf"dt_fraction = 0.2 is too coarse .* 2.26 m/s at frequency_hz = {freq:g}, "
                                  rf"amplitude_mm = {amp:g}\).* allowed range \(0, .*\] s, i.e. dt_fraction <= 0.189"):
-            run(freq, amp, angle)
-        ds = run(freq, amp, angle, **FINE_STEP)
+            run(freq, amp, angle, **MEANT)
+        ds = run(freq, amp, angle, **MEANT, **FINE_STEP)
     else:
-        ds = run(freq, amp, angle)
+        ds = run(freq, amp, angle, **MEANT)
     assert_valid(ds)
 
 
@@ -124,12 +129,12 @@ def test_a_feed_of_only_the_coarsest_particles_is_refused():
 
 # ----------------------------------------------------------------------------- screen at rest
 def test_a_screen_at_rest():
-    still = run(20.0, 0.0, 45.0)
+    still = run(20.0, 0.0, 45.0, **MEANT)
     assert_valid(still)
-    assert not scenes.banana_screen(20.0, 0.0, 45.0, allow_weak_vibration=True, **TINY).effects.moving_walls
+    assert not scenes.banana_screen(20.0, 0.0, 45.0, **MEANT, **TINY).effects.moving_walls
     # with no amplitude the frequency is irrelevant: the same run, bit for bit
-    xr.testing.assert_identical(run(0.0, 0.0, 45.0).drop_attrs(), still.drop_attrs())
-    stopped = run(0.0, 2.0, 45.0)               # amplitude set, frequency 0: nothing moves either
+    xr.testing.assert_identical(run(0.0, 0.0, 45.0, **MEANT).drop_attrs(), still.drop_attrs())
+    stopped = run(0.0, 2.0, 45.0, **MEANT)      # amplitude set, frequency 0: nothing moves either
     assert_valid(stopped)
     assert int(stopped.lost_count[-1]) == 0 and int(still.lost_count[-1]) == 0
 
