@@ -31,7 +31,10 @@ SCRIPT = textwrap.dedent("""
 
 def test_one_two_and_four_threads_give_the_same_datasets_bit_for_bit(tmp_path):
     done = subprocess.run([sys.executable, "-c", SCRIPT, str(tmp_path)], cwd=ROOT, capture_output=True,
-                          text=True, timeout=1800, env={**os.environ, "NUMBA_NUM_THREADS": "4"})
+                          text=True, timeout=1800,
+                          # 4 threads on fewer cores: an idle thread sleeps at once instead of
+                          # spinning on a core the thread it waits for needs (the bits are the same)
+                          env={**os.environ, "NUMBA_NUM_THREADS": "4", "GOMP_SPINCOUNT": "0"})
     assert done.returncode == 0, done.stderr[-3000:]
     assert done.stdout.split()[-1] == THREADING_LAYER
     serial = xr.load_dataset(tmp_path / "screen_1.nc")
