@@ -10,7 +10,7 @@ LAB_ARGS  ?=
 ROOT_ARG  := $(if $(filter 0,$(shell id -u)),--allow-root)
 export PYTHONHASHSEED := 0
 
-.PHONY: setup test bench profile reproduce crosscode lab clean
+.PHONY: setup test bench profile reproduce crosscode timings lab clean
 
 setup: .venv/.ready
 
@@ -22,8 +22,9 @@ setup: .venv/.ready
 	$(PY) -m ipykernel install --sys-prefix --name $(KERNEL) --display-name "banana-screen DEM" >/dev/null
 	touch $@
 
+# in parallel, one worker per core; a module's tests stay on one worker (its fixtures run once)
 test: setup
-	$(PY) -m pytest -q tests
+	$(PY) -m pytest -q -n auto --dist loadscope tests
 
 bench: setup
 	$(PY) -m dem.faces.bench
@@ -38,6 +39,9 @@ reproduce: setup
 # part of reproduce, which only reads the runs it has shipped
 crosscode: setup
 	$(PY) -m dem.faces.crosscode
+
+timings: setup
+	$(PY) -m dem.faces.timings
 
 # the project's root served (README, figures/, data/ browsable), its notebooks/ opened
 lab: setup

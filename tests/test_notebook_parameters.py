@@ -4,7 +4,9 @@ build/figures/<label>/, says so on the terminal and leaves the shipped figures a
 values typed after -p parse; a misspelt name stops the notebook and names the notebook's
 parameters. ``make reproduce``'s notebook runs show the cells' warnings on the terminal and no
 kernel chatter. Real papermill runs in the project's kernel (the quick 22 Hz, 2.2 mm, 39° run
-of seed 0 is shipped, so nothing is simulated)."""
+of seed 0 is shipped, so nothing is simulated). Each parameter names its type for papermill's
+help."""
+import ast
 import shutil
 import subprocess
 import sys
@@ -12,8 +14,9 @@ import uuid
 from pathlib import Path
 
 import nbformat
+import papermill
 
-from dem.faces.parameters import BUILD, FIGURES, ROOT
+from dem.faces.parameters import BUILD, CHECKS, FIGURES, ROOT
 
 PAPERMILL = [sys.executable, "-m", "papermill", "-k", "banana-dem", "--no-progress-bar"]
 NOTEBOOK = str(ROOT / "notebooks" / "sieve_analysis.ipynb")
@@ -87,3 +90,22 @@ def test_make_reproduces_notebook_runs_show_the_cells_warnings_and_no_kernel_cha
     plain = subprocess.run([*PAPERMILL, str(notebook), str(tmp_path / "plain.ipynb")], cwd=tmp_path,
                            capture_output=True, text=True, timeout=600)
     assert "Kernel is running over TCP without encryption" in plain.stderr    # what it would say
+
+
+#: the type a parameter's comment names, as a check of its default value
+TYPE_OF = {"str": lambda v: isinstance(v, str), "float": lambda v: isinstance(v, float),
+           "list[int]": lambda v: isinstance(v, list) and all(isinstance(s, int) for s in v),
+           "Optional[str]": lambda v: v is None or isinstance(v, str)}
+
+
+def test_every_notebook_parameter_names_its_type_for_papermill_help():
+    """``papermill --help-notebook`` shows the type of each parameter (its ``# type:``
+    comment), one that fits the default value, and each parameter is one ``check`` knows."""
+    for path in sorted((ROOT / "notebooks").glob("*.ipynb")):
+        params = papermill.inspect_notebook(str(path))
+        assert params, path.name
+        for name, p in params.items():
+            assert p["inferred_type_name"] in TYPE_OF, f"{path.name}: {name} has type {p['inferred_type_name']}"
+            default = ast.literal_eval(p["default"])
+            assert TYPE_OF[p["inferred_type_name"]](default), f"{path.name}: {name} = {p['default']}"
+            assert name in CHECKS and p["help"], f"{path.name}: {name}"
