@@ -61,7 +61,8 @@ def test_processes_compile_the_step_once_between_them_and_a_later_one_loads_it(t
     for r in together:
         assert r["state"] == "compile" and r["said"] == [line]
     compiler = next(r for r in together if r["misses"])
-    assert 0.5 * compiler["compile_s"] < float((tmp_path / LAST_COMPILE).read_text()) <= compiler["compile_s"]
+    recorded = float((tmp_path / LAST_COMPILE).read_text())      # written to 0.1 s
+    assert 0.5 * compiler["compile_s"] < recorded <= compiler["compile_s"] + 0.05
     [later] = _processes(tmp_path, threads)
     assert later["state"] == "cached" and later["misses"] == 0 and later["hits"] == 1
     assert later["said"] == []                        # loading says nothing without a bar

@@ -14,7 +14,7 @@ import sys
 
 from dem.core.io import read_run, write_run
 from dem.paths import DATA, ROOT
-from dem.study import accuracy, campaign
+from dem.study import accuracy, campaign, crosscode
 
 SEEDS = [0, 1]
 RELATIVE = 1e-9
@@ -25,20 +25,24 @@ def _copy_project(to):
     ignore = shutil.ignore_patterns("__pycache__", "*.pyc", ".*.lock", ".*.ckpt.npz")
     for part in ("dem", "notebooks"):
         shutil.copytree(ROOT / part, to / part, ignore=ignore)
-    for part in ("paper", "experiment", "runs/quick", "runs/verification"):
+    for part in ("paper", "experiment", "runs/quick", "runs/verification", "runs/standard", "runs/liggghts"):
         shutil.copytree(DATA / part, to / "data" / part, ignore=ignore)
     return to
 
 
 def _perturb(root):
-    """Every run file of the quick campaign under ``root``: η × (1 + RELATIVE), all else kept."""
+    """Every run file of the quick campaign and of the cross-code check (the runs shipped of
+    both codes) under ``root``: η × (1 + RELATIVE), all else kept. Returns the two counts."""
     runs = list(dict.fromkeys(campaign.paper_campaign("quick", SEEDS) + accuracy.runs("quick")))
-    for run in runs:
-        path = run.path(root / "data" / "runs")
+    paths = [run.path(root / "data" / "runs") for run in runs]
+    cross = [run.path(root / "data" / "runs") for run in crosscode.engine_runs()]
+    cross += [run.path(root / "data" / "runs" / "liggghts") for run in crosscode.liggghts_runs() + [crosscode.bracket_run()]]
+    cross = [p for p in cross if p.exists()]
+    for path in paths + cross:
         ds = read_run(path)
         ds["efficiency"] = ds["efficiency"] * (1.0 + RELATIVE)
         write_run(ds, path)
-    return len(runs)
+    return len(paths), len(cross)
 
 
 def _reproduce(copy):
@@ -50,7 +54,8 @@ def _reproduce(copy):
 
 def test_eta_moved_by_1e_9_writes_the_same_tables_and_figures(tmp_path):
     shipped, moved = _copy_project(tmp_path / "shipped"), _copy_project(tmp_path / "moved")
-    assert _perturb(moved) == 76
+    quick, cross = _perturb(moved)
+    assert quick == 76 and cross >= 1
     imported = subprocess.run([sys.executable, "-c", "import dem; print(dem.__file__)"], cwd=tmp_path,
                               env={**os.environ, "PYTHONPATH": str(moved)}, capture_output=True, text=True)
     assert imported.stdout.strip() == str(moved / "dem" / "__init__.py")     # the kernel's dem is the copy's

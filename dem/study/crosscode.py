@@ -222,7 +222,7 @@ def table(engine: dict, other: dict) -> pd.DataFrame:
                          "angle_deg": run.angle_deg, "seed": run.seed, **summary(ds)})
     cols = ["frequency_hz", "amplitude_mm", "angle_deg"]
     if not rows:
-        return pd.DataFrame(columns=cols + ["quantity"])
+        return pd.DataFrame(columns=cols + ["quantity", "difference_in_noise"])
     long = pd.DataFrame(rows).melt(id_vars=["code", *cols, "seed"], var_name="quantity")
     stats = long.groupby(["code", *cols, "quantity"])["value"].agg(["mean", "std", "count"]).reset_index()
     pooled = stats.groupby(["code", "quantity"])["std"].apply(
