@@ -4,12 +4,13 @@ KERNEL    := banana-dem
 FIDELITY  ?= standard
 SCHEDULER ?=
 SEEDS     ?=
+FIGURES_DIR ?=
 LAB_ARGS  ?=
 # Jupyter refuses to start as root unless told; a container's user often is root
 ROOT_ARG  := $(if $(filter 0,$(shell id -u)),--allow-root)
 export PYTHONHASHSEED := 0
 
-.PHONY: setup test bench profile reproduce lab clean
+.PHONY: setup test bench profile reproduce crosscode timings lab clean
 
 setup: .venv/.ready
 
@@ -21,8 +22,9 @@ setup: .venv/.ready
 	$(PY) -m ipykernel install --sys-prefix --name $(KERNEL) --display-name "banana-screen DEM" >/dev/null
 	touch $@
 
+# in parallel, one worker per core; a module's tests stay on one worker (its fixtures run once)
 test: setup
-	$(PY) -m pytest -q tests
+	$(PY) -m pytest -q -n auto --dist loadscope tests
 
 bench: setup
 	$(PY) -m dem.faces.bench
@@ -31,10 +33,19 @@ profile: setup
 	$(PY) -m dem.faces.bench.profile
 
 reproduce: setup
-	$(PY) -m dem.faces.reproduce --fidelity $(FIDELITY) $(if $(SCHEDULER),--scheduler $(SCHEDULER)) $(if $(SEEDS),--seeds $(SEEDS))
+	$(PY) -m dem.faces.reproduce --fidelity $(FIDELITY) $(if $(SCHEDULER),--scheduler $(SCHEDULER)) $(if $(SEEDS),--seeds $(SEEDS)) $(if $(FIGURES_DIR),--figures-dir $(FIGURES_DIR))
 
+# the cross-code campaign (this engine and LIGGGHTS on the sweeps), resumable run by run; not
+# part of reproduce, which only reads the runs it has shipped
+crosscode: setup
+	$(PY) -m dem.faces.crosscode
+
+timings: setup
+	$(PY) -m dem.faces.timings
+
+# the project's root served (README, figures/, data/ browsable), its notebooks/ opened
 lab: setup
-	.venv/bin/jupyter lab notebooks $(ROOT_ARG) $(LAB_ARGS)
+	.venv/bin/jupyter lab --ServerApp.root_dir=$(CURDIR) --LabApp.default_url=/lab/tree/notebooks $(ROOT_ARG) $(LAB_ARGS)
 
 clean:
 	rm -rf build .pytest_cache
