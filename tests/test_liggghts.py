@@ -217,3 +217,16 @@ def test_the_campaign_resumes_run_by_run(few, tmp_path):
     finally:
         campaign._unlock(held.path(tmp_path), fd)
     assert path.stat().st_mtime_ns == stamp and not said and not held.path(tmp_path).exists()
+
+
+def test_the_bench_bed_gives_liggghts_table_1s_coefficients_per_pair_of_types():
+    """The settle bench's LIGGGHTS input (make bench): restitution 0.1 / 0.2, friction 0.545 /
+    0.5 and rolling friction 0.01 / 0.01 between particles / with the deck, each as LIGGGHTS'
+    2 × 2 matrix of type pairs (11 12 21 22), and E = 2G(1 + ν) of both materials."""
+    from dem.faces.bench.liggghts import table1_materials
+    text = table1_materials()
+    assert "coefficientRestitution peratomtypepair 2 0.1 0.2 0.2 0.2" in text
+    assert "coefficientFriction peratomtypepair 2 0.545 0.5 0.5 0.5" in text
+    assert "coefficientRollingFriction peratomtypepair 2 0.01 0.01 0.01 0.01" in text
+    e_sand, e_steel = 2 * 23e6 * 1.3, 2 * 79.98e9 * 1.29
+    assert f"youngsModulus peratomtype {e_sand!r} {e_steel!r}" in text

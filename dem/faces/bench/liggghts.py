@@ -49,6 +49,13 @@ def _write_data(path: Path, diameter: np.ndarray, position: np.ndarray, box_lowe
     path.write_text("\n".join(lines) + "\n")
 
 
+def table1_materials() -> str:
+    """LIGGGHTS' material fixes of the settle scene: Table 1's sand and steel, each coefficient
+    as its (particle–particle, particle–deck) pair."""
+    return liggghts.materials(PARTICLE, DECK, *((PARTICLE_PARTICLE[k], PARTICLE_DECK[k])
+                                                for k in ("restitution", "friction", "rolling_friction")))
+
+
 def run_settle(diameter, position, box_lower, box_upper, dt, settle_steps, timed_steps, skin,
                workdir, processes: int = 1, rounds: int = 1, cpu: int | None = None) -> dict:
     """Settle spheres onto the floor in LIGGGHTS and time what follows, in ``rounds`` runs of
@@ -75,8 +82,7 @@ def run_settle(diameter, position, box_lower, box_upper, dt, settle_steps, timed
     _write_data(work / "settle.data", diameter, position, box_lower, box_upper)
     text = liggghts.run(_SCRIPT.format(
         boundary="p p f", data="settle.data", skin=float(skin), dt=float(dt), model=liggghts.MODEL,
-        materials=liggghts.materials(PARTICLE, DECK, *zip(*(
-            (PARTICLE_PARTICLE[k], PARTICLE_DECK[k]) for k in ("restitution", "friction", "rolling_friction")))),
+        materials=table1_materials(),
         z_floor=float(box_lower[2]), settle_steps=int(settle_steps),
         timed_runs="\n".join([f"run             {max(1, int(timed_steps) // rounds)}"] * rounds)),
         work, name="in.settle", processes=processes, cpu=cpu)
