@@ -38,7 +38,7 @@ class ScreenSetup:
     rolling friction; time_limit (s); output_interval (s) of the time series;
     reference_slope_deg: the deck the vibration angle is measured from; size_means (m): the
     means of the feed's equal-count size populations (one mean: a feed of that one only);
-    left_fraction: the run ends when this share of the fed mass has left the screen."""
+    size_sd (m): the standard deviation of each population; left_fraction: the run ends when this share of the fed mass has left the screen."""
 
     width: float = PAPER_WIDTH
     periodic: bool = False
@@ -53,6 +53,7 @@ class ScreenSetup:
     snapshots: int = 6
     reference_slope_deg: float = 14.0
     size_means: tuple = SizeDistribution.means
+    size_sd: float = SizeDistribution.sd
     left_fraction: float = 0.99
 
     @property
@@ -117,7 +118,7 @@ def banana_screen(frequency_hz: float, amplitude_mm: float, angle_deg: float,
     if not s.periodic:
         walls += [Plane((0.0, 0.0, 0.0), (0.0, 1.0, 0.0), "steel", motion=motion),
                   Plane((0.0, s.width, 0.0), (0.0, -1.0, 0.0), "steel", motion=motion)]
-    sizes = SizeDistribution(means=s.size_means)
+    sizes = SizeDistribution(means=s.size_means, sd=s.size_sd)
     r_max = 0.5 * sizes.range[1] * 1.3
     y_lo, y_hi = (0.0, s.width) if s.periodic else (r_max, s.width - r_max)
     x_lo = motion.amplitude * abs(motion.direction[0]) + r_max + 1e-3   # clear of the back wall's stroke
@@ -176,7 +177,7 @@ def _check_feed_sizes(diameter, sizes: SizeDistribution, s: ScreenSetup, seed: i
     cuts = ", ".join(f"{c * 1e3:g}" for c in CUT_SIZES)
     for cut in CUT_SIZES:
         check_cut_size(cut, diameter, f"Eq. 10 needs particles finer and coarser than every cut size "
-                       f"({cuts} mm): change size_means = {sizes.means} m or count = {s.feed_count} "
+                       f"({cuts} mm): change size_means = {sizes.means} m, size_sd = {sizes.sd:g} m or count = {s.feed_count} "
                        f"(seed = {seed})")
 
 

@@ -221,7 +221,7 @@ def _cut_text(cut_size: float) -> str:
 
 
 def sweep(eff, factor: str, results=None, peaks=None, ax=None, label: str = "DEM", paper=None,
-          hollow: bool = False, shift: float = 0.0):
+          hollow: bool = False, shift: float = 0.0, added=()):
     """η (%/s) against the swept ``factor`` from an ``efficiencies`` frame, drawn from the
     ``rounded`` values of its ``tables.figure_data`` (what the figure's CSV holds): every seed's run
     (small dots), the mean over seeds with ±1 sd of the seeds (bars, where a level has several
@@ -229,8 +229,9 @@ def sweep(eff, factor: str, results=None, peaks=None, ax=None, label: str = "DEM
     fitted curves of ``results`` (cut size m → ``fits.FitResult``), the peaks of ``peaks``
     (cut size m → a row of ``findings.peak_table``: the fitted peak, dotted, and its bootstrap
     interval, shaded) and, with ``paper`` (True, or the legend's label), the paper's
-    single-factor optimum as a dashed blue line. No title, no legend (see ``sweep_legend``).
-    Returns the axes."""
+    single-factor optimum as a dashed blue line. The levels in ``added`` (runs between Table
+    1's levels) are drawn hollow and left without a tick label. No title, no legend (see
+    ``sweep_legend``). Returns the axes."""
     from dem.study.tables import FACTOR_COLUMNS, FACTOR_LABELS, figure_data
     from dem.study.fits import EQUATIONS
     from dem.banana.sieving import CUT_SIZES
@@ -249,6 +250,10 @@ def sweep(eff, factor: str, results=None, peaks=None, ax=None, label: str = "DEM
         ax.errorbar(x + shift, mean.eta, yerr=sd, fmt=marker, color=color, capsize=3,
                     mfc="white" if hollow else color,
                     label=f"{label}, {_cut_text(c)}" + (": mean ± 1 sd of the seeds" if sd is not None else ""))
+        between = np.isin(x, np.asarray(added, float))
+        if between.any():
+            ax.plot(x[between] + shift, mean.eta.to_numpy()[between], marker, color=color, mfc="white", ls="none",
+                    label=f"{label}, {_cut_text(c)}, levels added between the paper's")
         if results is not None:
             ax.plot(fit[col], fit.eta, color=color, lw=1.2,
                     label=f"Eq. {EQUATIONS[factor].number} fit, {_cut_text(c)} (RelE {results[c].rel_error:.2f} %)")
@@ -263,7 +268,7 @@ def sweep(eff, factor: str, results=None, peaks=None, ax=None, label: str = "DEM
         ax.axvline(optimum, **_PAPER_STYLE, zorder=0,
                    label=paper if isinstance(paper, str) else f"paper's optimum ({value_text(factor, optimum)})")
     ax.plot([], [], ".", color="0.45", ms=4, label="one seed's run (coloured by cut size)")
-    ax.set_xticks(x)
+    ax.set_xticks(x[~np.isin(x, np.asarray(added, float))])
     ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
     ax.set(xlabel=FACTOR_LABELS[factor], ylabel="η (%/s)")
     return ax
@@ -332,13 +337,14 @@ def crosscode_figure(engine, other, factor: str, code: str, note: str | None = N
     return finish(fig, sweep_title("validation", factor, measured is not None, code), note, legend, ncol=2)
 
 
-def readings(sweeps: dict, results: dict, peaks, fig=None, note: str | None = None):
+def readings(sweeps: dict, results: dict, peaks, fig=None, note: str | None = None, added=None):
     """Figure A2: Figures 4-6 under every reading of Eq. 10's t as small multiples (a row per
     reading, a column per factor), each panel a ``sweep`` with its fits (``results``: (reading,
     factor) → cut size → FitResult) and peaks (``peaks``: a ``findings.peak_table``, whose
     dotted lines and shaded 95 % intervals mark the fitted peaks), the paper's single-factor
-    optimum as a dashed blue line; panel titles name the factors held fixed, ``note`` goes
-    under the figure's title, one legend under the panels. Returns the figure."""
+    optimum as a dashed blue line, the levels of ``added`` (factor → levels added between
+    Table 1's) hollow; panel titles name the factors held fixed, ``note`` goes under the
+    figure's title, one legend under the panels. Returns the figure."""
     from dem.banana.sieving import CUT_SIZES
     rows = list(dict.fromkeys(r for r, _ in sweeps))
     cols = list(dict.fromkeys(f for _, f in sweeps))
@@ -349,11 +355,41 @@ def readings(sweeps: dict, results: dict, peaks, fig=None, note: str | None = No
             ax = axes[i, j]
             pk = {c: peaks.loc[(reading, factor, round(c * 1e3, 3))] for c in CUT_SIZES}
             sweep(sweeps[reading, factor], factor, results[reading, factor], pk, ax=ax,
-                  paper="paper's single-factor optimum")
+                  paper="paper's single-factor optimum", added=(added or {}).get(factor, ()))
             ax.set_title(f"t = {reading}: {factor} ({held_fixed(factor)})", fontsize=9)
             ax.set_ylabel(f"η (%/s), t = {reading}" if j == 0 else "")
     return finish(fig, "Figure A2: Figures 4–6 under each reading of Eq. 10's t (the sieving time)", note,
                   sweep_legend(axes[0, 0], _any_fit), ncol=5)
+
+
+def finer(table, factor: str, presets: tuple, note: str | None = None, fig=None):
+    """Figure A3: η (%/s) against ``factor`` at the campaign's preset and a finer one
+    (``presets`` = (campaign, finer); ``table``: a ``robustness.finer_table``, drawn from its
+    ``rounded`` values), mean ± 1 sd of the seeds (the finer hollow, a little to the right),
+    and below, per level, the ratio finer / campaign of the means. Returns the figure."""
+    from dem.banana.sieving import CUT_SIZES
+    from dem.study.tables import FACTOR_COLUMNS, FACTOR_LABELS
+    table = rounded(table)
+    col = FACTOR_COLUMNS[factor]
+    fig = fig or plt.figure(figsize=(6.4, 5.6))
+    top, bottom = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": (2.2, 1)})
+    levels = np.sort(table[col].unique())
+    shift = 0.08 * float(np.min(np.diff(levels))) if levels.size > 1 else 0.0
+    for c in CUT_SIZES:
+        marker, color = _CUT_STYLE[c]
+        rows = table[table.cut_size_mm == round(c * 1e3, 3)].sort_values(col)
+        for k, preset in enumerate(presets):
+            top.errorbar(rows[col] + k * shift, rows[f"eta_{preset}"], yerr=rows[f"eta_sd_{preset}"],
+                         fmt=marker + ("--" if k else "-"), color=color, capsize=3, mfc="white" if k else color,
+                         label=f"{preset}, {_cut_text(c)}: mean ± 1 sd of the seeds")
+        bottom.plot(rows[col], rows.ratio, marker + "-", color=color, label=f"{_cut_text(c)}")
+    bottom.axhline(1.0, color="0.6", lw=0.8, zorder=0)
+    top.set(ylabel="η (%/s)")
+    bottom.set(xlabel=FACTOR_LABELS[factor], ylabel=f"{presets[1]} / {presets[0]}")
+    bottom.set_xticks(levels)
+    bottom.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    return finish(fig, f"Figure A3: the {factor} sweep at the {presets[1]} fidelity beside the {presets[0]}", note,
+                  top.get_legend_handles_labels(), ncol=2)
 
 
 def _any_fit(label: str) -> str:

@@ -16,7 +16,7 @@ from traitlets import default
 
 from dem.faces import parameters, readme
 from dem.paths import FIGURES, ROOT
-from dem.study import accuracy, campaign
+from dem.study import accuracy, campaign, robustness
 
 NOTEBOOKS = ROOT / "notebooks"
 KERNEL = "banana-dem"
@@ -24,7 +24,8 @@ KERNEL = "banana-dem"
 PLAN = [("single_factor", {"factor": "frequency"}), ("single_factor", {"factor": "amplitude"}),
         ("single_factor", {"factor": "angle"}), ("screen_snapshot", {}), ("sieve_analysis", {}),
         ("validation", {"factor": "frequency"}), ("validation", {"factor": "amplitude"}),
-        ("validation", {"factor": "angle"}), ("crosscode", {}), ("orthogonal", {}), ("sieving_time", {}), ("accuracy_cost", {})]
+        ("validation", {"factor": "angle"}), ("crosscode", {}), ("orthogonal", {}), ("sieving_time", {}), ("robustness", {}),
+        ("accuracy_cost", {})]
 DEFAULT_SEEDS = campaign.DEFAULT_SEEDS
 
 
@@ -73,7 +74,8 @@ def main(argv=None):
     ap.add_argument("--workers", type=int, default=None)
     a = ap.parse_args(argv)
     t0 = time.perf_counter()
-    runs = list(dict.fromkeys(campaign.paper_campaign(a.fidelity, a.seeds) + accuracy.runs(a.fidelity)))
+    runs = list(dict.fromkeys(campaign.paper_campaign(a.fidelity, a.seeds) + accuracy.runs(a.fidelity)
+                              + robustness.runs(a.fidelity, a.seeds)))
     done = campaign.ensure(runs, workers=a.workers, scheduler=a.scheduler)
     t1 = time.perf_counter()
     print(f"campaign: {done.summary()} in data/runs/{a.fidelity}/ ({t1 - t0:.0f} s)", flush=True)
@@ -85,7 +87,8 @@ def main(argv=None):
           flush=True)
     common = {**common, "figures_dir": str(folder)}
     for name, extra in PLAN:
-        if name == "accuracy_cost" and a.fidelity not in accuracy.STUDIES:
+        if (name == "accuracy_cost" and a.fidelity not in accuracy.STUDIES) or \
+                (name == "robustness" and a.fidelity not in robustness.STUDIES):
             continue
         suffix = f"_{extra['factor']}" if "factor" in extra else ""
         out = execute(NOTEBOOKS / f"{name}.ipynb", build / f"{name}{suffix}.ipynb", {**common, **extra})

@@ -104,7 +104,9 @@ def spec(frequency_hz, amplitude_mm, angle_deg, fidelity="standard", seed=0, **o
                    tuple(sorted(overrides.items())))
 
 
-def _sweep(table, factor, fidelity, seeds, overrides):
+def sweep(table, factor, fidelity, seeds, overrides) -> list:
+    """The runs of the sweep ``table[factor]`` = (levels, frequency Hz, amplitude mm, angle °;
+    the swept one None), each level with ``seeds``."""
     levels, f, a, ang = table[factor]
     out = []
     for x in levels:
@@ -117,13 +119,13 @@ def _sweep(table, factor, fidelity, seeds, overrides):
 def single_factor(factor, fidelity="standard", seeds=(0,), **overrides) -> list:
     """Table 1's sweep of ``factor`` (frequency | amplitude | angle)."""
     _check_factor(factor)
-    return _sweep(SWEEPS, factor, fidelity, seeds, overrides)
+    return sweep(SWEEPS, factor, fidelity, seeds, overrides)
 
 
 def table2(factor, fidelity="standard", seeds=(0,), **overrides) -> list:
     """Table 2's validation group of ``factor``."""
     _check_factor(factor)
-    return _sweep(TABLE2, factor, fidelity, seeds, overrides)
+    return sweep(TABLE2, factor, fidelity, seeds, overrides)
 
 
 def orthogonal(fidelity="standard", seeds=(0,), **overrides) -> list:

@@ -79,7 +79,7 @@ def peak_row(factor: str, eff: pd.DataFrame, cut_size: float, resamples: int = R
     published = float(paper.optima()["single_factor"][FACTOR_COLUMNS[factor]])
     lo, hi = (np.nan, np.nan) if boot is None else (float(np.percentile(boot.x, 2.5)), float(np.percentile(boot.x, 97.5)))
     return {"factor": factor, "cut_size_mm": round(cut_size * 1e3, 3), "unit": UNITS[factor],
-            "seeds": seeds, "peak": p.x, "peak_eta": p.y, "interior": p.interior,
+            "seeds": seeds, "levels": len(samples), "peak": p.x, "peak_eta": p.y, "interior": p.interior,
             "lo": lo, "hi": hi,
             "interior_share_pct": np.nan if boot is None else 100.0 * float(boot.interior.mean()),
             "best_level": max(means, key=means.get), "swept_from": min(samples), "swept_to": max(samples),

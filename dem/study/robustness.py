@@ -1,0 +1,150 @@
+"""How robust the reproduction's findings are: runs in the gaps of the single-factor sweeps
+around each peak, the frequency sweep at a finer fidelity, and the L16 optimum under the
+readings the paper leaves open.
+
+A study belongs to the fidelity of the campaign it backs (``STUDIES``). Its runs are
+ordinary campaign runs (``dem.study.campaign``: cached, keyed by MODEL_VERSION), so that
+``make reproduce`` computes them with the rest and the notebooks only read them.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from dem.banana.sieving import CUT_SIZES, READINGS as T_READINGS
+from dem.study import campaign, findings, tables
+
+#: levels added between the paper's, around each peak (Hz, mm, °): with them a peak's
+#: interval rests on runs on both of its sides
+GAPS = {"frequency": (17.5, 22.5), "amplitude": (1.75, 2.25), "angle": (32.5, 37.5)}
+#: the gaps as sweeps (``campaign.SWEEPS``' form: levels, then the fixed frequency, amplitude, angle)
+GAP_SWEEPS = {f: (GAPS[f], *campaign.SWEEPS[f][1:]) for f in GAPS}
+
+
+@dataclass(frozen=True)
+class Study:
+    """fidelity: the campaign's preset; finer: the preset of the sweep of ``finer_factor``
+    beside it, with ``finer_seeds``; readings: name → preset overrides of each reading of the
+    L16 design (the first the default, {}), computed with ``reading_seed``."""
+
+    fidelity: str
+    finer: str
+    finer_seeds: tuple
+    readings: dict
+    reading_seed: int = 0
+    finer_factor: str = "frequency"
+
+
+#: the readings of what the paper leaves open, beside the default: the vibration angle's
+#: reference deck (14°, the third panel) as the horizontal or the feed panel (25°), and each
+#: size population's sd (0.1 mm) as 0.055 mm (Table 1's "SD: 0.55" with a dropped zero)
+READINGS = {"default": {}, "angle from the horizontal": {"reference_slope_deg": 0.0},
+            "angle from the feed panel (25°)": {"reference_slope_deg": 25.0},
+            "size sd 0.055 mm": {"size_sd": 0.055e-3}}
+STUDIES = {"standard": Study("standard", "paper", (0, 1), READINGS),
+           "quick": Study("quick", "standard", (0, 1), READINGS)}
+
+
+def study(fidelity: str) -> Study:
+    if fidelity not in STUDIES:
+        raise ValueError(f"fidelity = {fidelity!r} has no robustness study; allowed: {', '.join(STUDIES)}")
+    return STUDIES[fidelity]
+
+
+def gaps(factor: str, fidelity: str = "standard", seeds=(0,), **overrides) -> list:
+    """The runs of ``GAPS[factor]`` at the fixed values of Table 1's sweep of ``factor``."""
+    return campaign.sweep(GAP_SWEEPS, factor, fidelity, seeds, overrides)
+
+
+def every_level(factor: str, fidelity: str = "standard", seeds=(0,)) -> list:
+    """The sweep of ``factor`` on both grids, Table 1's levels and ``GAPS``, by level (Table 1's
+    alone for a fidelity without a study)."""
+    runs = campaign.single_factor(factor, fidelity, seeds)
+    runs += gaps(factor, fidelity, seeds) if fidelity in STUDIES else []
+    column = tables.FACTOR_COLUMNS[factor]
+    return sorted(runs, key=lambda r: (getattr(r, column), r.seed))
+
+
+def finer_runs(fidelity: str) -> list:
+    """The sweep of the study's ``finer_factor`` at its ``finer`` preset and seeds."""
+    s = study(fidelity)
+    return campaign.single_factor(s.finer_factor, s.finer, s.finer_seeds)
+
+
+def reading_runs(fidelity: str) -> dict:
+    """name → the L16 design's runs under that reading (``Study.reading_seed``)."""
+    s = study(fidelity)
+    return {name: campaign.orthogonal(fidelity, (s.reading_seed,), **ov) for name, ov in s.readings.items()}
+
+
+def runs(fidelity: str, seeds=campaign.DEFAULT_SEEDS) -> list:
+    """Every run of the study (the gaps with the campaign's ``seeds``), without repeats;
+    none for a fidelity without a study."""
+    if fidelity not in STUDIES:
+        return []
+    out = [r for f in GAPS for r in gaps(f, fidelity, seeds)] + finer_runs(fidelity)
+    out += [r for rs in reading_runs(fidelity).values() for r in rs]
+    return list(dict.fromkeys(out))
+
+
+def sweeps(fidelity: str, seeds) -> dict:
+    """(reading of t, factor) → ``tables.efficiencies`` of ``every_level``'s sweep (cached runs)."""
+    found = {}
+    for f in GAPS:
+        rs = every_level(f, fidelity, seeds)
+        data = campaign.load(rs)
+        for reading in T_READINGS:
+            found[reading, f] = tables.efficiencies(rs, data, reading)
+    return found
+
+
+def finer_table(fidelity: str, seeds, reading: str = T_READINGS[0]) -> pd.DataFrame:
+    """Figure A3's data: per level of the finer sweep and cut size, η's mean and sd (%/s)
+    over the seeds at the campaign's preset (``seeds``) and at the finer one, and the ratio
+    finer / campaign of the means."""
+    s = study(fidelity)
+    rows = []
+    for preset, rs in ((fidelity, campaign.single_factor(s.finer_factor, fidelity, seeds)),
+                       (s.finer, finer_runs(fidelity))):
+        eff = tables.efficiencies(rs, campaign.load(rs), reading)
+        for c in CUT_SIZES:
+            for x, v in tables.level_samples(eff, s.finer_factor, c).items():
+                rows.append({"preset": preset, "level": x, "cut_size_mm": round(c * 1e3, 3),
+                             "eta": float(np.mean(v)), "eta_sd": float(np.std(v, ddof=1)) if v.size > 1 else np.nan,
+                             "seeds": int(v.size)})
+    long = pd.DataFrame(rows)
+    wide = long.pivot_table(index=["level", "cut_size_mm"], columns="preset", values=["eta", "eta_sd", "seeds"])
+    wide.columns = [f"{a}_{b}" for a, b in wide.columns]
+    wide["ratio"] = wide[f"eta_{s.finer}"] / wide[f"eta_{fidelity}"]
+    return wide.reset_index().rename(columns={"level": tables.FACTOR_COLUMNS[s.finer_factor]})
+
+
+def finer_peaks(fidelity: str, seeds, reading: str = T_READINGS[0]) -> pd.DataFrame:
+    """The finer sweep's peak beside the campaign's (``findings.peak_row`` on Table 1's grid
+    of the finer factor at each preset), indexed by preset and cut size (mm)."""
+    s = study(fidelity)
+    rows = []
+    for preset, rs in ((fidelity, campaign.single_factor(s.finer_factor, fidelity, seeds)),
+                       (s.finer, finer_runs(fidelity))):
+        eff = tables.efficiencies(rs, campaign.load(rs), reading)
+        rows += [{"preset": preset, **findings.peak_row(s.finer_factor, eff, c)} for c in CUT_SIZES]
+    return pd.DataFrame(rows).set_index(["preset", "cut_size_mm"])
+
+
+def readings_table(fidelity: str, reading: str = T_READINGS[0]) -> pd.DataFrame:
+    """Per reading of ``Study.readings`` and cut size: the L16 optimum, its setting and the
+    factor order (``findings.orthogonal_summary``, one seed) and whether each matches the
+    default reading's, from the shipped runs."""
+    rows = []
+    for name, rs in reading_runs(fidelity).items():
+        eff = tables.efficiencies(rs, campaign.load(rs), reading)
+        rows += [{"reading": name, **findings.orthogonal_summary(eff, c)} for c in CUT_SIZES]
+    out = pd.DataFrame(rows)
+    default = out[out.reading == next(iter(study(fidelity).readings))].set_index("cut_size_mm")
+    out["same_optimum"] = out.optimum.to_numpy() == default.optimum.reindex(out.cut_size_mm).to_numpy()
+    out["same_order"] = out.order.to_numpy() == default.order.reindex(out.cut_size_mm).to_numpy()
+    keep = ["reading", "cut_size_mm", "seeds", "optimum", "setting", "order", "eta_min", "eta_max",
+            "same_optimum", "same_order"]
+    return out[keep].set_index(["reading", "cut_size_mm"])

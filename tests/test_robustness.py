@@ -1,0 +1,77 @@
+"""The robustness study (dem.study.robustness): both grids of each sweep, the peak finder on
+every run of a sweep, a peak at the end of a sweep, and the readings' table from the
+shipped runs."""
+import numpy as np
+import pandas as pd
+import pytest
+
+from dem.paths import FIGURES
+from dem.study import campaign, findings, robustness, tables
+from dem.study.fits import EQUATIONS
+
+
+def test_every_level_holds_both_grids_each_gap_between_two_of_table_1s_levels():
+    for factor, (levels, *_fixed) in campaign.SWEEPS.items():
+        runs = robustness.every_level(factor, "standard", (0, 1, 2))
+        col = tables.FACTOR_COLUMNS[factor]
+        got = [getattr(r, col) for r in runs]
+        assert got == sorted(got) and sorted(set(got)) == sorted(set(levels) | set(robustness.GAPS[factor]))
+        assert len(runs) == 3 * (len(levels) + len(robustness.GAPS[factor]))
+        fixed = {c for r in runs for c in [tuple(getattr(r, k) for k in tables.FACTOR_COLUMNS.values() if k != col)]}
+        assert len(fixed) == 1, "every run at the sweep's fixed values"
+        for g in robustness.GAPS[factor]:
+            assert min(levels) < g < max(levels) and g not in levels
+
+
+def _frame(factor, eta_of, seeds=(0, 1, 2), extra=()):
+    """An ``efficiencies`` frame of the sweep of ``factor`` on Table 1's levels and ``extra``,
+    η = eta_of(level) + a seed offset of ±1 %/s at both cut sizes."""
+    levels, *fixed = campaign.SWEEPS[factor]
+    col = tables.FACTOR_COLUMNS[factor]
+    rows = []
+    for x in sorted(set(levels) | set(extra)):
+        for s in seeds:
+            row = dict(zip(tables.FACTOR_COLUMNS.values(), fixed))
+            row.update({col: x, "seed": s, "finished": True})
+            for c in (0.6e-3, 0.7e-3):
+                row[tables.eta_column(c)] = eta_of(x) + (s - 1.0)
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def test_the_peak_finder_uses_every_run_of_a_sweep_both_grids():
+    """Eq. 11 with its peak at 18 Hz on Table 1's levels; two added levels, whose η lies
+    10 %/s above the curve at 17.5 and below it at 22.5, move the fitted peak to lower
+    frequency: the peak is fitted to all 8 levels, not to Table 1's 6."""
+    curve = lambda f: EQUATIONS["frequency"].basis(np.atleast_1d(f), 0.1) @ np.array([0.0, 0.0, 0.0, 1.0])  # noqa: E731
+    scale = 150.0 / float(curve(30.0)[0])       # f³ e^(-0.1 f): highest at 30 Hz
+    shifted = lambda f: scale * float(curve(f * 30.0 / 18.0)[0])  # noqa: E731  (its peak at 18 Hz)
+    paper_grid = findings.peak_row("frequency", _frame("frequency", shifted), 0.7e-3)
+    assert paper_grid["peak"] == pytest.approx(18.0, abs=0.3) and paper_grid["levels"] == 6
+    bumped = lambda f: shifted(f) + {17.5: 10.0, 22.5: -10.0}.get(f, 0.0)  # noqa: E731
+    both = findings.peak_row("frequency", _frame("frequency", bumped, extra=robustness.GAPS["frequency"]), 0.7e-3)
+    assert both["levels"] == 8 and both["interior"]
+    assert both["peak"] < paper_grid["peak"] - 0.3
+
+
+def test_a_peak_at_the_end_of_a_sweep_is_not_called_interior():
+    """η falling over the whole angle sweep: the highest point of the fit is its first level,
+    and the row says it is no interior peak (in the fit and in every bootstrap resample)."""
+    row = findings.peak_row("angle", _frame("angle", lambda a: 200.0 - 2.0 * a), 0.6e-3)
+    assert not row["interior"] and row["peak"] == pytest.approx(25.0)
+    assert row["interior_share_pct"] == 0.0
+
+
+def test_the_readings_table_is_the_shipped_runs():
+    """figures/readings.csv is what ``readings_table`` computes from the shipped runs, and the
+    default reading's optimum is that of the campaign's seed 0."""
+    shipped = pd.read_csv(FIGURES / "readings.csv")
+    table = robustness.readings_table("standard").reset_index()
+    assert list(shipped.reading.unique()) == list(robustness.READINGS)
+    pd.testing.assert_frame_equal(shipped[["reading", "cut_size_mm", "optimum", "order"]],
+                                  table[["reading", "cut_size_mm", "optimum", "order"]], check_dtype=False)
+    runs = campaign.orthogonal("standard", (0,))
+    eff = tables.efficiencies(runs, campaign.load(runs))
+    default = table[table.reading == "default"].set_index("cut_size_mm")
+    for c in (0.6e-3, 0.7e-3):
+        assert default.loc[round(c * 1e3, 3), "optimum"] == findings.orthogonal_summary(eff, c)["optimum"]
