@@ -16,7 +16,7 @@ from dem.core.io import atomic_write
 from dem.faces import plot
 from dem.faces.figures import FIGURES, markdown, save_figure
 from dem.paths import ROOT
-from dem.study import accuracy, campaign
+from dem.study import accuracy, campaign, robustness
 
 README = ROOT / "README.md"
 
@@ -76,7 +76,8 @@ def timings_block() -> str:
     import numpy as np
     rows = {}
     for fidelity, seeds in (("quick", [0, 1]), ("standard", campaign.DEFAULT_SEEDS)):
-        runs = list(dict.fromkeys(campaign.paper_campaign(fidelity, seeds) + accuracy.runs(fidelity)))
+        runs = list(dict.fromkeys(campaign.paper_campaign(fidelity, seeds) + accuracy.runs(fidelity)
+                                  + robustness.runs(fidelity, seeds)))
         cpu, per_work, missing = [], [], 0.0
         for run in runs:
             if run.path().exists():
@@ -98,15 +99,17 @@ def timings_block() -> str:
 
 def headline_block() -> str:
     """figures/headline.md, once ``make reproduce`` has run on the whole standard campaign at
-    its seeds (else how much of the campaign and of its accuracy study is computed)."""
-    runs = campaign.paper_campaign("standard", campaign.DEFAULT_SEEDS)
-    study = accuracy.runs("standard")
-    done, studied = sum(r.path().exists() for r in runs), sum(r.path().exists() for r in study)
-    if done < len(runs) or studied < len(study) or not (FIGURES / "headline.md").exists():
-        return (f"(the replicated standard campaign is {done} of {len(runs)} runs computed under "
-                f"this model version, its accuracy study {studied} of {len(study)}; the table appears "
-                "when `make reproduce` has completed both, and until then the figures below are those "
-                "of the last complete campaign, made under the former reading of Eq. 10's t)")
+    its seeds (else how much of the campaign and of its accuracy and robustness studies is
+    computed)."""
+    parts = {"the replicated standard campaign": campaign.paper_campaign("standard", campaign.DEFAULT_SEEDS),
+             "its accuracy study": accuracy.runs("standard"),
+             "its robustness study": robustness.runs("standard", campaign.DEFAULT_SEEDS)}
+    done = {name: sum(r.path().exists() for r in runs) for name, runs in parts.items()}
+    if any(done[n] < len(r) for n, r in parts.items()) or not (FIGURES / "headline.md").exists():
+        counts = ", ".join(f"{n} {done[n]} of {len(r)}" for n, r in parts.items())
+        return (f"({counts} runs computed under this model version; the table appears when "
+                "`make reproduce` has completed them all, and until then the figures below are "
+                "those of the last complete campaign)")
     return file_block("headline.md")
 
 
