@@ -247,13 +247,13 @@ def sweep(eff, factor: str, results=None, peaks=None, ax=None, label: str = "DEM
         x = mean[col].to_numpy()
         ax.plot(runs[col] + shift, runs.eta, ".", color=color, alpha=0.35, ms=4)
         sd = mean.sd.to_numpy() if mean.seeds.max() > 1 else None
-        ax.errorbar(x + shift, mean.eta, yerr=sd, fmt=marker, color=color, capsize=3,
-                    mfc="white" if hollow else color,
-                    label=f"{label}, {_cut_text(c)}" + (": mean ± 1 sd of the seeds" if sd is not None else ""))
         between = np.isin(x, np.asarray(added, float))
-        if between.any():
-            ax.plot(x[between] + shift, mean.eta.to_numpy()[between], marker, color=color, mfc="white", ls="none",
-                    label=f"{label}, {_cut_text(c)}, levels added between the paper's")
+        main = f"{label}, {_cut_text(c)}" + (": mean ± 1 sd of the seeds" if sd is not None else "")
+        for sel, open_marker, text in ((~between, hollow, main),
+                                       (between, True, f"{label}, {_cut_text(c)}, levels added between the paper's")):
+            if sel.any():
+                ax.errorbar(x[sel] + shift, mean.eta.to_numpy()[sel], yerr=None if sd is None else sd[sel],
+                            fmt=marker, color=color, capsize=3, mfc="white" if open_marker else color, label=text)
         if results is not None:
             ax.plot(fit[col], fit.eta, color=color, lw=1.2,
                     label=f"Eq. {EQUATIONS[factor].number} fit, {_cut_text(c)} (RelE {results[c].rel_error:.2f} %)")
