@@ -57,3 +57,22 @@ def test_the_summary_of_model_version_2_holds_every_run_of_the_standard_campaign
     peaks, optimum = versions.findings_of(table)
     assert peaks.loc[("residence", "frequency", 0.7), "peak"] == pytest.approx(18.54, abs=0.01)
     assert optimum.loc[("residence", 0.7), "optimum"] == "A2B3C4"
+
+
+def test_the_shipped_summary_of_this_version_is_its_campaigns():
+    """data/versions/model<MODEL_VERSION>_standard.csv is what ``summary`` reads from the
+    shipped runs of the standard campaign (so the next version can be compared with it)."""
+    shipped = versions.read_summary(versions.summary_path(versions.MODEL_VERSION))
+    pd.testing.assert_frame_equal(shipped, versions.summary(), check_exact=False, rtol=1e-12)
+
+
+def test_this_version_equals_the_previous_in_its_statistics():
+    """Per condition and cut size, Welch's test of this version's η against the previous
+    version's: every one of the 34 × 2 tests is made, and at 5 % and at 1 % no more are
+    significant than chance makes likely (the binomial probability of at least that many,
+    were the versions equal in their statistics, is above 0.001)."""
+    old = versions.read_summary(versions.summary_path(versions.PREVIOUS))
+    new = versions.read_summary(versions.summary_path(versions.MODEL_VERSION))
+    head = versions.equality(old, new)
+    assert (head.tests == 34 * 2).all()
+    assert (head.chance_p > 1e-3).all(), head

@@ -132,6 +132,7 @@ def update(path=README, with_pictures: bool = True):
     blocks = {"presets": presets_block, "headline": headline_block, "accuracy": accuracy_block,
               "timings": timings_block, "bench": lambda: file_block("bench.md"),
               "crosscode": lambda: file_block("crosscode_summary.md"),
+              "versions": lambda: file_block("versions_summary.md"),
               "commands": lambda: file_block("timings.md")}
     text = Path(path).read_text()
     for name, make in blocks.items():

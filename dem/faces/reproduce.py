@@ -16,7 +16,7 @@ from traitlets import default
 
 from dem.faces import parameters, readme
 from dem.paths import FIGURES, ROOT
-from dem.study import accuracy, campaign
+from dem.study import accuracy, campaign, versions
 
 NOTEBOOKS = ROOT / "notebooks"
 KERNEL = "banana-dem"
@@ -24,7 +24,8 @@ KERNEL = "banana-dem"
 PLAN = [("single_factor", {"factor": "frequency"}), ("single_factor", {"factor": "amplitude"}),
         ("single_factor", {"factor": "angle"}), ("screen_snapshot", {}), ("sieve_analysis", {}),
         ("validation", {"factor": "frequency"}), ("validation", {"factor": "amplitude"}),
-        ("validation", {"factor": "angle"}), ("crosscode", {}), ("orthogonal", {}), ("sieving_time", {}), ("accuracy_cost", {})]
+        ("validation", {"factor": "angle"}), ("crosscode", {}), ("orthogonal", {}), ("sieving_time", {}), ("accuracy_cost", {}),
+        ("versions", {})]
 DEFAULT_SEEDS = campaign.DEFAULT_SEEDS
 
 
@@ -86,6 +87,8 @@ def main(argv=None):
     common = {**common, "figures_dir": str(folder)}
     for name, extra in PLAN:
         if name == "accuracy_cost" and a.fidelity not in accuracy.STUDIES:
+            continue
+        if name == "versions" and not versions.summary_path(versions.PREVIOUS, a.fidelity).exists():
             continue
         suffix = f"_{extra['factor']}" if "factor" in extra else ""
         out = execute(NOTEBOOKS / f"{name}.ipynb", build / f"{name}{suffix}.ipynb", {**common, **extra})

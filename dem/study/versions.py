@@ -26,6 +26,8 @@ from dem.version import MODEL_VERSION
 VERSIONS = DATA / "versions"
 #: a condition's columns in a summary
 CONDITION = ["frequency_hz", "amplitude_mm", "angle_deg"]
+#: the model version this one is compared against (its summary is shipped in ``VERSIONS``)
+PREVIOUS = "2"
 
 
 def summary_path(version: str = MODEL_VERSION, fidelity: str = "standard", root: Path = VERSIONS) -> Path:
@@ -108,3 +110,35 @@ def findings_of(eff: pd.DataFrame, reading: str = READINGS[0]) -> tuple[pd.DataF
     sweeps = {(reading, f): subset(campaign.single_factor(f, fidelity, seeds)) for f in campaign.SWEEPS}
     design = subset(campaign.orthogonal(fidelity, seeds))
     return findings.peak_table(sweeps), findings.orthogonal_table({reading: design})
+
+
+def cpu_hours(table: pd.DataFrame) -> float:
+    """The CPU hours of a ``summary``'s runs (each run counted once, not once per reading)."""
+    return float(table[table.reading == table.reading.iloc[0]].cpu_seconds.sum()) / 3600.0
+
+
+def findings_side_by_side(old: pd.DataFrame, new: pd.DataFrame, reading: str = READINGS[0]) -> tuple:
+    """``findings_of`` both summaries, side by side: the peaks (indexed by factor and cut size: the
+    peak and its bootstrap interval under each version, and whether each version's peak lies
+    in the other's interval) and the L16 optimum and factor order under each (by cut size)."""
+    (p_old, o_old), (p_new, o_new) = findings_of(old, reading), findings_of(new, reading)
+    v_old, v_new = (str(t.model_version.iloc[0]) for t in (old, new))
+    keep = ["peak", "lo", "hi", "interior"]
+    peaks = p_old[keep].add_suffix(f"_v{v_old}").join(p_new[keep].add_suffix(f"_v{v_new}"))
+    peaks[f"v{v_new}_in_v{v_old}_interval"] = peaks[f"peak_v{v_new}"].between(peaks[f"lo_v{v_old}"], peaks[f"hi_v{v_old}"])
+    peaks[f"v{v_old}_in_v{v_new}_interval"] = peaks[f"peak_v{v_old}"].between(peaks[f"lo_v{v_new}"], peaks[f"hi_v{v_new}"])
+    keep = ["optimum", "order", "setting", "optimum_share_pct"]
+    optimum = o_old[keep].add_suffix(f"_v{v_old}").join(o_new[keep].add_suffix(f"_v{v_new}"))
+    return peaks.droplevel("reading"), optimum.droplevel("reading")
+
+
+def equality(old: pd.DataFrame, new: pd.DataFrame, reading: str = READINGS[0]) -> pd.DataFrame:
+    """The headline of a comparison, by significance level (alpha): the tests of ``compare``,
+    how many are significant at 5 % and 1 % against chance's share, the binomial probability of at least that many by
+    chance alone (``chance_p``), and each version's CPU hours."""
+    counts = significance_counts(compare(old, new, reading))
+    counts["chance_p"] = [float(stats.binom.sf(k - 1, n, a)) for k, n, a in
+                          counts[["significant", "tests", "alpha"]].itertuples(index=False)]
+    v_old, v_new = (str(t.model_version.iloc[0]) for t in (old, new))
+    counts = counts.assign(**{f"cpu_hours_v{v_old}": cpu_hours(old), f"cpu_hours_v{v_new}": cpu_hours(new)})
+    return counts.set_index("alpha")
