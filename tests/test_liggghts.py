@@ -210,12 +210,12 @@ def test_the_campaign_resumes_run_by_run(few, tmp_path):
     done, held = crosscode.LiggghtsRun(20.0, 2.0, 45.0, 0), crosscode.LiggghtsRun(15.0, 2.0, 45.0, 0)
     path = write_run(lg, done.path(tmp_path))
     stamp = path.stat().st_mtime_ns
-    fd = campaign._try_lock(held.path(tmp_path))
+    fd = campaign.try_lock(held.path(tmp_path))
     try:
         said = []
         assert crosscode.ensure_liggghts([done, held], root=tmp_path, progress=said.append) == [path]
     finally:
-        campaign._unlock(held.path(tmp_path), fd)
+        campaign.unlock(held.path(tmp_path), fd)
     assert path.stat().st_mtime_ns == stamp and not said and not held.path(tmp_path).exists()
 
 

@@ -230,7 +230,7 @@ _HELD: set = set()                 # the lock files this process holds (POSIX lo
 _HELD_GUARD = threading.Lock()     # process: a second campaign in it must not take them again)
 
 
-def _try_lock(path: Path):
+def try_lock(path: Path):
     """Take the lock of the run cached at ``path`` without waiting: its file descriptor, or
     None where another campaign (process, or campaign of this process) holds it."""
     lock = lock_of(path)
@@ -258,8 +258,8 @@ def _try_lock(path: Path):
             os.close(fd)
 
 
-def _unlock(path: Path, fd: int):
-    """Give up the lock taken by ``_try_lock``, removing the lock file."""
+def unlock(path: Path, fd: int):
+    """Give up the lock taken by ``try_lock``, removing the lock file."""
     lock = lock_of(path)
     with _HELD_GUARD:
         lock.unlink(missing_ok=True)
@@ -288,10 +288,10 @@ def _tidy_cached(path: Path):
     campaign left beside it, if no campaign holds its lock."""
     if not (lock_of(path).exists() or checkpoint_of(path).exists() or _temporaries(path)):
         return
-    fd = _try_lock(path)
+    fd = try_lock(path)
     if fd is not None:
         _tidy(path)
-        _unlock(path, fd)
+        unlock(path, fd)
 
 
 def simulate(run: RunSpec, root: Path = RUNS, checkpoint_every: float = CHECKPOINT_SECONDS,
@@ -368,7 +368,7 @@ def ensure(runs, root: Path = RUNS, workers: int | None = None, scheduler=None,
         """The next pending run to compute here, its lock taken (None: none now)."""
         for run in list(pending):
             path = paths[run]
-            fd = _try_lock(path)
+            fd = try_lock(path)
             if fd is None:                        # another campaign computes it
                 continue
             pending.remove(run)
@@ -376,7 +376,7 @@ def ensure(runs, root: Path = RUNS, workers: int | None = None, scheduler=None,
             state = _state(path)                  # it may have been written meanwhile
             if state is None:
                 _tidy(path)
-                _unlock(path, held.pop(run))
+                unlock(path, held.pop(run))
                 if bar is not None:
                     bar.update(1)
                 continue
@@ -401,13 +401,13 @@ def ensure(runs, root: Path = RUNS, workers: int | None = None, scheduler=None,
             computed += 1
             write_run(ds, paths[run])
             checkpoint_of(paths[run]).unlink(missing_ok=True)
-            _unlock(paths[run], held.pop(run))
+            unlock(paths[run], held.pop(run))
             if bar is not None:
                 bar.update(1)
     finally:
         done.close()
         for run, fd in held.items():              # a failed campaign: others may take them
-            _unlock(paths[run], fd)
+            unlock(paths[run], fd)
         if bar is not None:
             bar.close()
     return Ensured((paths[r] for r in runs), computed - len(damaged), len(damaged))

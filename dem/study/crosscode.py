@@ -139,7 +139,7 @@ def ensure_liggghts(runs, root: Path = LIGGGHTS_RUNS, nice: int = 19, keep: bool
         if _cached(path):
             done.append(path)
             continue
-        fd = campaign._try_lock(path)
+        fd = campaign.try_lock(path)
         if fd is None:
             continue
         try:
@@ -155,7 +155,7 @@ def ensure_liggghts(runs, root: Path = LIGGGHTS_RUNS, nice: int = 19, keep: bool
                          f"{ds.attrs['cpu_seconds']:.0f} s CPU)")
             done.append(path)
         finally:
-            campaign._unlock(path, fd)
+            campaign.unlock(path, fd)
     return done
 
 
