@@ -28,7 +28,7 @@ def test_every_cross_code_scene_takes_its_time_step_where_the_presets_is_refused
 
 def test_a_liggghts_key_names_the_version_and_the_deck_not_the_model_version(monkeypatch):
     base = crosscode.LiggghtsRun(*crosscode.CENTRE, 0)
-    others = [crosscode.LiggghtsRun(*crosscode.CENTRE, 0, facets=12), crosscode.bracket_run(),
+    others = [crosscode.LiggghtsRun(*crosscode.CENTRE, 0, facets=12), crosscode.LiggghtsRun(*crosscode.CENTRE, 0, prism="inscribed"),
               crosscode.LiggghtsRun(*crosscode.CENTRE, 0, version="LIGGGHTS-PUBLIC 3.7.0"),
               crosscode.LiggghtsRun(*crosscode.CENTRE, 1)]
     assert len({base.key, *(r.key for r in others)}) == 5
@@ -42,3 +42,16 @@ def test_a_liggghts_key_names_the_version_and_the_deck_not_the_model_version(mon
     finally:
         crosscode._key_of.cache_clear()
         campaign._key_of.cache_clear()
+
+
+def test_the_facet_bracket_holds_this_engines_efficiency_at_the_centre_and_at_40_hz():
+    """The shipped runs: at both bracketed settings this engine's η (both cut sizes, the mean
+    over its seeds) lies between LIGGGHTS' circumscribed and inscribed prisms, or outside by
+    no more than the 2 noise units that mark a difference beyond noise in the cross-code
+    table: the codes' difference in η there is what the faceting of the wires spans."""
+    ours = crosscode.shipped(crosscode.engine_runs())
+    tab = crosscode.table(ours, crosscode.shipped(crosscode.liggghts_runs()))
+    found = crosscode.bracket(ours, crosscode.shipped(crosscode.bracket_runs()), tab)
+    eta = found[found.quantity.str.startswith("eta_")]
+    assert len(eta) == 2 * len(crosscode.BRACKETED) and eta.notna().all().all(), "the bracket's runs are shipped"
+    assert (eta.outside_in_noise <= 2.0).all(), eta

@@ -36,7 +36,7 @@ def _perturb(root):
     runs = list(dict.fromkeys(campaign.paper_campaign("quick", SEEDS) + accuracy.runs("quick")))
     paths = [run.path(root / "data" / "runs") for run in runs]
     cross = [run.path(root / "data" / "runs") for run in crosscode.engine_runs()]
-    cross += [run.path(root / "data" / "runs" / "liggghts") for run in crosscode.liggghts_runs() + [crosscode.bracket_run()]]
+    cross += [run.path(root / "data" / "runs" / "liggghts") for run in dict.fromkeys(crosscode.liggghts_runs() + crosscode.bracket_runs())]
     cross = [p for p in cross if p.exists()]
     for path in paths + cross:
         ds = read_run(path)

@@ -111,17 +111,22 @@ def liggghts_runs(seeds=LIGGGHTS_SEEDS, centre_seeds=CENTRE_SEEDS) -> list:
     return sorted(dict.fromkeys(runs), key=lambda r: (r.seed, order[r.frequency_hz, r.amplitude_mm, r.angle_deg]))
 
 
-def bracket_run() -> LiggghtsRun:
-    """The facet bracket's other side: the centre, seed 0, on prisms inscribed in the wires
-    (the campaign's are circumscribed); the two bracket this engine's analytic cylinders."""
-    return LiggghtsRun(*CENTRE, 0, prism="inscribed")
+#: the conditions computed by LIGGGHTS on inscribed prisms too: the centre and ``NEXT``
+BRACKETED = (CENTRE, NEXT)
+
+
+def bracket_runs() -> list:
+    """The facet bracket: each of ``BRACKETED``, seed 0, on prisms circumscribed about the
+    wires (the campaign's) and inscribed in them; the two bracket this engine's analytic
+    cylinders. In that order, condition by condition."""
+    return [LiggghtsRun(*c, 0, prism=p) for c in BRACKETED for p in ("circumscribed", "inscribed")]
 
 
 def campaign_runs(seeds=LIGGGHTS_SEEDS) -> list:
-    """What ``make crosscode`` computes in LIGGGHTS, in order: the centre, the bracket run, then
-    the rest of ``liggghts_runs``."""
-    runs = liggghts_runs(seeds)
-    return runs[:1] + [bracket_run()] + runs[1:]
+    """What ``make crosscode`` computes in LIGGGHTS, in order: ``bracket_runs``, then the rest
+    of ``liggghts_runs``."""
+    first = bracket_runs()
+    return first + [r for r in liggghts_runs(seeds) if r not in first]
 
 
 def ensure_liggghts(runs, root: Path = LIGGGHTS_RUNS, nice: int = 19, keep: bool = False,
@@ -249,18 +254,39 @@ def table(engine: dict, other: dict) -> pd.DataFrame:
     return wide.sort_values(["_o", "quantity"]).drop(columns="_o").reset_index(drop=True)
 
 
-def bracket(engine: dict, other: dict) -> pd.DataFrame:
-    """The facet bracket at the centre: each quantity of ``summary`` for this engine's
-    cylinders (mean over its shipped seeds) and LIGGGHTS' circumscribed and inscribed prisms
-    (seed 0), where shipped."""
-    cols = {}
-    ours = [summary(ds) for r, ds in engine.items() if (r.frequency_hz, r.amplitude_mm, r.angle_deg) == CENTRE]
-    if ours:
-        cols[f"this engine, cylinders ({len(ours)} seeds)"] = pd.DataFrame(ours).mean()
-    for run in (LiggghtsRun(*CENTRE, 0), bracket_run()):
-        if run in other:
-            cols[f"{CODE}, {run.facets}-faced {run.prism} prisms"] = pd.Series(summary(other[run]))
-    return pd.DataFrame(cols)
+def bracket(engine: dict, other: dict, tab: pd.DataFrame | None = None) -> pd.DataFrame:
+    """The facet bracket at each of ``BRACKETED``: per condition and quantity of ``summary``,
+    this engine's cylinders (mean over its shipped seeds), LIGGGHTS' circumscribed and inscribed
+    prisms (seed 0), where shipped, and whether the engine lies between the two prisms
+    (``inside``; NaN where a side is missing). With the cross-code ``tab`` (``table``), also
+    ``outside_in_noise``: how far the engine lies outside the bracket (0 inside) in units of
+    that row's noise, √(noise_E² + noise_L²), the unit of ``difference_in_noise``."""
+    rows = []
+    for c in BRACKETED:
+        ours = [summary(ds) for r, ds in engine.items() if (r.frequency_hz, r.amplitude_mm, r.angle_deg) == c]
+        circ, insc = (other.get(LiggghtsRun(*c, 0, prism=p)) for p in ("circumscribed", "inscribed"))
+        if not ours and circ is None and insc is None:
+            continue
+        cols = {"engine": pd.DataFrame(ours).mean() if ours else None,
+                "circumscribed": None if circ is None else pd.Series(summary(circ)),
+                "inscribed": None if insc is None else pd.Series(summary(insc))}
+        frame = pd.DataFrame({k: v for k, v in cols.items() if v is not None})
+        frame = frame.reindex(columns=list(cols))
+        lo, hi = frame[["circumscribed", "inscribed"]].min(axis=1), frame[["circumscribed", "inscribed"]].max(axis=1)
+        inside = ((frame.engine >= lo) & (frame.engine <= hi)).astype(object)
+        inside[frame.isna().any(axis=1)] = np.nan
+        frame["inside"] = inside
+        if tab is not None:
+            row = tab[(tab.frequency_hz == c[0]) & (tab.amplitude_mm == c[1]) & (tab.angle_deg == c[2])]
+            noise = row.set_index("quantity").eval("sqrt(noise_engine ** 2 + noise_liggghts ** 2)")
+            beyond = np.maximum(frame.engine - hi, lo - frame.engine).clip(lower=0.0)
+            frame["outside_in_noise"] = beyond / noise.reindex(frame.index)
+        frame.insert(0, "engine_seeds", len(ours))
+        frame.insert(0, "condition", "{:g} Hz, {:g} mm, {:g}°".format(*c))
+        rows.append(frame.rename_axis("quantity").reset_index())
+    cols = ["condition", "quantity", "engine_seeds", "engine", "circumscribed", "inscribed", "inside"]
+    cols += ["outside_in_noise"] * (tab is not None)
+    return pd.concat(rows, ignore_index=True)[cols] if rows else pd.DataFrame(columns=cols)
 
 
 def method_note(reading: str) -> str:
