@@ -3,6 +3,7 @@ gives the same fates and landing times in both codes, the reader's dataset takes
 analysis; and the cases that separate the two codes' contact laws, each against theory.
 
 Skipped, saying so, where Debian's ``liggghts`` is not installed."""
+import dataclasses
 import math
 import shutil
 import sys
@@ -13,6 +14,7 @@ import pytest
 
 import dem
 from dem.banana import liggghts as screen_liggghts
+from dem.banana.sieving import OVERSIZE
 from dem.core.engine import Engine
 from dem.core.io import read_run, write_run
 from dem.model.deck import Screen
@@ -122,6 +124,74 @@ def test_facet_bracket_a_sphere_rests_between_inscribed_and_circumscribed_prisms
         assert x[0, 2] == pytest.approx(theory, abs=0.5e-6), prism
         heights[prism] = x[0, 2]
     assert heights["inscribed"] < e.bx[0, 2] - 10e-6 < e.bx[0, 2] + 10e-6 < heights["circumscribed"]
+
+
+# ------------------------------------------------------------------ pegging
+def _wedge_angle(d, screen, deck):
+    """θ (rad): elevation above the mesh plane of the contact normals of a sphere of diameter
+    ``d`` (m) resting in a square aperture on four wires: cos θ = (p/2)/(d/2 + w/2) on
+    cylinders, cos θ = a/d on circumscribed 8-faced prisms (the sphere rests on the edges at
+    22.5°, r tan 22.5° above the plane, whose normal cone spans 0–45°)."""
+    if deck == "cylinder":
+        return math.acos(0.5 * screen.pitch / (0.5 * d + 0.5 * screen.wire_diameter))
+    return math.acos(screen.aperture / d)
+
+
+def _pegging_scene(duration=1.2, gap=50e-6):
+    """The cross-code scene (``standard``, spheres only, dt = 0.16 T_R) at 15 Hz, 2 mm, 45°
+    with its feed replaced by three spheres at rest in the lab, each ``gap`` (m) above the
+    highest rest of either deck over an aperture centre: 0.74 and 0.82 mm on panel 3 (8.5°),
+    the second 10 pitches down the slope and a row across, and a 0.5 mm fine (Eq. 10's
+    products need a size below each cut); snapshots every 0.2 s."""
+    base = dem.scenes.banana_screen(15.0, 2.0, 45.0, fidelity="standard", seed=0, spheres_only=True,
+                                    dt_fraction=0.16, time_limit=duration, output_interval=0.2,
+                                    left_fraction=1.0)
+    screen = base.screen
+    org, tan, nrm, _ = screen.panels()
+    p, r_w = screen.pitch, 0.5 * screen.wire_diameter
+    d = np.array([0.74e-3, 0.82e-3, 0.5e-3])
+    spots = [(3, 6, 0), (3, 16, 1), (0, 3, 2)]                  # (panel, aperture along, row across)
+    centres = []
+    for dk, (k, j, i) in zip(d, spots):
+        on_cylinders = math.sqrt(max((0.5 * dk + r_w) ** 2 - (0.5 * p) ** 2, 0.0))
+        on_edges = r_w * math.tan(math.pi / 8) + math.sqrt(max((0.5 * dk) ** 2 - (0.5 * screen.aperture) ** 2, 0.0))
+        rest = max(on_cylinders, on_edges)
+        centres.append(org[k] + j * p * tan[k] + (rest + gap) * nrm[k] + [0.0, i * p, 0.0])
+    scene = dataclasses.replace(base, particles=dem.Particles("sand", d, np.array(centres)), origin=None)
+    object.__setattr__(scene, "setup", base.setup)
+    return scene
+
+
+def _drift(run, scene):
+    """(n, snapshots) m: each sphere's in-plane distance, in the screen's frame, from where it
+    was at the first snapshot (NaN: off the screen); a pegged sphere's stays near zero."""
+    m = scene.screen.motion
+    t = run["snapshot"].values
+    q = run["snapshot_position"].values - m.amplitude * np.sin(m.omega * t)[:, None, None] * np.asarray(m.direction)
+    return np.linalg.norm((q - q[0])[..., :2], axis=2).T
+
+
+def test_a_near_mesh_sphere_pegs_where_its_wedge_angle_is_below_arctan_mu():
+    """Pegging, the 15 Hz cross-code gap: a sphere in a square aperture self-locks (friction
+    holds the wedge) where its contact normals rise less than arctan μ = 26.6° above the mesh
+    plane, i.e. for a < d < p√(1+μ²) − w = 0.865 mm on round wires but only a < d < a√(1+μ²)
+    = 0.783 mm on the circumscribed prisms, whose edges tilt the normals up. So 0.74 mm
+    stays pegged in both codes, and 0.82 mm stays pegged on this engine's cylinders (as on
+    the paper's round wires) and climbs out of LIGGGHTS' prisms: pegged, a sphere moves less
+    than 0.1 mm from 0.2 s to 1.2 s; unpegged, it leaves over the discharge end."""
+    scene = _pegging_scene()
+    mu = scene.interaction("sand", "steel").friction
+    small, near = scene.all_particles("diameter")[:2]
+    assert math.tan(_wedge_angle(small, scene.screen, "cylinder")) < mu
+    assert math.tan(_wedge_angle(small, scene.screen, "prism")) < mu
+    assert math.tan(_wedge_angle(near, scene.screen, "cylinder")) < mu
+    assert math.tan(_wedge_angle(near, scene.screen, "prism")) > mu
+    ours, lg = dem.run(scene), screen_liggghts.run(scene)
+    for code, run, pegged in (("this engine", ours, [0, 1]), ("LIGGGHTS", lg, [0])):
+        drift = _drift(run, scene)
+        for i in pegged:
+            assert run["fate"].values[i] == 0 and np.all(drift[i] < 0.1e-3), f"{code}: sphere {i} moved {drift[i]} m"
+    assert lg["fate"].values[1] == OVERSIZE, f"LIGGGHTS: the 0.82 mm sphere moved {_drift(lg, scene)[1]} m"
 
 
 # ------------------------------------------------------------------ the contact laws
