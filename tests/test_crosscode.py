@@ -55,3 +55,12 @@ def test_the_facet_bracket_holds_this_engines_efficiency_at_the_centre_and_at_40
     eta = found[found.quantity.str.startswith("eta_")]
     assert len(eta) == 2 * len(crosscode.BRACKETED) and eta.notna().all().all(), "the bracket's runs are shipped"
     assert (eta.outside_in_noise <= 2.0).all(), eta
+
+
+def test_this_engines_unfinished_cross_code_runs_are_held_by_pegging():
+    """Where a shipped run of this engine did not finish (η undefined), every particle it left
+    on the screen has a diameter that theory says pegs on round wires (a < d < p√(1+μ²) − w):
+    the run is held by near-mesh spheres wedged in the apertures, not by a stalled flow."""
+    left = crosscode.left_on_screen(crosscode.shipped(crosscode.engine_runs()), crosscode.shipped(crosscode.liggghts_runs()))
+    stuck = left[(left.code == "engine") & ~left.finished]
+    assert (stuck.left > 0).all() and (stuck.pegging == stuck.left).all(), stuck

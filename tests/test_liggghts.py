@@ -127,16 +127,6 @@ def test_facet_bracket_a_sphere_rests_between_inscribed_and_circumscribed_prisms
 
 
 # ------------------------------------------------------------------ pegging
-def _wedge_angle(d, screen, deck):
-    """θ (rad): elevation above the mesh plane of the contact normals of a sphere of diameter
-    ``d`` (m) resting in a square aperture on four wires: cos θ = (p/2)/(d/2 + w/2) on
-    cylinders, cos θ = a/d on circumscribed 8-faced prisms (the sphere rests on the edges at
-    22.5°, r tan 22.5° above the plane, whose normal cone spans 0–45°)."""
-    if deck == "cylinder":
-        return math.acos(0.5 * screen.pitch / (0.5 * d + 0.5 * screen.wire_diameter))
-    return math.acos(screen.aperture / d)
-
-
 def _pegging_scene(duration=1.2, gap=50e-6):
     """The cross-code scene (``standard``, spheres only, dt = 0.16 T_R) at 15 Hz, 2 mm, 45°
     with its feed replaced by three spheres at rest in the lab, each ``gap`` (m) above the
@@ -182,10 +172,13 @@ def test_a_near_mesh_sphere_pegs_where_its_wedge_angle_is_below_arctan_mu():
     scene = _pegging_scene()
     mu = scene.interaction("sand", "steel").friction
     small, near = scene.all_particles("diameter")[:2]
-    assert math.tan(_wedge_angle(small, scene.screen, "cylinder")) < mu
-    assert math.tan(_wedge_angle(small, scene.screen, "prism")) < mu
-    assert math.tan(_wedge_angle(near, scene.screen, "cylinder")) < mu
-    assert math.tan(_wedge_angle(near, scene.screen, "prism")) > mu
+    round_lo, round_hi = screen_liggghts.locking_diameters(scene.screen, mu, "round")
+    prism_lo, prism_hi = screen_liggghts.locking_diameters(scene.screen, mu, "circumscribed")
+    assert round_lo < small < prism_hi < near < round_hi and prism_lo == round_lo
+    p, w, a = scene.screen.pitch, scene.screen.wire_diameter, scene.screen.aperture
+    for d in (small, near):                      # the wedge angle θ against arctan μ, as the docstring derives it
+        assert math.tan(math.acos(0.5 * p / (0.5 * d + 0.5 * w))) < mu
+    assert math.tan(math.acos(a / small)) < mu < math.tan(math.acos(a / near))
     ours, lg = dem.run(scene), screen_liggghts.run(scene)
     for code, run, pegged in (("this engine", ours, [0, 1]), ("LIGGGHTS", lg, [0])):
         drift = _drift(run, scene)

@@ -53,6 +53,21 @@ DUMP_INTERVAL = 1e-3
 SAMPLE_MARGIN = 2e-3
 
 
+def locking_diameters(screen, mu: float, wires: str = "round") -> tuple:
+    """(d_min, d_max) m: the spheres that self-lock (peg) in a square aperture of ``screen``
+    with friction ``mu`` at the wires: a sphere resting on four wires is held by friction
+    where its contact normals rise θ < arctan μ above the mesh plane. On ``"round"`` wires
+    cos θ = (p/2)/(d/2 + w/2), so a < d < p√(1+μ²) − w; on 8-faced ``"circumscribed"`` prisms
+    the sphere rests on the edges at 22.5° (whose normals span 0–45°), cos θ = a/d, so
+    a < d < a√(1+μ²) (p pitch, w wire diameter, a aperture)."""
+    grip = math.sqrt(1.0 + mu * mu)
+    if wires == "round":
+        return screen.aperture, screen.pitch * grip - screen.wire_diameter
+    if wires == "circumscribed":
+        return screen.aperture, screen.aperture * grip
+    raise ValueError(f"wires = {wires!r}; allowed: round, circumscribed")
+
+
 def prism_triangles(a, b, normal, radius: float, facets: int, prism: str) -> np.ndarray:
     """(2·facets, 3, 3) m: the side of a prism about the wire from ``a`` to ``b`` (m) of
     ``radius`` (m), ``normal`` a unit vector across the axis (the panel's normal); its faces

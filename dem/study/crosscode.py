@@ -26,6 +26,7 @@ from dem.banana.presets import banana_screen
 from dem.banana.sieving import CUT_SIZES, UNDERSIZE, efficiency
 from dem.core import liggghts
 from dem.core.io import write_run
+from dem.core.kernels.records import ON_SCREEN
 from dem.core.provenance import described, digest
 from dem.paths import ROOT
 from dem.study import campaign
@@ -287,6 +288,33 @@ def bracket(engine: dict, other: dict, tab: pd.DataFrame | None = None) -> pd.Da
     cols = ["condition", "quantity", "engine_seeds", "engine", "circumscribed", "inscribed", "inside"]
     cols += ["outside_in_noise"] * (tab is not None)
     return pd.concat(rows, ignore_index=True)[cols] if rows else pd.DataFrame(columns=cols)
+
+
+def left_on_screen(engine: dict, other: dict) -> pd.DataFrame:
+    """At each condition where a run of either code did not finish (it reached its time limit
+    before 99 % of the fed mass was off the screen, so η is undefined), what every shipped run
+    there left on the screen at its end: per code and seed, their count, their share of the
+    fed mass (%), their diameters (mm), the diameters (mm) that theory says peg on that code's
+    wires (``dem.banana.liggghts.locking_diameters``: round wires here, circumscribed prisms
+    there) and how many of those left lie in that range (``pegging``)."""
+    cond = lambda r: (r.frequency_hz, r.amplitude_mm, r.angle_deg)  # noqa: E731
+    stuck = {cond(r) for runs in (engine, other) for r, ds in runs.items() if not ds.attrs["finished"]}
+    rows = []
+    for code, runs, wires in (("engine", engine, "round"), ("liggghts", other, "circumscribed")):
+        for run, ds in runs.items():
+            left = ds["fate"].values == ON_SCREEN
+            if cond(run) not in stuck:
+                continue
+            scene = run.scene()
+            lo, hi = screen_liggghts.locking_diameters(scene.screen, scene.interaction("sand", "steel").friction, wires)
+            d = ds["diameter"].values[left] * 1e3
+            rows.append({"code": code, "frequency_hz": run.frequency_hz, "amplitude_mm": run.amplitude_mm,
+                         "angle_deg": run.angle_deg, "seed": run.seed, "left": int(left.sum()),
+                         "mass_pct": 100.0 * ds["mass"].values[left].sum() / ds["mass"].values.sum(),
+                         "d_min_mm": d.min() if d.size else np.nan, "d_max_mm": d.max() if d.size else np.nan,
+                         "finished": bool(ds.attrs["finished"]), "pegging_d_mm": f"{lo * 1e3:.3g}–{hi * 1e3:.3g}",
+                         "pegging": int(((d > lo * 1e3) & (d < hi * 1e3)).sum())})
+    return pd.DataFrame(rows)
 
 
 def method_note(reading: str) -> str:
