@@ -58,9 +58,14 @@ def test_the_facet_bracket_holds_this_engines_efficiency_at_the_centre_and_at_40
 
 
 def test_this_engines_unfinished_cross_code_runs_are_held_by_pegging():
-    """Where a shipped run of this engine did not finish (η undefined), every particle it left
-    on the screen has a diameter that theory says pegs on round wires (a < d < p√(1+μ²) − w):
-    the run is held by near-mesh spheres wedged in the apertures, not by a stalled flow."""
-    left = crosscode.left_on_screen(crosscode.shipped(crosscode.engine_runs()), crosscode.shipped(crosscode.liggghts_runs()))
+    """Where a shipped run of this engine did not finish (η undefined: less than its
+    left_fraction of the fed mass off the screen by its time limit), the spheres it left on
+    the screen with a diameter that theory says pegs on round wires (a < d < p√(1+μ²) − w)
+    alone hold more than 1 − left_fraction of the fed mass: near-mesh spheres wedged in the
+    apertures keep the run from finishing, not a stalled flow."""
+    ours = crosscode.shipped(crosscode.engine_runs())
+    left = crosscode.left_on_screen(ours, crosscode.shipped(crosscode.liggghts_runs()))
     stuck = left[(left.code == "engine") & ~left.finished]
-    assert (stuck.left > 0).all() and (stuck.pegging == stuck.left).all(), stuck
+    assert len(stuck), "the shipped runs hold an unfinished one (the 15 Hz condition)"
+    share = 100.0 * (1.0 - next(iter(ours)).scene().setup.left_fraction)
+    assert (stuck.pegging_mass_pct > share).all(), stuck

@@ -296,7 +296,9 @@ def left_on_screen(engine: dict, other: dict) -> pd.DataFrame:
     there left on the screen at its end: per code and seed, their count, their share of the
     fed mass (%), their diameters (mm), the diameters (mm) that theory says peg on that code's
     wires (``dem.banana.liggghts.locking_diameters``: round wires here, circumscribed prisms
-    there) and how many of those left lie in that range (``pegging``)."""
+    there), how many of those left lie in that range (``pegging``) and their share of the fed
+    mass (%, ``pegging_mass_pct``): above 1 − left_fraction of it, they alone keep the run
+    from finishing."""
     cond = lambda r: (r.frequency_hz, r.amplitude_mm, r.angle_deg)  # noqa: E731
     stuck = {cond(r) for runs in (engine, other) for r, ds in runs.items() if not ds.attrs["finished"]}
     rows = []
@@ -308,12 +310,15 @@ def left_on_screen(engine: dict, other: dict) -> pd.DataFrame:
             scene = run.scene()
             lo, hi = screen_liggghts.locking_diameters(scene.screen, scene.interaction("sand", "steel").friction, wires)
             d = ds["diameter"].values[left] * 1e3
+            m = ds["mass"].values[left]
+            in_range = (d > lo * 1e3) & (d < hi * 1e3)
             rows.append({"code": code, "frequency_hz": run.frequency_hz, "amplitude_mm": run.amplitude_mm,
                          "angle_deg": run.angle_deg, "seed": run.seed, "left": int(left.sum()),
-                         "mass_pct": 100.0 * ds["mass"].values[left].sum() / ds["mass"].values.sum(),
+                         "mass_pct": 100.0 * m.sum() / ds["mass"].values.sum(),
                          "d_min_mm": d.min() if d.size else np.nan, "d_max_mm": d.max() if d.size else np.nan,
                          "finished": bool(ds.attrs["finished"]), "pegging_d_mm": f"{lo * 1e3:.3g}–{hi * 1e3:.3g}",
-                         "pegging": int(((d > lo * 1e3) & (d < hi * 1e3)).sum())})
+                         "pegging": int(in_range.sum()),
+                         "pegging_mass_pct": 100.0 * m[in_range].sum() / ds["mass"].values.sum()})
     return pd.DataFrame(rows)
 
 
