@@ -28,7 +28,7 @@ def test_every_cross_code_scene_takes_its_time_step_where_the_presets_is_refused
 
 def test_a_liggghts_key_names_the_version_and_the_deck_not_the_model_version(monkeypatch):
     base = crosscode.LiggghtsRun(*crosscode.CENTRE, 0)
-    others = [crosscode.LiggghtsRun(*crosscode.CENTRE, 0, facets=12), crosscode.bracket_run(),
+    others = [crosscode.LiggghtsRun(*crosscode.CENTRE, 0, facets=12), crosscode.LiggghtsRun(*crosscode.CENTRE, 0, prism="inscribed"),
               crosscode.LiggghtsRun(*crosscode.CENTRE, 0, version="LIGGGHTS-PUBLIC 3.7.0"),
               crosscode.LiggghtsRun(*crosscode.CENTRE, 1)]
     assert len({base.key, *(r.key for r in others)}) == 5
@@ -42,3 +42,30 @@ def test_a_liggghts_key_names_the_version_and_the_deck_not_the_model_version(mon
     finally:
         crosscode._key_of.cache_clear()
         campaign._key_of.cache_clear()
+
+
+def test_the_facet_bracket_holds_this_engines_efficiency_at_the_centre_and_at_40_hz():
+    """The shipped runs: at both bracketed settings this engine's η (both cut sizes, the mean
+    over its seeds) lies between LIGGGHTS' circumscribed and inscribed prisms, or outside by
+    no more than the 2 noise units that mark a difference beyond noise in the cross-code
+    table: the codes' difference in η there is what the faceting of the wires spans."""
+    ours = crosscode.shipped(crosscode.engine_runs())
+    tab = crosscode.table(ours, crosscode.shipped(crosscode.liggghts_runs()))
+    found = crosscode.bracket(ours, crosscode.shipped(crosscode.bracket_runs()), tab)
+    eta = found[found.quantity.str.startswith("eta_")]
+    assert len(eta) == 2 * len(crosscode.BRACKETED) and eta.notna().all().all(), "the bracket's runs are shipped"
+    assert (eta.outside_in_noise <= 2.0).all(), eta
+
+
+def test_this_engines_unfinished_cross_code_runs_are_held_by_pegging():
+    """Where a shipped run of this engine did not finish (η undefined: less than its
+    left_fraction of the fed mass off the screen by its time limit), the spheres it left on
+    the screen with a diameter that theory says pegs on round wires (a < d < p√(1+μ²) − w)
+    alone hold more than 1 − left_fraction of the fed mass: near-mesh spheres wedged in the
+    apertures keep the run from finishing, not a stalled flow."""
+    ours = crosscode.shipped(crosscode.engine_runs())
+    left = crosscode.left_on_screen(ours, crosscode.shipped(crosscode.liggghts_runs()))
+    stuck = left[(left.code == "engine") & ~left.finished]
+    assert len(stuck), "the shipped runs hold an unfinished one (the 15 Hz condition)"
+    share = 100.0 * (1.0 - next(iter(ours)).scene().setup.left_fraction)
+    assert (stuck.pegging_mass_pct > share).all(), stuck

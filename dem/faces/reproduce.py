@@ -16,7 +16,7 @@ from traitlets import default
 
 from dem.faces import parameters, readme
 from dem.paths import FIGURES, ROOT
-from dem.study import accuracy, campaign, robustness
+from dem.study import accuracy, campaign, robustness, versions
 
 NOTEBOOKS = ROOT / "notebooks"
 KERNEL = "banana-dem"
@@ -25,7 +25,7 @@ PLAN = [("single_factor", {"factor": "frequency"}), ("single_factor", {"factor":
         ("single_factor", {"factor": "angle"}), ("screen_snapshot", {}), ("sieve_analysis", {}),
         ("validation", {"factor": "frequency"}), ("validation", {"factor": "amplitude"}),
         ("validation", {"factor": "angle"}), ("crosscode", {}), ("orthogonal", {}), ("sieving_time", {}), ("robustness", {}),
-        ("accuracy_cost", {})]
+        ("accuracy_cost", {}), ("versions", {})]
 DEFAULT_SEEDS = campaign.DEFAULT_SEEDS
 
 
@@ -89,6 +89,8 @@ def main(argv=None):
     for name, extra in PLAN:
         if (name == "accuracy_cost" and a.fidelity not in accuracy.STUDIES) or \
                 (name == "robustness" and a.fidelity not in robustness.STUDIES):
+            continue
+        if name == "versions" and not versions.summary_path(versions.PREVIOUS, a.fidelity).exists():
             continue
         suffix = f"_{extra['factor']}" if "factor" in extra else ""
         out = execute(NOTEBOOKS / f"{name}.ipynb", build / f"{name}{suffix}.ipynb", {**common, **extra})
