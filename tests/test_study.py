@@ -195,3 +195,22 @@ def test_bootstrap_optimum_is_the_range_analysis_of_each_resample():
     for i in range(20):
         table = orthogonal.range_analysis(orthogonal.L16, np.take_along_axis(reps, pick[i], axis=1).mean(axis=1))
         assert (boot.optimum[i], boot.order[i]) == (orthogonal.optimum(table), orthogonal.order_of_importance(table))
+
+
+def test_a_peak_keeps_its_interval_when_one_level_has_lost_seeds_to_unfinished_runs():
+    """A sweep whose lowest level has one finished seed (the others reached the time limit,
+    their η NaN) still gets a bootstrap interval from the levels with several seeds, and the
+    row reports the fewest seeds of a level."""
+    import numpy as np
+    import pandas as pd
+    from dem.study import findings, tables
+    rows = []
+    for f in (15.0, 20.0, 25.0, 30.0, 35.0, 40.0):
+        for s in range(3):
+            eta = 160.0 - 0.15 * (f - 21.0) ** 2 + 3.0 * (s - 1) + (0.7 * s if f == 25.0 else 0.0)
+            if f == 15.0 and s > 0:
+                eta = np.nan
+            rows.append({"frequency_hz": f, "amplitude_mm": 2.0, "angle_deg": 45.0, "seed": s, "finished": bool(np.isfinite(eta)),
+                         tables.eta_column(0.6e-3): eta, tables.eta_column(0.7e-3): eta})
+    row = findings.peak_row("frequency", pd.DataFrame(rows), 0.6e-3, resamples=40)
+    assert row["seeds"] == 1 and np.isfinite(row["lo"]) and row["lo"] <= row["peak"] <= row["hi"]

@@ -68,13 +68,14 @@ def peak_row(factor: str, eff: pd.DataFrame, cut_size: float, resamples: int = R
              seed: int = BOOTSTRAP_SEED) -> dict:
     """One row of the peak table for the sweep of ``factor`` (an ``efficiencies`` frame) at
     ``cut_size`` (m): the peak of the fit to the seed means (x in the factor's unit, y %/s),
-    the 2.5-97.5 % bootstrap interval of x (NaN with one seed), the share of resamples with an
-    interior peak (%), the best swept level, the swept range, the paper's optimum and whether it
+    the 2.5-97.5 % bootstrap interval of x (NaN where no level has two finished seeds; a level
+    left with one, its other runs unfinished, keeps that one in every resample), the fewest
+    seeds of a level, the share of resamples with an interior peak (%), the best swept level, the swept range, the paper's optimum and whether it
     lies inside the interval."""
     samples = level_samples(eff, factor, cut_size)
     p = curve_peak(factor, samples)
     seeds = min(v.size for v in samples.values())
-    boot = bootstrap_peaks(factor, samples, resamples, seed) if seeds > 1 else None
+    boot = bootstrap_peaks(factor, samples, resamples, seed) if max(v.size for v in samples.values()) > 1 else None
     means = {x: np.mean(v) for x, v in samples.items()}
     published = float(paper.optima()["single_factor"][FACTOR_COLUMNS[factor]])
     lo, hi = (np.nan, np.nan) if boot is None else (float(np.percentile(boot.x, 2.5)), float(np.percentile(boot.x, 97.5)))
