@@ -70,8 +70,8 @@ def peak_row(factor: str, eff: pd.DataFrame, cut_size: float, resamples: int = R
     ``cut_size`` (m): the peak of the fit to the seed means (x in the factor's unit, y %/s),
     the 2.5-97.5 % bootstrap interval of x (NaN where no level has two finished seeds; a level
     left with one, its other runs unfinished, keeps that one in every resample), the fewest
-    seeds of a level, the share of resamples with an interior peak (%), the best swept level, the swept range, the paper's optimum and whether it
-    lies inside the interval."""
+    seeds of a level, the share of resamples with an interior peak (%), the best swept
+    level, the swept range, the paper's optimum and whether it lies inside the interval."""
     samples = level_samples(eff, factor, cut_size)
     p = curve_peak(factor, samples)
     seeds = min(v.size for v in samples.values())
