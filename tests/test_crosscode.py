@@ -44,8 +44,8 @@ def test_a_liggghts_key_names_the_version_and_the_deck_not_the_model_version(mon
         campaign._key_of.cache_clear()
 
 
-def test_the_facet_bracket_holds_this_engines_efficiency_at_the_centre_and_at_40_hz():
-    """The shipped runs: at both bracketed settings this engine's η (both cut sizes, the mean
+def test_the_facet_bracket_holds_this_engines_efficiency_at_every_bracketed_setting():
+    """The shipped runs: at every bracketed setting this engine's η (both cut sizes, the mean
     over its seeds) lies between LIGGGHTS' circumscribed and inscribed prisms, or outside by
     no more than the 2 noise units that mark a difference beyond noise in the cross-code
     table: the codes' difference in η there is what the faceting of the wires spans."""

@@ -112,8 +112,9 @@ def liggghts_runs(seeds=LIGGGHTS_SEEDS, centre_seeds=CENTRE_SEEDS) -> list:
     return sorted(dict.fromkeys(runs), key=lambda r: (r.seed, order[r.frequency_hz, r.amplitude_mm, r.angle_deg]))
 
 
-#: the conditions computed by LIGGGHTS on inscribed prisms too: the centre and ``NEXT``
-BRACKETED = (CENTRE, NEXT)
+#: the conditions computed by LIGGGHTS on inscribed prisms too: the centre, ``NEXT`` and the
+#: lowest amplitude (where the residence times of the codes part most)
+BRACKETED = (CENTRE, NEXT, (20.0, 1.5, 45.0))
 
 
 def bracket_runs() -> list:
