@@ -109,7 +109,7 @@ def liggghts_runs(seeds=LIGGGHTS_SEEDS, centre_seeds=CENTRE_SEEDS) -> list:
     runs = [LiggghtsRun(*CENTRE, s) for s in sorted(set(seeds) | set(centre_seeds))]
     runs += [LiggghtsRun(*c, s) for s in seeds for c in conditions()]
     order = {c: i for i, c in enumerate(conditions())}
-    return sorted(dict.fromkeys(runs), key=lambda r: (r.seed, order[r.frequency_hz, r.amplitude_mm, r.angle_deg]))
+    return sorted(dict.fromkeys(runs), key=lambda r: (r.seed, order[condition(r)]))
 
 
 #: the conditions computed by LIGGGHTS on inscribed prisms too: the centre, ``NEXT`` and the
@@ -256,6 +256,11 @@ def table(engine: dict, other: dict) -> pd.DataFrame:
     return wide.sort_values(["_o", "quantity"]).drop(columns="_o").reset_index(drop=True)
 
 
+def condition(run) -> tuple:
+    """A run's (frequency Hz, amplitude mm, angle °), either code's."""
+    return run.frequency_hz, run.amplitude_mm, run.angle_deg
+
+
 def bracket(engine: dict, other: dict, tab: pd.DataFrame | None = None) -> pd.DataFrame:
     """The facet bracket at each of ``BRACKETED``: per condition and quantity of ``summary``,
     this engine's cylinders (mean over its shipped seeds), LIGGGHTS' circumscribed and inscribed
@@ -265,7 +270,7 @@ def bracket(engine: dict, other: dict, tab: pd.DataFrame | None = None) -> pd.Da
     that row's noise, √(noise_E² + noise_L²), the unit of ``difference_in_noise``."""
     rows = []
     for c in BRACKETED:
-        ours = [summary(ds) for r, ds in engine.items() if (r.frequency_hz, r.amplitude_mm, r.angle_deg) == c]
+        ours = [summary(ds) for r, ds in engine.items() if condition(r) == c]
         circ, insc = (other.get(LiggghtsRun(*c, 0, prism=p)) for p in ("circumscribed", "inscribed"))
         if not ours and circ is None and insc is None:
             continue
@@ -300,14 +305,13 @@ def left_on_screen(engine: dict, other: dict) -> pd.DataFrame:
     there), how many of those left lie in that range (``pegging``) and their share of the fed
     mass (%, ``pegging_mass_pct``): above 1 − left_fraction of it, they alone keep the run
     from finishing."""
-    cond = lambda r: (r.frequency_hz, r.amplitude_mm, r.angle_deg)  # noqa: E731
-    stuck = {cond(r) for runs in (engine, other) for r, ds in runs.items() if not ds.attrs["finished"]}
+    stuck = {condition(r) for runs in (engine, other) for r, ds in runs.items() if not ds.attrs["finished"]}
     rows = []
     for code, runs, wires in (("engine", engine, "round"), ("liggghts", other, "circumscribed")):
         for run, ds in runs.items():
-            left = ds["fate"].values == ON_SCREEN
-            if cond(run) not in stuck:
+            if condition(run) not in stuck:
                 continue
+            left = ds["fate"].values == ON_SCREEN
             scene = run.scene()
             lo, hi = screen_liggghts.locking_diameters(scene.screen, scene.interaction("sand", "steel").friction, wires)
             d = ds["diameter"].values[left] * 1e3
@@ -341,10 +345,10 @@ def missing(engine: dict, other: dict) -> pd.DataFrame:
     want_e, want_l = engine_runs(), liggghts_runs()
     rows = []
     for c in conditions():
-        has_e = sorted(r.seed for r in engine if (r.frequency_hz, r.amplitude_mm, r.angle_deg) == c)
-        has_l = sorted(r.seed for r in other if (r.frequency_hz, r.amplitude_mm, r.angle_deg) == c)
-        need_e = sorted(r.seed for r in want_e if (r.frequency_hz, r.amplitude_mm, r.angle_deg) == c)
-        need_l = sorted(r.seed for r in want_l if (r.frequency_hz, r.amplitude_mm, r.angle_deg) == c)
+        has_e = sorted(r.seed for r in engine if condition(r) == c)
+        has_l = sorted(r.seed for r in other if condition(r) == c)
+        need_e = sorted(r.seed for r in want_e if condition(r) == c)
+        need_l = sorted(r.seed for r in want_l if condition(r) == c)
         rows.append({"frequency_hz": c[0], "amplitude_mm": c[1], "angle_deg": c[2],
                      "engine seeds": " ".join(map(str, has_e)) or "none",
                      "engine to compute": " ".join(str(s) for s in need_e if s not in has_e) or "-",
