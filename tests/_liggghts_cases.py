@@ -15,12 +15,14 @@ def _f(x) -> str:
 
 
 def run_spheres(diameter, position, velocity, omega, density, particle, wall, e, mu, mur, dt, steps,
-                box, gravity=0.0, floor=None, deck=None, extra=()):
+                box, gravity=0.0, floor=None, deck=None, extra=(), keywords=""):
     """Final (position (n, 3), velocity (n, 3), omega (n, 3)) of spheres of one material after
     ``steps`` steps of ``dt`` s. ``particle``, ``wall``: dicts of shear_modulus (Pa) and
     poisson; e, mu, mur: (particle–particle, particle–wall) pairs; box: (lower, upper) m, all
     sides fixed; gravity (m/s², along −z); floor: z (m) of a steel plane; deck: triangles
-    (n, 3, 3) m of a steel mesh (``dem.banana.liggghts``); extra: input lines before the run."""
+    (n, 3, 3) m of a steel mesh (``dem.banana.liggghts``); extra: input lines before the run;
+    keywords: contact-model keywords (``limitForce on``, ``tangential_damping off``) for the pairs
+    and every wall, after the model."""
     from dem.banana.liggghts import write_stl
 
     d = np.atleast_1d(np.asarray(diameter, float))
@@ -36,12 +38,12 @@ def run_spheres(diameter, position, velocity, omega, density, particle, wall, e,
     lines = [liggghts.HEADER.format(boundary="f f f").rstrip(), "read_data spheres.data",
              f"neighbor {_f(0.25 * d.max())} bin", "neigh_modify delay 0",
              liggghts.materials(particle, wall, e, mu, mur).rstrip(),
-             f"pair_style gran {liggghts.MODEL}", "pair_coeff * *", f"timestep {_f(dt)}"]
+             f"pair_style gran {liggghts.MODEL} {keywords}".rstrip(), "pair_coeff * *", f"timestep {_f(dt)}"]
     if floor is not None:
-        lines.append(f"fix floor all wall/gran {liggghts.MODEL} primitive type 2 zplane {_f(floor)}")
+        lines.append(f"fix floor all wall/gran {liggghts.MODEL} primitive type 2 zplane {_f(floor)} {keywords}".rstrip())
     if deck is not None:
         lines += ["fix deck all mesh/surface file deck.stl type 2",
-                  f"fix wdeck all wall/gran {liggghts.MODEL} mesh n_meshes 1 meshes deck"]
+                  f"fix wdeck all wall/gran {liggghts.MODEL} mesh n_meshes 1 meshes deck {keywords}".rstrip()]
     if gravity:
         lines.append(f"fix grav all gravity {_f(gravity)} vector 0.0 0.0 -1.0")
     lines += ["fix integr all nve/sphere", *extra,

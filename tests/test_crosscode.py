@@ -26,12 +26,13 @@ def test_every_cross_code_scene_takes_its_time_step_where_the_presets_is_refused
     assert len(steps) == 1, "one time step for every setting"
 
 
-def test_a_liggghts_key_names_the_version_and_the_deck_not_the_model_version(monkeypatch):
+def test_a_liggghts_key_names_the_version_the_deck_and_the_keywords_not_the_model_version(monkeypatch):
     base = crosscode.LiggghtsRun(*crosscode.CENTRE, 0)
     others = [crosscode.LiggghtsRun(*crosscode.CENTRE, 0, facets=12), crosscode.LiggghtsRun(*crosscode.CENTRE, 0, prism="inscribed"),
               crosscode.LiggghtsRun(*crosscode.CENTRE, 0, version="LIGGGHTS-PUBLIC 3.7.0"),
-              crosscode.LiggghtsRun(*crosscode.CENTRE, 1)]
-    assert len({base.key, *(r.key for r in others)}) == 5
+              crosscode.LiggghtsRun(*crosscode.CENTRE, 1),
+              crosscode.LiggghtsRun(*crosscode.CENTRE, 0, keywords="tangential_damping off")]
+    assert len({base.key, *(r.key for r in others)}) == 6
     ours = crosscode.engine_runs((0,))[0]
     before = (base.key, ours.key)
     monkeypatch.setattr(campaign, "MODEL_VERSION", "next")

@@ -71,6 +71,7 @@ def test_reader_round_trips_into_a_dataset_every_analysis_takes(few, tmp_path):
         eta = dem.screening.efficiency(back, cut)
         assert np.isfinite(eta) and eta == pytest.approx(dem.screening.efficiency(lg, cut), rel=1e-12)
     assert back.attrs["code"].startswith("LIGGGHTS") and back.attrs["facets"] == screen_liggghts.FACETS
+    assert back.attrs["model"] == dem.core.liggghts.MODEL, "the default model, no keywords"
 
 
 # ------------------------------------------------------------------ the facets
@@ -218,23 +219,34 @@ def test_normal_damping_implicit_gives_e_where_liggghts_explicit_loses_it():
     assert theirs < 0.92 * e, f"LIGGGHTS' rebound ratio {theirs:.4f} against e = {e}"
 
 
-def test_friction_cap_on_the_elastic_force_gives_coulombs_impulse():
-    """Oblique sand–steel impact in gross sliding (v_n = 0.1, v_t = 1 m/s, μ = 0.3, e = 0.5,
-    dt = 0.1 T_R): Coulomb's law gives the tangential impulse μ(1+e) m v_n. This engine caps
-    the friction at μ F_n(elastic), whose impulse is the whole normal impulse (the damping's
-    integral over a contact that starts and ends at zero overlap is zero), and gives it within
-    2 %; LIGGGHTS caps at μ|F_n + F_dn|, which counts the unclipped pull at the contact's end
-    as pressure too, and gives ~6 % more."""
-    vn, vt, mu, e = 0.1, 1.0, 0.3, 0.5
+@pytest.mark.parametrize("e", [0.5, 0.2, 0.1])
+def test_friction_in_gross_sliding_gives_coulombs_impulse_where_liggghts_gives_more(e):
+    """Oblique sand–steel impact in gross sliding (v_n = 0.1, v_t = 1 m/s, μ = 0.3, dt = 0.1
+    T_R), at e = 0.5 and at Table 1's 0.2 (particle–deck) and 0.1 (particle–particle):
+    Coulomb's law gives the tangential impulse J_t = μ J_n, J_n = m (v_n + v_n') the normal
+    impulse. This engine caps the friction at μ F_n(elastic), whose integral over a contact
+    that starts and ends at zero overlap is J_n, and gives Coulomb's within 2 % at every e.
+
+    LIGGGHTS gives more, the more the lower e (×1.06, ×1.8, ×2.1 measured), for two reasons,
+    each removed by one of its model keywords: its tangential damping acts outside the cap
+    while the spring is below it (a contact's first steps, with the whole of v_t), and it caps
+    at μ|F_n + F_dn|, counting the unclipped pull at a contact's end as pressure. With
+    ``limitForce on tangential_damping off`` it gives Coulomb's within 2 % too."""
+    vn, vt, mu = 0.1, 1.0, 0.3
     dt = 0.1 * rayleigh(R)
     steps = int(round(2e-4 / dt))
-    coulomb = mu * (1 + e) * vn
-    ours = vt - dem.run(_wall_scene((vt, 0, -vn), e, mu, dt, steps * dt)).velocity.values[-1, 0, 0]
-    _, lv, _ = run_spheres(D, [0, 0, R + 1e-6], [vt, 0, -vn], [0, 0, 0], SAND.density, SAND_E, STEEL_E,
-                           (e, e), (mu, mu), (0, 0), dt, steps, WALL_BOX, floor=0.0)
-    theirs = vt - lv[0, 0]
-    assert ours == pytest.approx(coulomb, rel=0.02)
-    assert theirs > 1.04 * coulomb, f"LIGGGHTS' tangential Δv {theirs:.5f} against μ(1+e)v_n = {coulomb:.5f}"
+
+    def ratio(v):                          # J_t / (μ J_n) from the velocity after the impact
+        return (vt - v[0]) / (mu * (v[2] + vn))
+
+    ours = ratio(dem.run(_wall_scene((vt, 0, -vn), e, mu, dt, steps * dt)).velocity.values[-1, 0])
+    theirs = {kw: ratio(run_spheres(D, [0, 0, R + 1e-6], [vt, 0, -vn], [0, 0, 0], SAND.density, SAND_E,
+                                    STEEL_E, (e, e), (mu, mu), (0, 0), dt, steps, WALL_BOX, floor=0.0,
+                                    keywords=kw)[1][0])
+              for kw in ("", "limitForce on tangential_damping off")}
+    assert ours == pytest.approx(1.0, abs=0.02)
+    assert theirs[""] > 1.04, f"LIGGGHTS' J_t/(μ J_n) {theirs['']:.3f}"
+    assert theirs["limitForce on tangential_damping off"] == pytest.approx(1.0, abs=0.02)
 
 
 def test_rolling_friction_between_spheres_uses_each_radius_not_r_star():

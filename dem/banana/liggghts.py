@@ -12,7 +12,9 @@ The reading of each choice (README, "The screen against LIGGGHTS"):
   mesh, at a sixth of the cost); positions and velocities are turned back to the lab frame on
   reading. A particle released at rest in the lab starts with −u̇(t) in the screen's frame.
 - **Materials**: E = 2G(1+ν) from each Material; restitution, friction and rolling friction
-  from the scene's interactions; ``model hertz tangential history rolling_friction cdt``.
+  from the scene's interactions; ``model hertz tangential history rolling_friction cdt``, with
+  optional model ``keywords`` (``limitForce on tangential_damping off`` gives Coulomb's
+  friction impulse, as this engine does: ``tests/test_liggghts.py``).
 - **Feed**: the scene's own draw (diameters, spots, release times), each particle created at
   its step, in order, only where it overlaps no particle; a blocked release is retried every
   ``FEED_RETRY`` steps, as this engine does.
@@ -168,9 +170,10 @@ def _sample_steps(scene) -> int:
     return max(1, int(round(DUMP_INTERVAL / scene.dt)))
 
 
-def input_script(scene, deck: str = "deck.stl") -> str:
+def input_script(scene, deck: str = "deck.stl", keywords: str = "") -> str:
     """The LIGGGHTS input of a spheres-only screen scene (its deck in the STL file ``deck``):
-    the feed as one block per particle, the run until the scene's end rule or time limit."""
+    the feed as one block per particle, the run until the scene's end rule or time limit;
+    ``keywords``: contact-model keywords after every contact model (pairs and walls)."""
     _check_scene(scene)
     sand = scene.particles[0].material
     steel = scene.screen.material
@@ -196,16 +199,17 @@ def input_script(scene, deck: str = "deck.stl") -> str:
              "neigh_modify delay 0",
              liggghts.materials(mat[sand], mat[steel], (pp.restitution, pw.restitution),
                                 (pp.friction, pw.friction), (pp.rolling_friction, pw.rolling_friction)).rstrip(),
-             f"pair_style gran {liggghts.MODEL}", "pair_coeff * *", f"timestep {_f(dt)}",
+             f"pair_style gran {liggghts.MODEL} {keywords}".rstrip(), "pair_coeff * *", f"timestep {_f(dt)}",
              f"fix deck all mesh/surface file {deck} type 2",
-             f"fix wdeck all wall/gran {liggghts.MODEL} mesh n_meshes 1 meshes deck store_force yes"]
+             f"fix wdeck all wall/gran {liggghts.MODEL} mesh n_meshes 1 meshes deck store_force yes {keywords}".rstrip()]
     for k, wall in enumerate(scene.walls):
         n, p = np.asarray(wall.normal), np.asarray(wall.point)
         axis = int(np.argmax(np.abs(n)))
         if abs(abs(n[axis]) - 1.0) > 1e-12:
             raise ValueError(f"Scene.walls[{k}]: LIGGGHTS' primitive walls are planes x, y or z = const, "
                              f"not normal {tuple(n)}")
-        lines.append(f"fix wall{k} all wall/gran {liggghts.MODEL} primitive type 2 {'xyz'[axis]}plane {_f(p[axis])}")
+        lines.append(f"fix wall{k} all wall/gran {liggghts.MODEL} primitive type 2 {'xyz'[axis]}plane {_f(p[axis])} "
+                     f"{keywords}".rstrip())
     gn = float(np.linalg.norm(g))
     if gn > 0:
         lines.append(f"fix grav all gravity {_f(gn)} vector {_f(g[0] / gn)} {_f(g[1] / gn)} {_f(g[2] / gn)}")
@@ -265,21 +269,22 @@ def input_script(scene, deck: str = "deck.stl") -> str:
 
 
 def run(scene, workdir=None, facets: int = FACETS, prism: str = "circumscribed", nice: int = 0,
-        cpu: int | None = None):
+        cpu: int | None = None, keywords: str = ""):
     """Compute the screen scene in LIGGGHTS (in ``workdir``, else a temporary folder removed
     after) and read it into a run dataset (``read``). ``facets``, ``prism``: the deck's wires
     (``deck_triangles``); ``nice``, ``cpu``: the process's niceness and core
-    (``dem.core.liggghts.run``). Raises RuntimeError with the log's tail where LIGGGHTS fails."""
+    (``dem.core.liggghts.run``); ``keywords``: contact-model keywords (``input_script``). Raises RuntimeError with the log's tail where LIGGGHTS fails."""
     if workdir is None:
         with tempfile.TemporaryDirectory(prefix="liggghts-screen-") as work:
-            return run(scene, work, facets, prism, nice, cpu)
+            return run(scene, work, facets, prism, nice, cpu, keywords)
     work = Path(workdir)
     work.mkdir(parents=True, exist_ok=True)
     write_stl(work / "deck.stl", deck_triangles(scene.screen, facets, prism))
     wall, used = time.perf_counter(), _children_cpu()
-    text = liggghts.run(input_script(scene), work, name="in.screen", nice=nice, cpu=cpu)
-    seconds = dict(wall_seconds=time.perf_counter() - wall, cpu_seconds=_children_cpu() - used)
-    return read(scene, text, work / "trace.txt", facets, prism, seconds)
+    text = liggghts.run(input_script(scene, keywords=keywords), work, name="in.screen", nice=nice, cpu=cpu)
+    attrs = dict(wall_seconds=time.perf_counter() - wall, cpu_seconds=_children_cpu() - used,
+                 facets=int(facets), prism=prism, model=f"{liggghts.MODEL} {keywords}".rstrip())
+    return read(scene, text, work / "trace.txt", attrs)
 
 
 def _children_cpu() -> float:
@@ -293,9 +298,10 @@ _END = re.compile(r"^END (\S+)$", re.M)
 _SETTINGS = re.compile(r"^\s*(\d+) settings made for diameter", re.M)
 
 
-def read(scene, log_text: str, trace, facets: int, prism: str, seconds: dict):
+def read(scene, log_text: str, trace, attrs: dict):
     """The run dataset of a LIGGGHTS screen run from its log's text and its trace (the
-    particles near the deck every ``DUMP_INTERVAL``), the same variables as this engine's."""
+    particles near the deck every ``DUMP_INTERVAL``), the same variables as this engine's;
+    ``attrs``: what the run's attributes add (its deck, model, wall and CPU seconds)."""
     n = scene.n_particles
     dt = scene.dt
     released = {int(i): float(t) for i, t in _RELEASE.findall(log_text)}
@@ -317,10 +323,10 @@ def read(scene, log_text: str, trace, facets: int, prism: str, seconds: dict):
     data = rows[atom].astype(float).to_numpy()
     t_sample = steps[atom].to_numpy() * dt
     amp, omega = _frame(scene)
-    return _products(scene, release, data, t_sample, amp, omega, float(end.group(1)), facets, prism, seconds)
+    return _products(scene, release, data, t_sample, amp, omega, float(end.group(1)), attrs)
 
 
-def _products(scene, release, data, t_sample, amp, omega, t_end, facets, prism, seconds):
+def _products(scene, release, data, t_sample, amp, omega, t_end, attrs):
     """Fates, times and the time series from the samples (id, x, y, z, vx, vy, vz, touch) in
     the screen's frame at times ``t_sample`` (s)."""
     n = scene.n_particles
@@ -394,12 +400,11 @@ def _products(scene, release, data, t_sample, amp, omega, t_end, facets, prism, 
                   exit_panel=panel, exit_position=exit_x)
     steps = int(round(stop / scene.dt))
     return screen_dataset(scene, bodies, series, snaps, stop, finished, {
-        "dt": scene.dt, "steps": steps, **seconds,
+        "dt": scene.dt, "steps": steps, **attrs,
         "compile_seconds": 0.0, "sphere_steps_per_second": float("nan"),
         "finished": int(finished), "time_limit": scene.duration, "resumed_at": 0.0,
         "end_rule": f"{fraction:.0%} of the fed mass has left the screen",
-        **run_attrs(), "code": liggghts.installed_version(),
-        "facets": int(facets), "prism": prism, "sample_interval": DUMP_INTERVAL,
+        **run_attrs(), "code": liggghts.installed_version(), "sample_interval": DUMP_INTERVAL,
         "liggghts_end_time": t_end})
 
 

@@ -6,8 +6,8 @@ time step for every condition, ``DT_FRACTION`` of the Rayleigh time (the preset'
 coarse for the spheres' fastest impact at every swept setting: the scene refuses it).
 This engine's runs are ordinary campaign runs (``dem.study.campaign``, keyed by MODEL_VERSION,
 cached in data/runs/standard/); LIGGGHTS' are cached as data/runs/liggghts/<key>.nc, the key
-hashing the scene, the seed, LIGGGHTS' version and the deck's facets (not MODEL_VERSION:
-LIGGGHTS' results do not change with it). A LIGGGHTS run is computed in
+hashing the scene, the seed, LIGGGHTS' version, the deck's facets and prism and the model's
+keywords (not MODEL_VERSION: LIGGGHTS' results do not change with it). A LIGGGHTS run is computed in
 build/liggghts/<key>/ by the process holding the run's lock (``campaign``'s), written
 atomically, and its folder removed: a killed campaign resumes with the runs not yet written.
 """
@@ -73,7 +73,8 @@ def engine_runs(seeds=ENGINE_SEEDS) -> list:
 
 @dataclass(frozen=True)
 class LiggghtsRun:
-    """One LIGGGHTS run: a condition, a seed and the deck's prisms (``dem.banana.liggghts``)."""
+    """One LIGGGHTS run: a condition, a seed, the deck's prisms (``dem.banana.liggghts``) and
+    the contact model's keywords (none: LIGGGHTS' defaults)."""
 
     frequency_hz: float
     amplitude_mm: float
@@ -82,6 +83,7 @@ class LiggghtsRun:
     facets: int = screen_liggghts.FACETS
     prism: str = "circumscribed"
     version: str = VERSION
+    keywords: str = ""
 
     def scene(self):
         return banana_screen(self.frequency_hz, self.amplitude_mm, self.angle_deg, fidelity=FIDELITY,
@@ -98,9 +100,11 @@ class LiggghtsRun:
 
 @lru_cache(maxsize=None)
 def _key_of(run: LiggghtsRun) -> str:
-    return digest({"scene": described(run.scene().to_dict()), "seed": run.seed,
-                   "code": f"LIGGGHTS {run.version}", "facets": run.facets,
-                   "prism": run.prism})[:16]
+    key = {"scene": described(run.scene().to_dict()), "seed": run.seed,
+           "code": f"LIGGGHTS {run.version}", "facets": run.facets, "prism": run.prism}
+    if run.keywords:                       # the default model's keys stay as they were
+        key["keywords"] = run.keywords
+    return digest(key)[:16]
 
 
 def liggghts_runs(seeds=LIGGGHTS_SEEDS, centre_seeds=CENTRE_SEEDS) -> list:
@@ -124,10 +128,22 @@ def bracket_runs() -> list:
     return [LiggghtsRun(*c, 0, prism=p) for c in BRACKETED for p in ("circumscribed", "inscribed")]
 
 
+#: the friction check: the lowest amplitude (where the codes' residence times part most), run
+#: by LIGGGHTS with the model keywords that take its friction toward Coulomb's impulse
+#: (``tests/test_liggghts.py``), each alone and both
+FRICTION_AT = (20.0, 1.5, 45.0)
+FRICTION_KEYWORDS = ("tangential_damping off", "limitForce on", "limitForce on tangential_damping off")
+
+
+def friction_runs() -> list:
+    """LIGGGHTS at ``FRICTION_AT``, seed 0, circumscribed prisms, with each of ``FRICTION_KEYWORDS``."""
+    return [LiggghtsRun(*FRICTION_AT, 0, keywords=k) for k in FRICTION_KEYWORDS]
+
+
 def campaign_runs(seeds=LIGGGHTS_SEEDS) -> list:
-    """What ``make crosscode`` computes in LIGGGHTS, in order: ``bracket_runs``, then the rest
-    of ``liggghts_runs``."""
-    first = bracket_runs()
+    """What ``make crosscode`` computes in LIGGGHTS, in order: ``bracket_runs``,
+    ``friction_runs``, then the rest of ``liggghts_runs``."""
+    first = bracket_runs() + friction_runs()
     return first + [r for r in liggghts_runs(seeds) if r not in first]
 
 
@@ -154,7 +170,8 @@ def ensure_liggghts(runs, root: Path = LIGGGHTS_RUNS, nice: int = 19, keep: bool
                 work = WORK / run.key
                 shutil.rmtree(work, ignore_errors=True)
                 progress(f"LIGGGHTS {run}: computing in {work}")
-                ds = screen_liggghts.run(run.scene(), work, run.facets, run.prism, nice=nice)
+                ds = screen_liggghts.run(run.scene(), work, run.facets, run.prism, nice=nice,
+                                         keywords=run.keywords)
                 write_run(ds, path)
                 if not keep:
                     shutil.rmtree(work, ignore_errors=True)
@@ -325,6 +342,37 @@ def left_on_screen(engine: dict, other: dict) -> pd.DataFrame:
                          "pegging": int(in_range.sum()),
                          "pegging_mass_pct": 100.0 * m[in_range].sum() / ds["mass"].values.sum()})
     return pd.DataFrame(rows)
+
+
+def unpegged_residence(ds, pegging_max: float) -> float:
+    """The mass-weighted mean time (s) from first contact with the deck to leaving the screen of
+    a run's particles coarser than ``pegging_max`` (m), which peg on no wires; one still on the
+    screen counts to the run's end."""
+    d, m = ds["diameter"].values.astype(float), ds["mass"].values
+    end = float(ds["time"][-1])
+    left = np.where(np.isfinite(ds["exit_time"].values), ds["exit_time"].values, end)
+    landed = np.where(np.isfinite(ds["landing_time"].values), ds["landing_time"].values, left)
+    coarse = d > pegging_max
+    return float(np.sum(m[coarse] * (left - landed)[coarse]) / np.sum(m[coarse]))
+
+
+def friction_check(engine: dict, other: dict) -> pd.DataFrame:
+    """At ``FRICTION_AT``, per shipped run (this engine's seeds; LIGGGHTS' seed 0 on both prisms
+    with its default model and with each of ``FRICTION_KEYWORDS``): the residence of the
+    particles too coarse to peg on either code's wires (``unpegged_residence`` above the round
+    wires' locking range, which holds the prisms'), in s and against this engine's mean in
+    units of its seed sd (``in_engine_sd``)."""
+    scene = LiggghtsRun(*FRICTION_AT).scene()
+    cap = screen_liggghts.locking_diameters(scene.screen, scene.interaction("sand", "steel").friction, "round")[1]
+    rows = [{"code": "engine", "prism": "cylinder", "keywords": "", "seed": r.seed,
+             "residence_s": unpegged_residence(ds, cap)} for r, ds in engine.items() if condition(r) == FRICTION_AT]
+    rows += [{"code": CODE, "prism": r.prism, "keywords": r.keywords or "(default)", "seed": r.seed,
+              "residence_s": unpegged_residence(ds, cap)} for r, ds in other.items() if condition(r) == FRICTION_AT]
+    frame = pd.DataFrame(rows, columns=["code", "prism", "keywords", "seed", "residence_s"])
+    ours = frame.residence_s[frame.code == "engine"]
+    frame["in_engine_sd"] = (frame.residence_s - ours.mean()) / ours.std(ddof=1)
+    frame.insert(4, "d_above_mm", cap * 1e3)
+    return frame
 
 
 def method_note(reading: str) -> str:
