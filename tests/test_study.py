@@ -21,6 +21,15 @@ def test_peak_of_a_monotone_curve_is_at_the_end():
     assert not p.interior and p.x == 15.0 and p.y == 65.0
 
 
+@pytest.mark.parametrize("ripple", [0.0, 1e-13])
+def test_peak_of_a_curve_rising_to_a_plateau_is_at_the_end(ripple):
+    """Eq. 12 fitted to a sweep that rises and then stays flat can be a plateau to rounding: its
+    grid maximum lies anywhere on it. That is no interior peak: the curve is highest at the end."""
+    p = fits.peak(lambda x: np.where(x < 2.0, 150.0 - 20.0 * (2.0 - x) ** 2, 150.0) + ripple * np.sin(50.0 * x),
+                  1.5, 4.5)
+    assert not p.interior and p.x == 4.5
+
+
 def test_peak_refuses_an_empty_range():
     with pytest.raises(ValueError, match="lo < hi"):
         fits.peak(lambda x: x, 3.0, 3.0)

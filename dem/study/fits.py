@@ -169,9 +169,15 @@ class Peak:
     interior: bool
 
 
+#: the relative excess over the higher end below which a curve's maximum is a plateau's rounding
+PLATEAU = 1e-9
+
+
 def peak(curve: Callable[[np.ndarray], np.ndarray], lo: float, hi: float, points: int = 1001) -> Peak:
     """Location and value of the maximum of ``curve`` (y in %/s of x) over [lo, hi]: the best
-    of ``points`` evenly spaced x, refined by a bounded 1-D search between its neighbours."""
+    of ``points`` evenly spaced x, refined by a bounded 1-D search between its neighbours. A
+    curve whose best exceeds its higher end by no more than ``PLATEAU`` of its value (it
+    rises to a plateau: the excess is rounding) is highest at that end: no interior peak."""
     if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
         raise ValueError(f"range [lo, hi] = [{lo!r}, {hi!r}]: allowed: finite lo < hi")
     if points < 3:
@@ -181,8 +187,9 @@ def peak(curve: Callable[[np.ndarray], np.ndarray], lo: float, hi: float, points
     if not np.all(np.isfinite(ys)):
         raise ValueError(f"the curve is not finite everywhere on [{lo:g}, {hi:g}]")
     i = int(np.argmax(ys))
-    if i in (0, points - 1):
-        return Peak(float(xs[i]), float(ys[i]), False)
+    end = 0 if ys[0] >= ys[-1] else points - 1
+    if i in (0, points - 1) or ys[i] - ys[end] <= PLATEAU * abs(ys[i]):
+        return Peak(float(xs[end]), float(ys[end]), False)
     best = scipy.optimize.minimize_scalar(lambda v: -float(curve(np.array([v]))[0]), method="bounded",
                                           bounds=(xs[i - 1], xs[i + 1]), options={"xatol": 1e-9 * (hi - lo)})
     if -best.fun < ys[i]:
