@@ -128,16 +128,18 @@ def bracket_runs() -> list:
     return [LiggghtsRun(*c, 0, prism=p) for c in BRACKETED for p in ("circumscribed", "inscribed")]
 
 
-#: the friction check: the lowest amplitude (where the codes' residence times part most), run
-#: by LIGGGHTS with the model keywords that take its friction toward Coulomb's impulse
+#: the friction check: the settings where LIGGGHTS' residence exceeds this engine's most, the
+#: lowest amplitude and the flattest angle (the densest, slowest beds), run by LIGGGHTS with
+#: the model keywords that take its friction toward Coulomb's impulse
 #: (``tests/test_liggghts.py``), each alone and both
-FRICTION_AT = (20.0, 1.5, 45.0)
+FRICTION_AT = ((20.0, 1.5, 45.0), (20.0, 2.0, 25.0))
 FRICTION_KEYWORDS = ("tangential_damping off", "limitForce on", "limitForce on tangential_damping off")
 
 
 def friction_runs() -> list:
-    """LIGGGHTS at ``FRICTION_AT``, seed 0, circumscribed prisms, with each of ``FRICTION_KEYWORDS``."""
-    return [LiggghtsRun(*FRICTION_AT, 0, keywords=k) for k in FRICTION_KEYWORDS]
+    """LIGGGHTS at each of ``FRICTION_AT``, seed 0, circumscribed prisms, with each of
+    ``FRICTION_KEYWORDS``."""
+    return [LiggghtsRun(*c, 0, keywords=k) for c in FRICTION_AT for k in FRICTION_KEYWORDS]
 
 
 def campaign_runs(seeds=LIGGGHTS_SEEDS) -> list:
@@ -357,22 +359,26 @@ def unpegged_residence(ds, pegging_max: float) -> float:
 
 
 def friction_check(engine: dict, other: dict) -> pd.DataFrame:
-    """At ``FRICTION_AT``, per shipped run (this engine's seeds; LIGGGHTS' seed 0 on both prisms
-    with its default model and with each of ``FRICTION_KEYWORDS``): the residence of the
-    particles too coarse to peg on either code's wires (``unpegged_residence`` above the round
-    wires' locking range, which holds the prisms'), in s and against this engine's mean in
-    units of its seed sd (``in_engine_sd``)."""
-    scene = LiggghtsRun(*FRICTION_AT).scene()
-    cap = screen_liggghts.locking_diameters(scene.screen, scene.interaction("sand", "steel").friction, "round")[1]
-    rows = [{"code": "engine", "prism": "cylinder", "keywords": "", "seed": r.seed,
-             "residence_s": unpegged_residence(ds, cap)} for r, ds in engine.items() if condition(r) == FRICTION_AT]
-    rows += [{"code": CODE, "prism": r.prism, "keywords": r.keywords or "(default)", "seed": r.seed,
-              "residence_s": unpegged_residence(ds, cap)} for r, ds in other.items() if condition(r) == FRICTION_AT]
-    frame = pd.DataFrame(rows, columns=["code", "prism", "keywords", "seed", "residence_s"])
-    ours = frame.residence_s[frame.code == "engine"]
-    frame["in_engine_sd"] = (frame.residence_s - ours.mean()) / ours.std(ddof=1)
-    frame.insert(4, "d_above_mm", cap * 1e3)
-    return frame
+    """At each of ``FRICTION_AT``, per shipped run there (this engine's seeds; LIGGGHTS' with its
+    default model on the prisms it was run on and with each of ``FRICTION_KEYWORDS``): the
+    residence of the particles too coarse to peg on either code's wires
+    (``unpegged_residence`` above the round wires' locking range, which holds the prisms'), in
+    s and against this engine's mean there in units of its seed sd (``in_engine_sd``)."""
+    frames = []
+    for c in FRICTION_AT:
+        scene = LiggghtsRun(*c).scene()
+        cap = screen_liggghts.locking_diameters(scene.screen, scene.interaction("sand", "steel").friction, "round")[1]
+        rows = [{"code": "engine", "prism": "cylinder", "keywords": "", "seed": r.seed,
+                 "residence_s": unpegged_residence(ds, cap)} for r, ds in engine.items() if condition(r) == c]
+        rows += [{"code": CODE, "prism": r.prism, "keywords": r.keywords or "(default)", "seed": r.seed,
+                  "residence_s": unpegged_residence(ds, cap)} for r, ds in other.items() if condition(r) == c]
+        frame = pd.DataFrame(rows, columns=["code", "prism", "keywords", "seed", "residence_s"])
+        ours = frame.residence_s[frame.code == "engine"]
+        frame["in_engine_sd"] = (frame.residence_s - ours.mean()) / ours.std(ddof=1)
+        frame.insert(0, "condition", "{:g} Hz, {:g} mm, {:g}°".format(*c))
+        frame.insert(5, "d_above_mm", cap * 1e3)
+        frames.append(frame)
+    return pd.concat(frames, ignore_index=True)
 
 
 def method_note(reading: str) -> str:
