@@ -73,19 +73,23 @@ def test_this_engines_unfinished_cross_code_runs_are_held_by_pegging():
 
 
 def test_the_friction_check_puts_this_engine_between_liggghts_too_dissipative_and_not_enough():
-    """The shipped runs at 20 Hz, 1.5 mm: the spheres that peg on no wires stay longer on
-    LIGGGHTS' deck than on this engine's, by more than 3 of this engine's seed sd on both
-    prisms, so no facet explains it. LIGGGHTS' residence falls with its law's dissipation:
-    the default (friction impulse up to about twice Coulomb's at Table 1's e) above
-    ``tangential_damping off`` (friction nearer Coulomb's, e unchanged) above ``limitForce
-    on`` (no pull at a contact's end: a restitution well above e). This engine, whose law
-    gives e and Coulomb's impulse (``tests/test_liggghts.py``), lies between the two that
-    dissipate more than theory and the one that dissipates less."""
+    """The shipped runs at the lowest amplitude (20 Hz, 1.5 mm) and the flattest angle (25°):
+    the spheres that peg on no wires stay longer on LIGGGHTS' deck than on this engine's, by
+    more than 3 of this engine's seed sd (at 1.5 mm on both prisms, so no facet explains it).
+    LIGGGHTS' residence falls with its law's dissipation: the default (friction impulse up to
+    about twice Coulomb's at Table 1's e) above ``tangential_damping off`` (friction nearer
+    Coulomb's, e unchanged) above ``limitForce on`` (no pull at a contact's end: a
+    restitution well above e). This engine, whose law gives e and Coulomb's impulse
+    (``tests/test_liggghts.py``), lies between the two that dissipate more than theory and
+    the one that dissipates less, at both settings."""
     found = crosscode.friction_check(crosscode.shipped(crosscode.engine_runs()),
-                                     crosscode.shipped(crosscode.bracket_runs() + crosscode.friction_runs()))
-    ours = found[found.code == "engine"]
-    theirs = found[found.code != "engine"].set_index(["prism", "keywords"]).residence_s
-    assert len(ours) == len(crosscode.ENGINE_SEEDS) and len(theirs) == 2 + len(crosscode.FRICTION_KEYWORDS)
-    assert (found[found.keywords == "(default)"].in_engine_sd > 3.0).all(), found
-    circ = lambda k: theirs["circumscribed", k]  # noqa: E731
-    assert circ("(default)") > circ("tangential_damping off") > ours.residence_s.mean() > circ("limitForce on"), found
+                                     crosscode.shipped(crosscode.campaign_runs()))
+    assert found.condition.nunique() == len(crosscode.FRICTION_AT)
+    for condition, rows in found.groupby("condition"):
+        ours = rows[rows.code == "engine"]
+        theirs = rows[rows.code != "engine"].set_index(["prism", "keywords"]).residence_s
+        assert len(ours) == len(crosscode.ENGINE_SEEDS), condition
+        assert set(crosscode.FRICTION_KEYWORDS) | {"(default)"} <= set(theirs.index.get_level_values("keywords")), condition
+        assert (rows[rows.keywords == "(default)"].in_engine_sd > 3.0).all(), rows
+        circ = lambda k: theirs["circumscribed", k]  # noqa: E731
+        assert circ("(default)") > circ("tangential_damping off") > ours.residence_s.mean() > circ("limitForce on"), rows
