@@ -373,6 +373,9 @@ def friction_check(engine: dict, other: dict) -> pd.DataFrame:
         rows += [{"code": CODE, "prism": r.prism, "keywords": r.keywords or "(default)", "seed": r.seed,
                   "residence_s": unpegged_residence(ds, cap)} for r, ds in other.items() if condition(r) == c]
         frame = pd.DataFrame(rows, columns=["code", "prism", "keywords", "seed", "residence_s"])
+        rank = {k: i for i, k in enumerate(("", "(default)") + FRICTION_KEYWORDS)}   # this engine first
+        frame = (frame.assign(_r=frame.keywords.map(rank)).sort_values(["_r", "prism", "seed"], kind="stable")
+                 .drop(columns="_r").reset_index(drop=True))
         ours = frame.residence_s[frame.code == "engine"]
         frame["in_engine_sd"] = (frame.residence_s - ours.mean()) / ours.std(ddof=1)
         frame.insert(0, "condition", "{:g} Hz, {:g} mm, {:g}°".format(*c))
