@@ -1,10 +1,11 @@
 """The README's cost estimate of a campaign: a run's work scales with its spheres and with one
-over its time step; its measured times of the two commands (``make timings``)."""
+over its time step; its measured times of the two commands (``make timings``); its generated
+blocks are filled whether empty or not."""
 import sys
 
 import pytest
 
-from dem.faces.readme import run_work
+from dem.faces.readme import fill_block, run_work
 from dem.faces.timings import CLOSING, timed
 from dem.study import campaign
 
@@ -28,3 +29,10 @@ def test_make_timings_counts_the_cpu_of_the_whole_process_tree_and_reads_pytests
     assert CLOSING.search("\n276 passed, 1 xfailed in 1417.25s (0:23:37)\n").group(1) == "276 passed, 1 xfailed"
     with pytest.raises(SystemExit, match="exited 3: nothing recorded"):
         timed([sys.executable, "-c", "import sys; sys.exit(3)"])
+
+
+@pytest.mark.parametrize("inside", ["", "old line\nand another\n"])
+def test_a_generated_block_is_filled_whether_empty_or_not(inside):
+    text = f"before\n<!-- BEGIN x -->\n{inside}<!-- END x -->\nafter\n"
+    assert fill_block(text, "x", lambda: "new") == "before\n<!-- BEGIN x -->\nnew\n<!-- END x -->\nafter\n"
+    assert fill_block(text, "y", lambda: "new") == text

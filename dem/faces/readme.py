@@ -136,9 +136,15 @@ def update(path=README, with_pictures: bool = True):
               "commands": lambda: file_block("timings.md")}
     text = Path(path).read_text()
     for name, make in blocks.items():
-        text = re.sub(rf"(<!-- BEGIN {name} -->\n).*?(\n<!-- END {name} -->)",
-                      lambda m: m.group(1) + make() + m.group(2), text, flags=re.S)
+        text = fill_block(text, name, make)
     atomic_write(path, lambda tmp: Path(tmp).write_text(text))
+
+
+def fill_block(text: str, name: str, make) -> str:
+    """``text`` with what lies between the lines <!-- BEGIN name --> and <!-- END name -->
+    (nothing, or lines) replaced by ``make()``; unchanged where the markers are not there."""
+    return re.sub(rf"(<!-- BEGIN {name} -->\n)(?:.*?\n)?(<!-- END {name} -->)",
+                  lambda m: m.group(1) + make() + "\n" + m.group(2), text, flags=re.S)
 
 
 if __name__ == "__main__":
