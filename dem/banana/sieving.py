@@ -46,10 +46,16 @@ def sieving_times(mass, release_time, landing_time, exit_time, end_time: float, 
     if not finished:
         return {r: float("nan") for r in READINGS}
     m = np.asarray(mass, float)
-    left = np.where(np.isfinite(exit_time), exit_time, end_time)
-    landed = np.where(np.isfinite(landing_time), landing_time, left)
-    residence = float(np.sum(m * (left - landed)) / np.sum(m))
+    residence = float(np.sum(m * residences(landing_time, exit_time, end_time)) / np.sum(m))
     return {"residence": residence, "process": float(end_time - np.min(release_time))}
+
+
+def residences(landing_time, exit_time, end_time: float) -> np.ndarray:
+    """Per particle, the time (s) from first contact with the deck (``landing_time``) to leaving
+    the screen (``exit_time``); a particle still on the screen counts to ``end_time`` and one
+    that never landed counts 0."""
+    left = np.where(np.isfinite(exit_time), exit_time, end_time)
+    return left - np.where(np.isfinite(landing_time), landing_time, left)
 
 
 def sieving_time(run, reading: str = "residence") -> float:

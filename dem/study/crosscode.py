@@ -23,7 +23,7 @@ import pandas as pd
 
 from dem.banana import liggghts as screen_liggghts
 from dem.banana.presets import banana_screen
-from dem.banana.sieving import CUT_SIZES, UNDERSIZE, efficiency
+from dem.banana.sieving import CUT_SIZES, UNDERSIZE, efficiency, residences
 from dem.core import liggghts
 from dem.core.io import write_run
 from dem.core.kernels.records import ON_SCREEN
@@ -350,12 +350,10 @@ def unpegged_residence(ds, pegging_max: float) -> float:
     """The mass-weighted mean time (s) from first contact with the deck to leaving the screen of
     a run's particles coarser than ``pegging_max`` (m), which peg on no wires; one still on the
     screen counts to the run's end."""
-    d, m = ds["diameter"].values.astype(float), ds["mass"].values
-    end = float(ds["time"][-1])
-    left = np.where(np.isfinite(ds["exit_time"].values), ds["exit_time"].values, end)
-    landed = np.where(np.isfinite(ds["landing_time"].values), ds["landing_time"].values, left)
-    coarse = d > pegging_max
-    return float(np.sum(m[coarse] * (left - landed)[coarse]) / np.sum(m[coarse]))
+    coarse = ds["diameter"].values.astype(float) > pegging_max
+    m = ds["mass"].values[coarse]
+    each = residences(ds["landing_time"].values, ds["exit_time"].values, float(ds["time"][-1]))
+    return float(np.sum(m * each[coarse]) / np.sum(m))
 
 
 def friction_check(engine: dict, other: dict) -> pd.DataFrame:
