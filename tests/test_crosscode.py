@@ -73,15 +73,16 @@ def test_this_engines_unfinished_cross_code_runs_are_held_by_pegging():
 
 
 def test_the_friction_check_puts_this_engine_between_liggghts_too_dissipative_and_not_enough():
-    """The shipped runs at the lowest amplitude (20 Hz, 1.5 mm) and the flattest angle (25°):
-    the spheres that peg on no wires stay longer on LIGGGHTS' deck than on this engine's, by
-    more than 3 of this engine's seed sd (at 1.5 mm on both prisms, so no facet explains it).
-    LIGGGHTS' residence falls with its law's dissipation: the default (friction impulse up to
-    about twice Coulomb's at Table 1's e) above ``tangential_damping off`` (friction nearer
-    Coulomb's, e unchanged) above ``limitForce on`` (no pull at a contact's end: a
-    restitution well above e). This engine, whose law gives e and Coulomb's impulse
-    (``tests/test_liggghts.py``), lies between the two that dissipate more than theory and
-    the one that dissipates less, at both settings."""
+    """At every setting of ``crosscode.FRICTION_AT`` (the lowest amplitude and every angle but
+    45°, where the codes' residence times part beyond their noise), the spheres that peg on no
+    wires stay longer on LIGGGHTS' deck than on this engine's, by more than 3 of this engine's
+    seed sd (at 1.5 mm on both prisms, so no facet explains it). LIGGGHTS' residence falls with
+    its law's dissipation: the default (friction impulse up to about twice Coulomb's at Table
+    1's e) above ``tangential_damping off`` (friction nearer Coulomb's, e unchanged) above
+    ``limitForce on`` (no pull at a contact's end: a restitution well above e), and both
+    together lower still where they were run. This engine, whose law gives e and Coulomb's
+    impulse (``tests/test_liggghts.py``), lies between the two that dissipate more than theory
+    and the one that dissipates less, at every setting."""
     found = crosscode.friction_check(crosscode.shipped(crosscode.engine_runs()),
                                      crosscode.shipped(crosscode.campaign_runs()))
     assert found.condition.nunique() == len(crosscode.FRICTION_AT)
@@ -93,3 +94,18 @@ def test_the_friction_check_puts_this_engine_between_liggghts_too_dissipative_an
         assert (rows[rows.keywords == "(default)"].in_engine_sd > 3.0).all(), rows
         circ = lambda k: theirs["circumscribed", k]  # noqa: E731
         assert circ("(default)") > circ("tangential_damping off") > ours.residence_s.mean() > circ("limitForce on"), rows
+        if crosscode.FRICTION_BOTH in theirs.index.get_level_values("keywords"):
+            assert circ(crosscode.FRICTION_BOTH) < circ("limitForce on"), rows
+    assert (found.keywords == crosscode.FRICTION_BOTH).sum() == len(crosscode.FRICTION_BOTH_AT)
+
+
+def test_the_friction_check_is_run_wherever_the_codes_residence_times_part_beyond_noise():
+    """The shipped runs: the settings of the cross-code table whose mean residence differs by
+    more than 2 noise units (``crosscode.beyond_noise``) are exactly ``FRICTION_AT``, and at
+    each LIGGGHTS' is the longer, so the friction check explains every one of them."""
+    tab = crosscode.table(crosscode.shipped(crosscode.engine_runs()), crosscode.shipped(crosscode.liggghts_runs()))
+    parted = crosscode.beyond_noise(tab)
+    parted = parted[parted.quantity == "residence_s"]
+    assert (parted.difference_in_noise > 0).all(), parted
+    found = {tuple(float(x) for x in c) for c in parted[["frequency_hz", "amplitude_mm", "angle_deg"]].values}
+    assert found == set(crosscode.FRICTION_AT), found

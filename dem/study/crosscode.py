@@ -128,18 +128,25 @@ def bracket_runs() -> list:
     return [LiggghtsRun(*c, 0, prism=p) for c in BRACKETED for p in ("circumscribed", "inscribed")]
 
 
-#: the friction check: the settings where LIGGGHTS' residence exceeds this engine's most, the
-#: lowest amplitude and the flattest angle (the densest, slowest beds), run by LIGGGHTS with
-#: the model keywords that take its friction toward Coulomb's impulse
-#: (``tests/test_liggghts.py``), each alone and both
-FRICTION_AT = ((20.0, 1.5, 45.0), (20.0, 2.0, 25.0))
-FRICTION_KEYWORDS = ("tangential_damping off", "limitForce on", "limitForce on tangential_damping off")
+#: the friction check: every setting where LIGGGHTS' mean residence exceeds this engine's by more
+#: than 2 of their noise units with no facet to explain it (the lowest amplitude and every angle
+#: but 45°), run by LIGGGHTS with each of the model keywords that move its friction law across
+#: this engine's (``tests/test_liggghts.py``): ``tangential_damping off`` (friction impulse nearer
+#: Coulomb's, e unchanged) and ``limitForce on`` (no pull at a contact's end, so a restitution
+#: above e); at the two where the codes part most, the lowest amplitude and the flattest angle,
+#: also with both (``FRICTION_BOTH``)
+FRICTION_AT = ((20.0, 1.5, 45.0), (20.0, 2.0, 25.0), (20.0, 2.0, 30.0), (20.0, 2.0, 35.0),
+               (20.0, 2.0, 40.0), (20.0, 2.0, 50.0), (20.0, 2.0, 55.0))
+FRICTION_KEYWORDS = ("tangential_damping off", "limitForce on")
+FRICTION_BOTH = "limitForce on tangential_damping off"
+FRICTION_BOTH_AT = FRICTION_AT[:2]
 
 
 def friction_runs() -> list:
-    """LIGGGHTS at each of ``FRICTION_AT``, seed 0, circumscribed prisms, with each of
-    ``FRICTION_KEYWORDS``."""
-    return [LiggghtsRun(*c, 0, keywords=k) for c in FRICTION_AT for k in FRICTION_KEYWORDS]
+    """LIGGGHTS, seed 0, circumscribed prisms: at each of ``FRICTION_AT`` with each of
+    ``FRICTION_KEYWORDS``, then at each of ``FRICTION_BOTH_AT`` with ``FRICTION_BOTH``."""
+    return ([LiggghtsRun(*c, 0, keywords=k) for c in FRICTION_AT for k in FRICTION_KEYWORDS]
+            + [LiggghtsRun(*c, 0, keywords=FRICTION_BOTH) for c in FRICTION_BOTH_AT])
 
 
 def campaign_runs(seeds=LIGGGHTS_SEEDS) -> list:
@@ -358,7 +365,7 @@ def unpegged_residence(ds, pegging_max: float) -> float:
 
 def friction_check(engine: dict, other: dict) -> pd.DataFrame:
     """At each of ``FRICTION_AT``, per shipped run there (this engine's seeds; LIGGGHTS' with its
-    default model on the prisms it was run on and with each of ``FRICTION_KEYWORDS``): the
+    default model on the prisms it was run on and with the keywords of ``friction_runs``): the
     residence of the particles too coarse to peg on either code's wires
     (``unpegged_residence`` above the round wires' locking range, which holds the prisms'), in
     s and against this engine's mean there in units of its seed sd (``in_engine_sd``)."""
@@ -371,7 +378,7 @@ def friction_check(engine: dict, other: dict) -> pd.DataFrame:
         rows += [{"code": CODE, "prism": r.prism, "keywords": r.keywords or "(default)", "seed": r.seed,
                   "residence_s": unpegged_residence(ds, cap)} for r, ds in other.items() if condition(r) == c]
         frame = pd.DataFrame(rows, columns=["code", "prism", "keywords", "seed", "residence_s"])
-        rank = {k: i for i, k in enumerate(("", "(default)") + FRICTION_KEYWORDS)}   # this engine first
+        rank = {k: i for i, k in enumerate(("", "(default)") + FRICTION_KEYWORDS + (FRICTION_BOTH,))}   # this engine first
         frame = (frame.assign(_r=frame.keywords.map(rank)).sort_values(["_r", "prism", "seed"], kind="stable")
                  .drop(columns="_r").reset_index(drop=True))
         ours = frame.residence_s[frame.code == "engine"]
