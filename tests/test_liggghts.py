@@ -42,10 +42,15 @@ def few():
     """Eight spheres, fed 50 ms apart (they never meet), fines of 0.3–0.45 mm and coarse of
     1.1–1.4 mm, at 20 Hz, 0.8 mm, 45° (Γ = 1.3: the particles hop low, so a fine one's fate
     does not hang on where a high throw lands it); every particle leaves the screen."""
-    scene = dem.scenes.banana_screen(20.0, 0.8, 45.0, fidelity="quick", seed=0, spheres_only=True,
-                                     count=8, rate=20.0, size_means=(0.35e-3, 1.2e-3), dt_fraction=0.16,
-                                     time_limit=4.0, left_fraction=1.0)
+    scene = few_scene(left_fraction=1.0)
     return scene, screen_liggghts.run(scene), dem.run(scene)
+
+
+def few_scene(left_fraction):
+    """``few``'s scene, ending once ``left_fraction`` of the fed mass has left the screen."""
+    return dem.scenes.banana_screen(20.0, 0.8, 45.0, fidelity="quick", seed=0, spheres_only=True,
+                                    count=8, rate=20.0, size_means=(0.35e-3, 1.2e-3), dt_fraction=0.16,
+                                    time_limit=4.0, left_fraction=left_fraction)
 
 
 def test_few_particles_same_fates_and_landing_times_in_both_codes(few):
@@ -73,6 +78,24 @@ def test_reader_round_trips_into_a_dataset_every_analysis_takes(few, tmp_path):
     assert back.attrs["code"].startswith("LIGGGHTS") and back.attrs["facets"] == screen_liggghts.FACETS
     assert back.attrs["model"] == dem.core.liggghts.MODEL, "the default model, no keywords"
 
+
+
+def test_a_run_liggghts_ended_before_its_limit_ends_there_with_what_its_samples_left_on_the_screen(few, tmp_path):
+    """LIGGGHTS ends a run by its own count of the mass on the screen, exact at its last step,
+    while the reader sees only the samples, so a last crossing can fall after the last one. The
+    run then ends at LIGGGHTS' end, finished, with the particle counted on the screen until
+    then, not held on to the time limit. Here LIGGGHTS ends the few-particle run once half the
+    mass has left; read as the scene that waits for all of it, the run still ends there."""
+    scene = few[0]
+    screen_liggghts.run(few_scene(left_fraction=0.5), tmp_path)
+    text = (tmp_path / "log.liggghts").read_text()
+    end = float(screen_liggghts._END.search(text).group(1))
+    ds = screen_liggghts.read(scene, text, tmp_path / "trace.txt", {})
+    assert end < scene.duration - 1.0, "LIGGGHTS ended the run by its own count, well before the limit"
+    assert float(ds["time"][-1]) == pytest.approx(end, abs=scene.dt) and bool(ds.attrs["finished"])
+    left = ds["fate"].values == 0
+    assert left.any() and (ds["mass"].values[left].sum() <= 0.5 * ds["mass"].values.sum() + 1e-12)
+    assert np.isnan(ds["exit_time"].values[left]).all()
 
 # ------------------------------------------------------------------ the facets
 def _rest_height_on_prisms(radius, wire_r, half_pitch, facets, prism):

@@ -384,11 +384,16 @@ def _products(scene, release, data, t_sample, amp, omega, t_end, attrs):
     limit = math.ceil(scene.duration / scene.dt - 1e-9)
     grid = np.arange(every, limit + every, every)
     grid = np.minimum(grid, limit)[: np.searchsorted(np.minimum(grid, limit), limit) + 1] * scene.dt
+    # LIGGGHTS ends a run by its own count of the mass on the screen, exact at its last step,
+    # which can fall between samples: a run it ended before the time limit is finished there,
+    # even where the samples miss a last crossing (that particle counts as on the screen)
+    grid = grid[grid <= t_end + 0.5 * scene.dt]
+    ended = t_end < limit * scene.dt - 0.5 * scene.dt
     fraction = _left_fraction(scene)
     done = [bool(np.all(release <= t) and mass[np.isfinite(exit_t) & (exit_t <= t)].sum() >= fraction * mass.sum())
             for t in grid]
-    finished = any(done)
-    stop = grid[done.index(True)] if finished else grid[-1]
+    finished = any(done) or ended
+    stop = grid[done.index(True)] if any(done) else grid[-1]
     grid = grid[grid <= stop + 1e-12]
     late = np.isfinite(exit_t) & (exit_t > stop)
     fate[late], panel[late], exit_t[late], exit_x[late] = 0, -1, np.nan, np.nan
