@@ -79,7 +79,6 @@ def test_reader_round_trips_into_a_dataset_every_analysis_takes(few, tmp_path):
     assert back.attrs["model"] == dem.core.liggghts.MODEL, "the default model, no keywords"
 
 
-
 def test_a_run_liggghts_ended_before_its_limit_ends_there_with_what_its_samples_left_on_the_screen(few, tmp_path):
     """LIGGGHTS ends a run by its own count of the mass on the screen, exact at its last step,
     while the reader sees only the samples, so a last crossing can fall after the last one. The
@@ -87,15 +86,14 @@ def test_a_run_liggghts_ended_before_its_limit_ends_there_with_what_its_samples_
     then, not held on to the time limit. Here LIGGGHTS ends the few-particle run once half the
     mass has left; read as the scene that waits for all of it, the run still ends there."""
     scene = few[0]
-    screen_liggghts.run(few_scene(left_fraction=0.5), tmp_path)
-    text = (tmp_path / "log.liggghts").read_text()
-    end = float(screen_liggghts._END.search(text).group(1))
-    ds = screen_liggghts.read(scene, text, tmp_path / "trace.txt", {})
+    end = screen_liggghts.run(few_scene(left_fraction=0.5), tmp_path).attrs["liggghts_end_time"]
+    ds = screen_liggghts.read(scene, (tmp_path / "log.liggghts").read_text(), tmp_path / "trace.txt", {})
     assert end < scene.duration - 1.0, "LIGGGHTS ended the run by its own count, well before the limit"
     assert float(ds["time"][-1]) == pytest.approx(end, abs=scene.dt) and bool(ds.attrs["finished"])
     left = ds["fate"].values == 0
     assert left.any() and (ds["mass"].values[left].sum() <= 0.5 * ds["mass"].values.sum() + 1e-12)
     assert np.isnan(ds["exit_time"].values[left]).all()
+
 
 # ------------------------------------------------------------------ the facets
 def _rest_height_on_prisms(radius, wire_r, half_pitch, facets, prism):
