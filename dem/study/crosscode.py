@@ -116,9 +116,10 @@ def liggghts_runs(seeds=LIGGGHTS_SEEDS, centre_seeds=CENTRE_SEEDS) -> list:
     return sorted(dict.fromkeys(runs), key=lambda r: (r.seed, order[condition(r)]))
 
 
-#: the conditions computed by LIGGGHTS on inscribed prisms too: the centre, ``NEXT`` and the
-#: lowest amplitude (where the residence times of the codes part most)
-BRACKETED = (CENTRE, NEXT, (20.0, 1.5, 45.0))
+#: the conditions computed by LIGGGHTS on inscribed prisms too: every setting of the sweeps but
+#: the lowest frequency, where this engine's runs peg and have no η (the centre, ``NEXT`` and
+#: the lowest amplitude first, computed first)
+BRACKETED = tuple(dict.fromkeys(c for c in [CENTRE, NEXT, (20.0, 1.5, 45.0)] + conditions() if c[0] != 15.0))
 
 
 def bracket_runs() -> list:
