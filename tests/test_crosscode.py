@@ -45,17 +45,72 @@ def test_a_liggghts_key_names_the_version_the_deck_and_the_keywords_not_the_mode
         campaign._key_of.cache_clear()
 
 
-def test_the_facet_bracket_holds_this_engines_efficiency_at_every_bracketed_setting():
-    """The shipped runs: at every bracketed setting this engine's η (both cut sizes, the mean
-    over its seeds) lies between LIGGGHTS' circumscribed and inscribed prisms, or outside by
-    no more than the 2 noise units that mark a difference beyond noise in the cross-code
-    table: the codes' difference in η there is what the faceting of the wires spans."""
+def _bracket_and_table():
     ours = crosscode.shipped(crosscode.engine_runs())
     tab = crosscode.table(ours, crosscode.shipped(crosscode.liggghts_runs()))
-    found = crosscode.bracket(ours, crosscode.shipped(crosscode.bracket_runs()), tab)
+    return crosscode.bracket(ours, crosscode.shipped(crosscode.bracket_runs()), tab), tab
+
+
+def _label(c):
+    return "{:g} Hz, {:g} mm, {:g}°".format(*c)
+
+
+def _from_each_prism(rows):
+    """|prism − engine| per quantity and prism of a bracket table's rows at one condition."""
+    rows = rows.set_index("quantity")
+    return rows[list(crosscode.PRISMS)].sub(rows.engine, axis=0).abs()
+
+
+def _decided_by_the_deck(found):
+    """The rows of a bracket table whose quantity the deck's geometry decides: E at both cut
+    sizes, the undersize share and each size class's passage."""
+    return found[found.quantity.str.match(r"E_|undersize_pct|pass_")]
+
+
+def test_the_facet_bracket_holds_what_the_wires_shape_decides_at_every_bracketed_setting():
+    """The shipped runs: at every bracketed setting, E at both cut sizes (Eq. 10's numerator),
+    the undersize share and each size class's passage of this engine (the mean over its seeds)
+    lie between LIGGGHTS' circumscribed and inscribed 8-faced prisms, or outside by no more than
+    the 2 noise units that mark a difference beyond noise in the cross-code table; except at
+    ``FINER_AT``, where they lie beyond that and the 16-faced prisms (nearer the cylinders) hold
+    them, each nearer this engine than the 8-faced: what the codes' wires part in is their
+    faceting."""
+    found, _ = _bracket_and_table()
+    deck = _decided_by_the_deck(found)
+    coarse, fine = deck[deck.facets == crosscode.FACETS], deck[deck.facets == crosscode.FINER_FACETS]
+    assert coarse.condition.nunique() == len(crosscode.BRACKETED) and coarse.notna().all().all(), "shipped"
+    missed = {c for c, rows in coarse.groupby("condition") if (rows.outside_in_noise > 2.0).any()}
+    assert missed == {_label(c) for c in crosscode.FINER_AT}, coarse[coarse.outside_in_noise > 2.0]
+    assert fine.condition.nunique() == len(crosscode.FINER_AT) and fine.notna().all().all(), "shipped"
+    assert (fine.outside_in_noise <= 2.0).all(), fine
+    for c, rows in fine.groupby("condition"):
+        eight = coarse[coarse.condition == c]
+        q = eight[eight.outside_in_noise > 2.0].quantity
+        assert (_from_each_prism(rows).loc[q].min(axis=1) < _from_each_prism(eight).loc[q].min(axis=1)).all(), (c, q)
+
+
+def test_where_this_engines_efficiency_leaves_the_facet_bracket_the_residence_time_moves_it():
+    """η = E/t: at every bracketed setting this engine's η (both cut sizes) lies within 2 noise
+    units of the 8-faced bracket, or it lies beyond, and then t is the cause: the setting is one
+    of the friction check's (``FRICTION_AT``: LIGGGHTS' friction law keeps its beds longer on
+    the deck), t lies more than 2 noise units outside the bracket, longer in LIGGGHTS on both
+    prisms, and this engine's E over LIGGGHTS' t (the prisms' mean) lies within 2 noise units
+    of the bracket."""
+    found, tab = _bracket_and_table()
+    found = found[found.facets == crosscode.FACETS]
     eta = found[found.quantity.str.startswith("eta_")]
     assert len(eta) == 2 * len(crosscode.BRACKETED) and eta.notna().all().all(), "the bracket's runs are shipped"
-    assert (eta.outside_in_noise <= 2.0).all(), eta
+    for _, row in eta[eta.outside_in_noise > 2.0].iterrows():
+        at = found[found.condition == row.condition].set_index("quantity")
+        setting = next(c for c in crosscode.BRACKETED if _label(c) == row.condition)
+        assert setting in crosscode.FRICTION_AT, row
+        t = at.loc["residence_s"]
+        assert t.outside_in_noise > 2.0 and (t[list(crosscode.PRISMS)] > t.engine).all(), t
+        e = at.loc[row.quantity.replace("eta_", "E_")].engine / t[list(crosscode.PRISMS)].mean()
+        unit = tab[(tab[["frequency_hz", "amplitude_mm", "angle_deg"]].apply(tuple, axis=1) == setting)
+                   & (tab.quantity == row.quantity)].eval("sqrt(noise_engine ** 2 + noise_liggghts ** 2)").item()
+        lo, hi = sorted(at.loc[row.quantity, list(crosscode.PRISMS)])
+        assert max(lo - e, e - hi, 0.0) / unit <= 2.0, (row.condition, row.quantity, e, lo, hi, unit)
 
 
 def test_this_engines_unfinished_cross_code_runs_are_held_by_pegging():

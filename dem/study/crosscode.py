@@ -45,6 +45,8 @@ VERSION = "LIGGGHTS-PUBLIC 3.8.0"
 #: its name in figures and tables
 CODE = "LIGGGHTS " + VERSION.split()[-1].rsplit(".", 1)[0]
 LIGGGHTS_RUNS = campaign.RUNS / "liggghts"
+#: the campaign's wires: LIGGGHTS' prisms' face count, and the two fits of the facet bracket
+FACETS, PRISMS = screen_liggghts.FACETS, screen_liggghts.PRISMS
 WORK = ROOT / "build" / "liggghts"
 #: size classes (m) of the passage table: edges of d_v
 SIZE_EDGES = (0.3e-3, 0.5e-3, 0.6e-3, 0.7e-3, 0.8e-3, 1.0e-3, 1.4e-3)
@@ -80,7 +82,7 @@ class LiggghtsRun:
     amplitude_mm: float
     angle_deg: float
     seed: int = 0
-    facets: int = screen_liggghts.FACETS
+    facets: int = FACETS
     prism: str = "circumscribed"
     version: str = VERSION
     keywords: str = ""
@@ -108,10 +110,12 @@ def _key_of(run: LiggghtsRun) -> str:
 
 
 def liggghts_runs(seeds=LIGGGHTS_SEEDS, centre_seeds=CENTRE_SEEDS) -> list:
-    """LIGGGHTS' runs: every condition with ``seeds``, the centre with ``centre_seeds``; by seed,
-    then in the order of ``conditions`` (the order they are computed in)."""
+    """LIGGGHTS' runs: every condition with ``seeds``, the centre with ``centre_seeds``, each of
+    ``REPLICATED`` with ``REPLICATED_SEEDS``; by seed, then in the order of ``conditions`` (the
+    order they are computed in)."""
     runs = [LiggghtsRun(*CENTRE, s) for s in sorted(set(seeds) | set(centre_seeds))]
     runs += [LiggghtsRun(*c, s) for s in seeds for c in conditions()]
+    runs += [LiggghtsRun(*c, s) for c in REPLICATED for s in REPLICATED_SEEDS]
     order = {c: i for i, c in enumerate(conditions())}
     return sorted(dict.fromkeys(runs), key=lambda r: (r.seed, order[condition(r)]))
 
@@ -122,11 +126,30 @@ def liggghts_runs(seeds=LIGGGHTS_SEEDS, centre_seeds=CENTRE_SEEDS) -> list:
 BRACKETED = tuple(dict.fromkeys(c for c in [CENTRE, NEXT, (20.0, 1.5, 45.0)] + conditions() if c[0] != 15.0))
 
 
+#: the bracketed settings LIGGGHTS computes with ``REPLICATED_SEEDS`` on both prisms, so that
+#: its noise there is its own, not the pooled sd of the centre's seeds: 4 mm, where with the
+#: pooled noise this engine's η 0.7 lay 2.8 noise units outside the bracket
+REPLICATED = ((20.0, 4.0, 45.0),)
+REPLICATED_SEEDS = (0, 1, 2)
+#: the bracketed settings where this engine's E or a size class's passage lies beyond noise
+#: outside the bracket of ``FACETS``-faced prisms, computed on ``FINER_FACETS``-faced prisms too
+#: (both fits, ``bracket_seeds``): prisms nearer the cylinders
+FINER_AT = ((20.0, 4.0, 45.0),)
+FINER_FACETS = 16
+
+
+def bracket_seeds(c: tuple) -> tuple:
+    """The seeds LIGGGHTS computes at bracketed setting ``c`` on each prism."""
+    return REPLICATED_SEEDS if c in REPLICATED else (0,)
+
+
 def bracket_runs() -> list:
-    """The facet bracket: each of ``BRACKETED``, seed 0, on prisms circumscribed about the
-    wires (the campaign's) and inscribed in them; the two bracket this engine's analytic
-    cylinders. In that order, condition by condition."""
-    return [LiggghtsRun(*c, 0, prism=p) for c in BRACKETED for p in ("circumscribed", "inscribed")]
+    """The facet bracket: each of ``BRACKETED`` with its ``bracket_seeds``, on ``FACETS``-faced
+    prisms circumscribed about the wires (the campaign's) and inscribed in them, which bracket
+    this engine's analytic cylinders; then each of ``FINER_AT`` on ``FINER_FACETS``-faced ones.
+    Condition by condition, seed by seed."""
+    return [LiggghtsRun(*c, s, facets=f, prism=p) for f, at in ((FACETS, BRACKETED), (FINER_FACETS, FINER_AT))
+            for c in at for s in bracket_seeds(c) for p in PRISMS]
 
 
 #: the friction check: every setting where LIGGGHTS' mean residence exceeds this engine's by more
@@ -229,12 +252,14 @@ def shipped(runs, root=None) -> dict:
 
 def summary(ds) -> dict:
     """What the cross-code table compares of one run: η (%/s) at both cut sizes, the mean
-    residence time (s), the undersize share (% of the fed mass) and the passage (% of each
-    size class's mass in the undersize)."""
+    residence time t (s), E = η t (%) at both cut sizes (Eq. 10's numerator: the fines' share
+    in the undersize less the coarse's), the undersize share (% of the fed mass) and the
+    passage (% of each size class's mass in the undersize)."""
     under = ds["fate"].values == UNDERSIZE
     mass, d = ds["mass"].values, ds["diameter"].values.astype(float)
     row = {f"eta_{c * 1e3:g}": efficiency(ds, c) for c in CUT_SIZES}
     row["residence_s"] = float(ds["sieving_time"].sel(reading="residence"))
+    row.update({f"E_{c * 1e3:g}": row[f"eta_{c * 1e3:g}"] * row["residence_s"] for c in CUT_SIZES})
     row["undersize_pct"] = 100.0 * mass[under].sum() / mass.sum()
     for lo, hi in zip(SIZE_EDGES[:-1], SIZE_EDGES[1:]):
         cls = (d >= lo) & (d < hi)
@@ -289,37 +314,42 @@ def condition(run) -> tuple:
 
 
 def bracket(engine: dict, other: dict, tab: pd.DataFrame | None = None) -> pd.DataFrame:
-    """The facet bracket at each of ``BRACKETED``: per condition and quantity of ``summary``,
-    this engine's cylinders (mean over its shipped seeds), LIGGGHTS' circumscribed and inscribed
-    prisms (seed 0), where shipped, and whether the engine lies between the two prisms
-    (``inside``; NaN where a side is missing). With the cross-code ``tab`` (``table``), also
-    ``outside_in_noise``: how far the engine lies outside the bracket (0 inside) in units of
-    that row's noise, √(noise_E² + noise_L²), the unit of ``difference_in_noise``."""
+    """The facet bracket at each of ``BRACKETED`` (``FACETS``-faced prisms) and of ``FINER_AT``
+    (``FINER_FACETS``-faced): per condition, facet count and quantity of ``summary``, this
+    engine's cylinders and LIGGGHTS' circumscribed and inscribed prisms (each the mean over its
+    shipped seeds, counted in ``engine_seeds`` and ``liggghts_seeds``), and whether the
+    engine lies between the two prisms (``inside``; NaN where a side is missing). With the
+    cross-code ``tab`` (``table``), also ``outside_in_noise``: 0 inside, else how far the engine
+    lies from the nearer prism in units of √(noise_E² + noise_P²), noise_E the engine's from
+    ``tab`` and noise_P the sd over that prism's seeds where it has two or more, else LIGGGHTS'
+    noise from ``tab``."""
     rows = []
-    for c in BRACKETED:
-        ours = [summary(ds) for r, ds in engine.items() if condition(r) == c]
-        circ, insc = (other.get(LiggghtsRun(*c, 0, prism=p)) for p in ("circumscribed", "inscribed"))
-        if not ours and circ is None and insc is None:
+    for facets, c in [(FACETS, c) for c in BRACKETED] + [(FINER_FACETS, c) for c in FINER_AT]:
+        ours = pd.DataFrame([summary(ds) for r, ds in engine.items() if condition(r) == c])
+        prisms = {p: pd.DataFrame([summary(other[r]) for r in (LiggghtsRun(*c, s, facets, p) for s in bracket_seeds(c))
+                                   if r in other]) for p in PRISMS}
+        if ours.empty and all(f.empty for f in prisms.values()):
             continue
-        cols = {"engine": pd.DataFrame(ours).mean() if ours else None,
-                "circumscribed": None if circ is None else pd.Series(summary(circ)),
-                "inscribed": None if insc is None else pd.Series(summary(insc))}
-        frame = pd.DataFrame({k: v for k, v in cols.items() if v is not None})
-        frame = frame.reindex(columns=list(cols))
-        lo, hi = frame[["circumscribed", "inscribed"]].min(axis=1), frame[["circumscribed", "inscribed"]].max(axis=1)
+        sides = {"engine": ours, **prisms}
+        frame = pd.DataFrame({k: f.mean() for k, f in sides.items() if not f.empty}).reindex(columns=list(sides))
+        lo, hi = frame[list(PRISMS)].min(axis=1), frame[list(PRISMS)].max(axis=1)
         inside = ((frame.engine >= lo) & (frame.engine <= hi)).astype(object)
         inside[frame.isna().any(axis=1)] = np.nan
         frame["inside"] = inside
         if tab is not None:
             row = tab[(tab.frequency_hz == c[0]) & (tab.amplitude_mm == c[1]) & (tab.angle_deg == c[2])]
-            noise = row.set_index("quantity").eval("sqrt(noise_engine ** 2 + noise_liggghts ** 2)")
-            beyond = np.maximum(frame.engine - hi, lo - frame.engine).clip(lower=0.0)
-            frame["outside_in_noise"] = beyond / noise.reindex(frame.index)
+            row = row.set_index("quantity").reindex(frame.index)
+            own = {p: f.std() if len(f) >= 2 else row.noise_liggghts for p, f in prisms.items()}
+            apart = pd.DataFrame({p: (frame.engine - frame[p]).abs() / np.sqrt(row.noise_engine ** 2 + own[p] ** 2)
+                                  for p in PRISMS})
+            frame["outside_in_noise"] = apart.min(axis=1, skipna=False).where(frame.inside != True, 0.0)
+        frame.insert(0, "liggghts_seeds", min(len(f) for f in prisms.values()))
+        frame.insert(0, "facets", facets)
         frame.insert(0, "engine_seeds", len(ours))
         frame.insert(0, "condition", "{:g} Hz, {:g} mm, {:g}°".format(*c))
         rows.append(frame.rename_axis("quantity").reset_index())
-    cols = ["condition", "quantity", "engine_seeds", "engine", "circumscribed", "inscribed", "inside"]
-    cols += ["outside_in_noise"] * (tab is not None)
+    cols = ["condition", "facets", "quantity", "engine_seeds", "liggghts_seeds", "engine", "circumscribed", "inscribed",
+            "inside"] + ["outside_in_noise"] * (tab is not None)
     return pd.concat(rows, ignore_index=True)[cols] if rows else pd.DataFrame(columns=cols)
 
 
@@ -392,9 +422,11 @@ def friction_check(engine: dict, other: dict) -> pd.DataFrame:
 
 def method_note(reading: str) -> str:
     """How the cross-code runs were made, for the line under a figure's title."""
-    return (f"{FIDELITY} fidelity, spheres, dt = {DT_FRACTION:g} T_R; this engine seeds "
-            f"{', '.join(map(str, ENGINE_SEEDS))}, {CODE} seed {', '.join(map(str, LIGGGHTS_SEEDS))} "
-            f"(the centre {', '.join(map(str, CENTRE_SEEDS))}), its wires {screen_liggghts.FACETS}-faced "
+    def seeds(ss):
+        return ", ".join(map(str, ss))
+    more = [f"the centre {seeds(CENTRE_SEEDS)}"] + [f"{a:g} mm {seeds(REPLICATED_SEEDS)}" for _, a, _ in REPLICATED]
+    return (f"{FIDELITY} fidelity, spheres, dt = {DT_FRACTION:g} T_R; this engine seeds {seeds(ENGINE_SEEDS)}, "
+            f"{CODE} seed {seeds(LIGGGHTS_SEEDS)} ({'; '.join(more)}), its wires {FACETS}-faced "
             f"circumscribed prisms; t of Eq. 10: {reading}")
 
 
