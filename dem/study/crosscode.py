@@ -109,15 +109,19 @@ def _key_of(run: LiggghtsRun) -> str:
     return digest(key)[:16]
 
 
+def liggghts_seeds(c: tuple, seeds=LIGGGHTS_SEEDS, centre_seeds=CENTRE_SEEDS) -> list:
+    """LIGGGHTS' seeds at condition ``c`` on the campaign's deck: ``seeds``, and
+    ``centre_seeds`` at the centre, ``REPLICATED_SEEDS`` at each of ``REPLICATED``."""
+    extra = centre_seeds if c == CENTRE else REPLICATED_SEEDS if c in REPLICATED else ()
+    return sorted(set(seeds) | set(extra))
+
+
 def liggghts_runs(seeds=LIGGGHTS_SEEDS, centre_seeds=CENTRE_SEEDS) -> list:
-    """LIGGGHTS' runs: every condition with ``seeds``, the centre with ``centre_seeds``, each of
-    ``REPLICATED`` with ``REPLICATED_SEEDS``; by seed, then in the order of ``conditions`` (the
-    order they are computed in)."""
-    runs = [LiggghtsRun(*CENTRE, s) for s in sorted(set(seeds) | set(centre_seeds))]
-    runs += [LiggghtsRun(*c, s) for s in seeds for c in conditions()]
-    runs += [LiggghtsRun(*c, s) for c in REPLICATED for s in REPLICATED_SEEDS]
+    """LIGGGHTS' runs: every condition with its ``liggghts_seeds``; by seed, then in the order
+    of ``conditions`` (the order they are computed in)."""
     order = {c: i for i, c in enumerate(conditions())}
-    return sorted(dict.fromkeys(runs), key=lambda r: (r.seed, order[condition(r)]))
+    runs = [LiggghtsRun(*c, s) for c in conditions() for s in liggghts_seeds(c, seeds, centre_seeds)]
+    return sorted(runs, key=lambda r: (r.seed, order[condition(r)]))
 
 
 #: the conditions computed by LIGGGHTS on inscribed prisms too: every setting of the sweeps but
@@ -226,7 +230,7 @@ def _cached(path: Path) -> bool:
 
 def sweep_runs(factor: str, code: str) -> list:
     """The runs of Table 1's sweep of ``factor`` in ``code`` ("engine" or "liggghts"): every
-    level with that code's seeds (the centre with CENTRE_SEEDS)."""
+    level with that code's seeds (LIGGGHTS' ``liggghts_seeds``)."""
     levels, f, a, ang = campaign.SWEEPS[factor]
     out = []
     for x in levels:
@@ -235,8 +239,7 @@ def sweep_runs(factor: str, code: str) -> list:
         if code == "engine":
             out += [campaign.spec(*c, FIDELITY, s, **OVERRIDES) for s in ENGINE_SEEDS]
         else:
-            seeds = sorted(set(LIGGGHTS_SEEDS) | (set(CENTRE_SEEDS) if c == CENTRE else set()))
-            out += [LiggghtsRun(*c, s) for s in seeds]
+            out += [LiggghtsRun(*c, s) for s in liggghts_seeds(c)]
     return out
 
 
