@@ -319,8 +319,9 @@ def condition(run) -> tuple:
 def bracket(engine: dict, other: dict, tab: pd.DataFrame | None = None) -> pd.DataFrame:
     """The facet bracket at each of ``BRACKETED`` (``FACETS``-faced prisms) and of ``FINER_AT``
     (``FINER_FACETS``-faced): per condition, facet count and quantity of ``summary``, this
-    engine's cylinders and LIGGGHTS' circumscribed and inscribed prisms (each the mean over its
-    shipped seeds, counted in ``engine_seeds`` and ``liggghts_seeds``), and whether the
+    engine's cylinders (the mean over its shipped seeds) and LIGGGHTS' circumscribed and
+    inscribed prisms (each the mean over the shipped runs of its ``bracket_seeds``; the fewer
+    counted in ``liggghts_seeds``), and whether the
     engine lies between the two prisms (``inside``; NaN where a side is missing). With the
     cross-code ``tab`` (``table``), also ``outside_in_noise``: 0 inside, else how far the engine
     lies from the nearer prism in units of √(noise_E² + noise_P²), noise_E the engine's from
