@@ -51,10 +51,6 @@ def _bracket_and_table():
     return crosscode.bracket(ours, crosscode.shipped(crosscode.bracket_runs()), tab), tab
 
 
-def _label(c):
-    return "{:g} Hz, {:g} mm, {:g}°".format(*c)
-
-
 def _from_each_prism(rows):
     """|prism − engine| per quantity and prism of a bracket table's rows at one condition."""
     rows = rows.set_index("quantity")
@@ -80,7 +76,7 @@ def test_the_facet_bracket_holds_what_the_wires_shape_decides_at_every_bracketed
     coarse, fine = deck[deck.facets == crosscode.FACETS], deck[deck.facets == crosscode.FINER_FACETS]
     assert coarse.condition.nunique() == len(crosscode.BRACKETED) and coarse.notna().all().all(), "shipped"
     missed = {c for c, rows in coarse.groupby("condition") if (rows.outside_in_noise > 2.0).any()}
-    assert missed == {_label(c) for c in crosscode.FINER_AT}, coarse[coarse.outside_in_noise > 2.0]
+    assert missed == {crosscode.label(c) for c in crosscode.FINER_AT}, coarse[coarse.outside_in_noise > 2.0]
     assert fine.condition.nunique() == len(crosscode.FINER_AT) and fine.notna().all().all(), "shipped"
     assert (fine.outside_in_noise <= 2.0).all(), fine
     for c, rows in fine.groupby("condition"):
@@ -102,7 +98,7 @@ def test_where_this_engines_efficiency_leaves_the_facet_bracket_the_residence_ti
     assert len(eta) == 2 * len(crosscode.BRACKETED) and eta.notna().all().all(), "the bracket's runs are shipped"
     for _, row in eta[eta.outside_in_noise > 2.0].iterrows():
         at = found[found.condition == row.condition].set_index("quantity")
-        setting = next(c for c in crosscode.BRACKETED if _label(c) == row.condition)
+        setting = next(c for c in crosscode.BRACKETED if crosscode.label(c) == row.condition)
         assert setting in crosscode.FRICTION_AT, row
         t = at.loc["residence_s"]
         assert t.outside_in_noise > 2.0 and (t[list(crosscode.PRISMS)] > t.engine).all(), t

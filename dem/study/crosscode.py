@@ -316,17 +316,21 @@ def condition(run) -> tuple:
     return run.frequency_hz, run.amplitude_mm, run.angle_deg
 
 
+def label(c: tuple) -> str:
+    """The ``condition`` column of the bracket and friction tables for condition ``c``."""
+    return "{:g} Hz, {:g} mm, {:g}°".format(*c)
+
+
 def bracket(engine: dict, other: dict, tab: pd.DataFrame | None = None) -> pd.DataFrame:
     """The facet bracket at each of ``BRACKETED`` (``FACETS``-faced prisms) and of ``FINER_AT``
     (``FINER_FACETS``-faced): per condition, facet count and quantity of ``summary``, this
     engine's cylinders (the mean over its shipped seeds) and LIGGGHTS' circumscribed and
     inscribed prisms (each the mean over the shipped runs of its ``bracket_seeds``; the fewer
-    counted in ``liggghts_seeds``), and whether the
-    engine lies between the two prisms (``inside``; NaN where a side is missing). With the
-    cross-code ``tab`` (``table``), also ``outside_in_noise``: 0 inside, else how far the engine
-    lies from the nearer prism in units of √(noise_E² + noise_P²), noise_E the engine's from
-    ``tab`` and noise_P the sd over that prism's seeds where it has two or more, else LIGGGHTS'
-    noise from ``tab``."""
+    counted in ``liggghts_seeds``), and whether the engine lies between the two prisms
+    (``inside``; NaN where a side is missing). With the cross-code ``tab`` (``table``), also
+    ``outside_in_noise``: 0 inside, else how far the engine lies from the nearer prism in units
+    of √(noise_E² + noise_P²), noise_E the engine's from ``tab`` and noise_P the sd over that
+    prism's seeds where it has two or more, else LIGGGHTS' noise from ``tab``."""
     rows = []
     for facets, c in [(FACETS, c) for c in BRACKETED] + [(FINER_FACETS, c) for c in FINER_AT]:
         ours = pd.DataFrame([summary(ds) for r, ds in engine.items() if condition(r) == c])
@@ -346,11 +350,11 @@ def bracket(engine: dict, other: dict, tab: pd.DataFrame | None = None) -> pd.Da
             own = {p: f.std() if len(f) >= 2 else row.noise_liggghts for p, f in prisms.items()}
             apart = pd.DataFrame({p: (frame.engine - frame[p]).abs() / np.sqrt(row.noise_engine ** 2 + own[p] ** 2)
                                   for p in PRISMS})
-            frame["outside_in_noise"] = apart.min(axis=1, skipna=False).where(frame.inside != True, 0.0)
+            frame["outside_in_noise"] = apart.min(axis=1, skipna=False).mask(frame.inside.eq(True), 0.0)
         frame.insert(0, "liggghts_seeds", min(len(f) for f in prisms.values()))
         frame.insert(0, "facets", facets)
         frame.insert(0, "engine_seeds", len(ours))
-        frame.insert(0, "condition", "{:g} Hz, {:g} mm, {:g}°".format(*c))
+        frame.insert(0, "condition", label(c))
         rows.append(frame.rename_axis("quantity").reset_index())
     cols = ["condition", "facets", "quantity", "engine_seeds", "liggghts_seeds", "engine", "circumscribed", "inscribed",
             "inside"] + ["outside_in_noise"] * (tab is not None)
@@ -418,7 +422,7 @@ def friction_check(engine: dict, other: dict) -> pd.DataFrame:
                  .drop(columns="_r").reset_index(drop=True))
         ours = frame.residence_s[frame.code == "engine"]
         frame["in_engine_sd"] = (frame.residence_s - ours.mean()) / ours.std(ddof=1)
-        frame.insert(0, "condition", "{:g} Hz, {:g} mm, {:g}°".format(*c))
+        frame.insert(0, "condition", label(c))
         frame.insert(5, "d_above_mm", cap * 1e3)
         frames.append(frame)
     return pd.concat(frames, ignore_index=True)
