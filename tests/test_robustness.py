@@ -63,15 +63,19 @@ def test_a_peak_at_the_end_of_a_sweep_is_not_called_interior():
 
 
 def test_the_readings_table_is_the_shipped_runs():
-    """figures/readings.csv is what ``readings_table`` computes from the shipped runs, and the
-    default reading's optimum is that of the campaign's seed 0."""
+    """figures/readings.csv is what ``readings_table`` computes from the shipped runs; the
+    default reading's optimum is that of the campaign's seed 0, and its last row is the L16
+    result of the campaign's seeds (Table 4's)."""
     shipped = pd.read_csv(FIGURES / "readings.csv")
     table = robustness.readings_table("standard").reset_index()
-    assert list(shipped.reading.unique()) == list(robustness.READINGS)
-    pd.testing.assert_frame_equal(shipped[["reading", "cut_size_mm", "optimum", "order"]],
-                                  table[["reading", "cut_size_mm", "optimum", "order"]], check_dtype=False)
-    runs = campaign.orthogonal("standard", (0,))
-    eff = tables.efficiencies(runs, campaign.load(runs))
-    default = table[table.reading == "default"].set_index("cut_size_mm")
-    for c in (0.6e-3, 0.7e-3):
-        assert default.loc[round(c * 1e3, 3), "optimum"] == findings.orthogonal_summary(eff, c)["optimum"]
+    assert list(shipped.reading.unique()) == [*robustness.READINGS, robustness.CAMPAIGN_ROW]
+    pd.testing.assert_frame_equal(shipped[["reading", "cut_size_mm", "seeds", "optimum", "order"]],
+                                  table[["reading", "cut_size_mm", "seeds", "optimum", "order"]], check_dtype=False)
+    for seeds, name in (((0,), "default"), (campaign.DEFAULT_SEEDS, robustness.CAMPAIGN_ROW)):
+        runs = campaign.orthogonal("standard", seeds)
+        eff = tables.efficiencies(runs, campaign.load(runs))
+        rows = table[table.reading == name].set_index("cut_size_mm")
+        for c in (0.6e-3, 0.7e-3):
+            want = findings.orthogonal_summary(eff, c)
+            assert rows.loc[round(c * 1e3, 3), ["seeds", "optimum", "order"]].tolist() == \
+                [want["seeds"], want["optimum"], want["order"]]

@@ -43,6 +43,8 @@ class Study:
 READINGS = {"default": {}, "angle from the horizontal": {"reference_slope_deg": 0.0},
             "angle from the feed panel (25°)": {"reference_slope_deg": 25.0},
             "size sd 0.055 mm": {"size_sd": 0.055e-3}}
+#: the readings' table's last row: the default reading with the campaign's seeds
+CAMPAIGN_ROW = "default, the campaign's seeds"
 STUDIES = {"standard": Study("standard", "paper", (0, 1), READINGS),
            "quick": Study("quick", "standard", (0, 1), READINGS)}
 
@@ -133,12 +135,17 @@ def finer_peaks(fidelity: str, seeds, reading: str = T_READINGS[0]) -> pd.DataFr
     return pd.DataFrame(rows).set_index(["preset", "cut_size_mm"])
 
 
-def readings_table(fidelity: str, reading: str = T_READINGS[0]) -> pd.DataFrame:
+def readings_table(fidelity: str, seeds=campaign.DEFAULT_SEEDS, reading: str = T_READINGS[0]) -> pd.DataFrame:
     """Per reading of ``Study.readings`` and cut size: the L16 optimum, its setting and the
-    factor order (``findings.orthogonal_summary``, one seed) and whether each matches the
-    default reading's, from the shipped runs."""
+    factor order (``findings.orthogonal_summary``, ``Study.reading_seed`` alone) and whether
+    each matches the default reading's; then the default reading with the campaign's
+    ``seeds`` (``CAMPAIGN_ROW``, with the share of bootstrap resamples that agree), which
+    shows how far one seed's optimum is from the replicated one. From the shipped runs."""
     rows = []
-    for name, rs in reading_runs(fidelity).items():
+    designs = dict(reading_runs(fidelity))
+    if len(seeds) > 1:
+        designs[CAMPAIGN_ROW] = campaign.orthogonal(fidelity, seeds)
+    for name, rs in designs.items():
         eff = tables.efficiencies(rs, campaign.load(rs), reading)
         rows += [{"reading": name, **findings.orthogonal_summary(eff, c)} for c in CUT_SIZES]
     out = pd.DataFrame(rows)
@@ -146,5 +153,5 @@ def readings_table(fidelity: str, reading: str = T_READINGS[0]) -> pd.DataFrame:
     out["same_optimum"] = out.optimum.to_numpy() == default.optimum.reindex(out.cut_size_mm).to_numpy()
     out["same_order"] = out.order.to_numpy() == default.order.reindex(out.cut_size_mm).to_numpy()
     keep = ["reading", "cut_size_mm", "seeds", "optimum", "setting", "order", "eta_min", "eta_max",
-            "same_optimum", "same_order"]
+            "same_optimum", "same_order", "optimum_share_pct", "order_share_pct"]
     return out[keep].set_index(["reading", "cut_size_mm"])
