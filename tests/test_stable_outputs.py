@@ -14,7 +14,7 @@ import sys
 
 from dem.core.io import read_run, write_run
 from dem.paths import DATA, ROOT
-from dem.study import accuracy, campaign, crosscode
+from dem.study import crosscode, reproduction
 
 SEEDS = [0, 1]
 RELATIVE = 1e-9
@@ -31,9 +31,10 @@ def _copy_project(to):
 
 
 def _perturb(root):
-    """Every run file of the quick campaign and of the cross-code check (the runs shipped of
-    both codes) under ``root``: η × (1 + RELATIVE), all else kept. Returns the two counts."""
-    runs = list(dict.fromkeys(campaign.paper_campaign("quick", SEEDS) + accuracy.runs("quick")))
+    """Every run file of the quick reproduction (``reproduction.runs``) and of the cross-code
+    check (the runs shipped of both codes) under ``root``: η × (1 + RELATIVE), all else kept.
+    Returns the two counts."""
+    runs = reproduction.runs("quick", SEEDS)
     paths = [run.path(root / "data" / "runs") for run in runs]
     cross = [run.path(root / "data" / "runs") for run in crosscode.engine_runs()]
     cross += [run.path(root / "data" / "runs" / "liggghts") for run in dict.fromkeys(crosscode.liggghts_runs() + crosscode.bracket_runs())]
@@ -55,7 +56,7 @@ def _reproduce(copy):
 def test_eta_moved_by_1e_9_writes_the_same_tables_and_figures(tmp_path):
     shipped, moved = _copy_project(tmp_path / "shipped"), _copy_project(tmp_path / "moved")
     quick, cross = _perturb(moved)
-    assert quick == 76 and cross >= 1
+    assert quick == len(reproduction.runs("quick", SEEDS)) and cross >= 1
     imported = subprocess.run([sys.executable, "-c", "import dem; print(dem.__file__)"], cwd=tmp_path,
                               env={**os.environ, "PYTHONPATH": str(moved)}, capture_output=True, text=True)
     assert imported.stdout.strip() == str(moved / "dem" / "__init__.py")     # the kernel's dem is the copy's
@@ -63,7 +64,7 @@ def test_eta_moved_by_1e_9_writes_the_same_tables_and_figures(tmp_path):
     for job in jobs:
         log = job.communicate(timeout=1500)[0]
         assert job.returncode == 0, log[-3000:]
-        assert "76 runs: 76 cached" in log
+        assert f"{quick} runs: {quick} cached" in log
     a, b = shipped / "out", moved / "out"
     names = sorted(p.name for p in a.iterdir())
     assert names == sorted(p.name for p in b.iterdir())

@@ -14,6 +14,7 @@ import numpy as np
 from matplotlib.collections import PatchCollection
 from matplotlib.patches import Circle, Ellipse
 from matplotlib.ticker import FuncFormatter
+from matplotlib.transforms import blended_transform_factory
 
 from dem.faces.digits import rounded
 from dem.model.deck import Screen
@@ -366,7 +367,9 @@ def finer(table, factor: str, presets: tuple, note: str | None = None, fig=None)
     """Figure A3: η (%/s) against ``factor`` at the campaign's preset and a finer one
     (``presets`` = (campaign, finer); ``table``: a ``robustness.finer_table``, drawn from its
     ``rounded`` values), mean ± 1 sd of the seeds (the finer hollow, a little to the right),
-    and below, per level, the ratio finer / campaign of the means. Returns the figure."""
+    and below, per level, the ratio finer / campaign of the means; a level where a preset
+    has unfinished runs (η undefined: pegging) says how many, at the top of the ratio panel.
+    Returns the figure."""
     from dem.banana.sieving import CUT_SIZES
     from dem.study.tables import FACTOR_COLUMNS, FACTOR_LABELS
     table = rounded(table)
@@ -384,6 +387,12 @@ def finer(table, factor: str, presets: tuple, note: str | None = None, fig=None)
                          label=f"{preset}, {_cut_text(c)}: mean ± 1 sd of the seeds")
         bottom.plot(rows[col], rows.ratio, marker + "-", color=color, label=f"{_cut_text(c)}")
     bottom.axhline(1.0, color="0.6", lw=0.8, zorder=0)
+    at_tick = blended_transform_factory(bottom.transData, bottom.transAxes)
+    for x, row in table.groupby(col).first().iterrows():
+        text = "\n".join(f"{p}: {row[f'unfinished_{p}']:.0f} of {row[f'unfinished_{p}'] + row[f'seeds_{p}']:.0f}"
+                         " runs unfinished" for p in presets if row[f"unfinished_{p}"] > 0)
+        if text:
+            bottom.text(x, 0.95, text, transform=at_tick, fontsize=7, ha="left", va="top")
     top.set(ylabel="η (%/s)")
     bottom.set(xlabel=FACTOR_LABELS[factor], ylabel=f"{presets[1]} / {presets[0]}")
     bottom.set_xticks(levels)

@@ -16,7 +16,7 @@ from dem.core.io import atomic_write
 from dem.faces import plot
 from dem.faces.figures import FIGURES, markdown, save_figure
 from dem.paths import ROOT
-from dem.study import accuracy, campaign, robustness
+from dem.study import accuracy, campaign, reproduction, robustness
 
 README = ROOT / "README.md"
 
@@ -76,8 +76,7 @@ def timings_block() -> str:
     import numpy as np
     rows = {}
     for fidelity, seeds in (("quick", [0, 1]), ("standard", campaign.DEFAULT_SEEDS)):
-        runs = list(dict.fromkeys(campaign.paper_campaign(fidelity, seeds) + accuracy.runs(fidelity)
-                                  + robustness.runs(fidelity, seeds)))
+        runs = reproduction.runs(fidelity, seeds)
         cpu, per_work, missing = [], [], 0.0
         for run in runs:
             if run.path().exists():

@@ -16,7 +16,7 @@ from traitlets import default
 
 from dem.faces import parameters, readme
 from dem.paths import FIGURES, ROOT
-from dem.study import accuracy, campaign, robustness, versions
+from dem.study import accuracy, campaign, reproduction, robustness, versions
 
 NOTEBOOKS = ROOT / "notebooks"
 KERNEL = "banana-dem"
@@ -74,8 +74,7 @@ def main(argv=None):
     ap.add_argument("--workers", type=int, default=None)
     a = ap.parse_args(argv)
     t0 = time.perf_counter()
-    runs = list(dict.fromkeys(campaign.paper_campaign(a.fidelity, a.seeds) + accuracy.runs(a.fidelity)
-                              + robustness.runs(a.fidelity, a.seeds)))
+    runs = reproduction.runs(a.fidelity, a.seeds)
     done = campaign.ensure(runs, workers=a.workers, scheduler=a.scheduler)
     t1 = time.perf_counter()
     print(f"campaign: {done.summary()} in data/runs/{a.fidelity}/ ({t1 - t0:.0f} s)", flush=True)

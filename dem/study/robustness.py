@@ -10,7 +10,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
 import pandas as pd
 
 from dem.banana.sieving import CUT_SIZES, READINGS as T_READINGS
@@ -104,22 +103,25 @@ def sweeps(fidelity: str, seeds) -> dict:
 
 def finer_table(fidelity: str, seeds, reading: str = T_READINGS[0]) -> pd.DataFrame:
     """Figure A3's data: per level of the finer sweep and cut size, η's mean and sd (%/s)
-    over the seeds at the campaign's preset (``seeds``) and at the finer one, and the ratio
-    finer / campaign of the means."""
+    over the finished seeds (``seeds``) at the campaign's preset and at the finer one, how
+    many runs did not finish at each (η undefined: pegging), the ratio finer / campaign of
+    the means and their difference in its standard error (finer − campaign over
+    √(sd²/n + sd²/n) of the two presets' finished seeds)."""
     s = study(fidelity)
     rows = []
     for preset, rs in ((fidelity, campaign.single_factor(s.finer_factor, fidelity, seeds)),
                        (s.finer, finer_runs(fidelity))):
-        eff = tables.efficiencies(rs, campaign.load(rs), reading)
+        table = tables.sweep_table(tables.efficiencies(rs, campaign.load(rs), reading), s.finer_factor)
         for c in CUT_SIZES:
-            for x, v in tables.level_samples(eff, s.finer_factor, c).items():
-                rows.append({"preset": preset, "level": x, "cut_size_mm": round(c * 1e3, 3),
-                             "eta": float(np.mean(v)), "eta_sd": float(np.std(v, ddof=1)) if v.size > 1 else np.nan,
-                             "seeds": int(v.size)})
-    long = pd.DataFrame(rows)
-    wide = long.pivot_table(index=["level", "cut_size_mm"], columns="preset", values=["eta", "eta_sd", "seeds"])
+            e = tables.eta_column(c)
+            rows += [{"preset": preset, "level": float(x), "cut_size_mm": round(c * 1e3, 3), "eta": row[e],
+                      "eta_sd": row[f"{e}_sd"], "seeds": int(row.seeds - row.unfinished),
+                      "unfinished": int(row.unfinished)} for x, row in table.iterrows()]
+    wide = pd.DataFrame(rows).pivot(index=["level", "cut_size_mm"], columns="preset")
     wide.columns = [f"{a}_{b}" for a, b in wide.columns]
     wide["ratio"] = wide[f"eta_{s.finer}"] / wide[f"eta_{fidelity}"]
+    se = sum(wide[f"eta_sd_{p}"] ** 2 / wide[f"seeds_{p}"] for p in (s.finer, fidelity)) ** 0.5
+    wide["difference_se"] = (wide[f"eta_{s.finer}"] - wide[f"eta_{fidelity}"]) / se
     return wide.reset_index().rename(columns={"level": tables.FACTOR_COLUMNS[s.finer_factor]})
 
 
