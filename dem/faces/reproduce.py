@@ -16,7 +16,7 @@ from traitlets import default
 
 from dem.faces import parameters, readme
 from dem.paths import FIGURES, ROOT
-from dem.study import accuracy, campaign, versions
+from dem.study import accuracy, campaign, reproduction, robustness, versions
 
 NOTEBOOKS = ROOT / "notebooks"
 KERNEL = "banana-dem"
@@ -24,8 +24,8 @@ KERNEL = "banana-dem"
 PLAN = [("single_factor", {"factor": "frequency"}), ("single_factor", {"factor": "amplitude"}),
         ("single_factor", {"factor": "angle"}), ("screen_snapshot", {}), ("sieve_analysis", {}),
         ("validation", {"factor": "frequency"}), ("validation", {"factor": "amplitude"}),
-        ("validation", {"factor": "angle"}), ("crosscode", {}), ("orthogonal", {}), ("sieving_time", {}), ("accuracy_cost", {}),
-        ("versions", {})]
+        ("validation", {"factor": "angle"}), ("crosscode", {}), ("orthogonal", {}), ("sieving_time", {}), ("robustness", {}),
+        ("accuracy_cost", {}), ("versions", {})]
 DEFAULT_SEEDS = campaign.DEFAULT_SEEDS
 
 
@@ -74,7 +74,7 @@ def main(argv=None):
     ap.add_argument("--workers", type=int, default=None)
     a = ap.parse_args(argv)
     t0 = time.perf_counter()
-    runs = list(dict.fromkeys(campaign.paper_campaign(a.fidelity, a.seeds) + accuracy.runs(a.fidelity)))
+    runs = reproduction.runs(a.fidelity, a.seeds)
     done = campaign.ensure(runs, workers=a.workers, scheduler=a.scheduler)
     t1 = time.perf_counter()
     print(f"campaign: {done.summary()} in data/runs/{a.fidelity}/ ({t1 - t0:.0f} s)", flush=True)
@@ -86,7 +86,8 @@ def main(argv=None):
           flush=True)
     common = {**common, "figures_dir": str(folder)}
     for name, extra in PLAN:
-        if name == "accuracy_cost" and a.fidelity not in accuracy.STUDIES:
+        if (name == "accuracy_cost" and a.fidelity not in accuracy.STUDIES) or \
+                (name == "robustness" and a.fidelity not in robustness.STUDIES):
             continue
         if name == "versions" and not versions.summary_path(versions.PREVIOUS, a.fidelity).exists():
             continue

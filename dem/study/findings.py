@@ -70,8 +70,9 @@ def peak_row(factor: str, eff: pd.DataFrame, cut_size: float, resamples: int = R
     ``cut_size`` (m): the peak of the fit to the seed means (x in the factor's unit, y %/s),
     the 2.5-97.5 % bootstrap interval of x (NaN where no level has two finished seeds; a level
     left with one, its other runs unfinished, keeps that one in every resample), the fewest
-    seeds of a level, the share of resamples with an interior peak (%), the best swept
-    level, the swept range, the paper's optimum and whether it lies inside the interval."""
+    seeds of a level, the number of levels fitted, the share of resamples with an interior
+    peak (%), the best swept level, the swept range, the paper's optimum and whether it lies
+    inside the interval."""
     samples = level_samples(eff, factor, cut_size)
     p = curve_peak(factor, samples)
     seeds = min(v.size for v in samples.values())
@@ -80,7 +81,7 @@ def peak_row(factor: str, eff: pd.DataFrame, cut_size: float, resamples: int = R
     published = float(paper.optima()["single_factor"][FACTOR_COLUMNS[factor]])
     lo, hi = (np.nan, np.nan) if boot is None else (float(np.percentile(boot.x, 2.5)), float(np.percentile(boot.x, 97.5)))
     return {"factor": factor, "cut_size_mm": round(cut_size * 1e3, 3), "unit": UNITS[factor],
-            "seeds": seeds, "peak": p.x, "peak_eta": p.y, "interior": p.interior,
+            "seeds": seeds, "levels": len(samples), "peak": p.x, "peak_eta": p.y, "interior": p.interior,
             "lo": lo, "hi": hi,
             "interior_share_pct": np.nan if boot is None else 100.0 * float(boot.interior.mean()),
             "best_level": max(means, key=means.get), "swept_from": min(samples), "swept_to": max(samples),
