@@ -63,16 +63,22 @@ def test_a_peak_at_the_end_of_a_sweep_is_not_called_interior():
 
 
 def test_the_readings_table_is_the_shipped_runs():
-    """figures/readings.csv is what ``readings_table`` computes from the shipped runs; the
-    default reading's optimum is that of the campaign's seed 0, and its last row is the L16
-    result of the campaign's seeds (Table 4's)."""
+    """figures/readings.csv is what ``readings_table`` computes from the shipped runs; each
+    reading's rows are ``findings.orthogonal_summary`` of its L16 runs at the study's seeds,
+    recomputed here, and the default reading's runs are Table 4's design where those seeds
+    are the campaign's (else the campaign's row comes last)."""
     shipped = pd.read_csv(FIGURES / "readings.csv")
     table = robustness.readings_table("standard").reset_index()
-    assert list(shipped.reading.unique()) == [*robustness.READINGS, robustness.CAMPAIGN_ROW]
-    pd.testing.assert_frame_equal(shipped[["reading", "cut_size_mm", "seeds", "optimum", "order"]],
-                                  table[["reading", "cut_size_mm", "seeds", "optimum", "order"]], check_dtype=False)
-    for seeds, name in (((0,), "default"), (campaign.DEFAULT_SEEDS, robustness.CAMPAIGN_ROW)):
-        runs = campaign.orthogonal("standard", seeds)
+    seeds = robustness.study("standard").reading_seeds
+    designs = dict(robustness.reading_runs("standard"))
+    if tuple(seeds) == tuple(campaign.DEFAULT_SEEDS):
+        assert designs["default"] == campaign.orthogonal("standard", campaign.DEFAULT_SEEDS)
+    else:
+        designs[robustness.CAMPAIGN_ROW] = campaign.orthogonal("standard", campaign.DEFAULT_SEEDS)
+    assert list(shipped.reading.unique()) == list(designs)
+    columns = ["reading", "cut_size_mm", "seeds", "optimum", "order"]
+    pd.testing.assert_frame_equal(shipped[columns], table[columns], check_dtype=False)
+    for name, runs in designs.items():
         eff = tables.efficiencies(runs, campaign.load(runs))
         rows = table[table.reading == name].set_index("cut_size_mm")
         for c in (0.6e-3, 0.7e-3):

@@ -26,13 +26,13 @@ GAP_SWEEPS = {f: (GAPS[f], *campaign.SWEEPS[f][1:]) for f in GAPS}
 class Study:
     """fidelity: the campaign's preset; finer: the preset of the sweep of ``finer_factor``
     beside it, with ``finer_seeds``; readings: name → preset overrides of each reading of the
-    L16 design (the first the default, {}), computed with ``reading_seed``."""
+    L16 design (the first the default, {}), computed with ``reading_seeds``."""
 
     fidelity: str
     finer: str
     finer_seeds: tuple
     readings: dict
-    reading_seed: int = 0
+    reading_seeds: tuple = (0,)
     finer_factor: str = "frequency"
 
 
@@ -42,9 +42,10 @@ class Study:
 READINGS = {"default": {}, "angle from the horizontal": {"reference_slope_deg": 0.0},
             "angle from the feed panel (25°)": {"reference_slope_deg": 25.0},
             "size sd 0.055 mm": {"size_sd": 0.055e-3}}
-#: the readings' table's last row: the default reading with the campaign's seeds
+#: the readings' table's last row where the campaign's seeds are not the readings': the
+#: default reading with the campaign's seeds
 CAMPAIGN_ROW = "default, the campaign's seeds"
-STUDIES = {"standard": Study("standard", "paper", (0, 1), READINGS),
+STUDIES = {"standard": Study("standard", "paper", (0, 1), READINGS, reading_seeds=(0, 1, 2)),
            "quick": Study("quick", "standard", (0, 1), READINGS)}
 
 
@@ -75,9 +76,9 @@ def finer_runs(fidelity: str) -> list:
 
 
 def reading_runs(fidelity: str) -> dict:
-    """name → the L16 design's runs under that reading (``Study.reading_seed``)."""
+    """name → the L16 design's runs under that reading (``Study.reading_seeds``)."""
     s = study(fidelity)
-    return {name: campaign.orthogonal(fidelity, (s.reading_seed,), **ov) for name, ov in s.readings.items()}
+    return {name: campaign.orthogonal(fidelity, s.reading_seeds, **ov) for name, ov in s.readings.items()}
 
 
 def runs(fidelity: str, seeds=campaign.DEFAULT_SEEDS) -> list:
@@ -137,15 +138,26 @@ def finer_peaks(fidelity: str, seeds, reading: str = T_READINGS[0]) -> pd.DataFr
     return pd.DataFrame(rows).set_index(["preset", "cut_size_mm"])
 
 
+def readings_caption(fidelity: str, seeds=campaign.DEFAULT_SEEDS) -> str:
+    """What ``readings_table(fidelity, seeds)`` holds, in a sentence."""
+    names = lambda ss: ", ".join(map(str, ss))  # noqa: E731
+    s = study(fidelity)
+    text = f"The L16 design at the {fidelity} fidelity under each reading, seeds {names(s.reading_seeds)}"
+    if tuple(seeds) != tuple(s.reading_seeds):
+        text += f", and last the default reading with the campaign's seeds {names(seeds)} (Table 4's design)"
+    return text + "; t of Eq. 10: residence"
+
+
 def readings_table(fidelity: str, seeds=campaign.DEFAULT_SEEDS, reading: str = T_READINGS[0]) -> pd.DataFrame:
     """Per reading of ``Study.readings`` and cut size: the L16 optimum, its setting and the
-    factor order (``findings.orthogonal_summary``, ``Study.reading_seed`` alone) and whether
-    each matches the default reading's; then the default reading with the campaign's
-    ``seeds`` (``CAMPAIGN_ROW``, with the share of bootstrap resamples that agree), which
-    shows how far one seed's optimum is from the replicated one. From the shipped runs."""
+    factor order (``findings.orthogonal_summary`` over ``Study.reading_seeds``, with the
+    shares of bootstrap resamples that agree where they are several) and whether each
+    matches the default reading's; where the campaign's ``seeds`` are others, then the
+    default reading with those (``CAMPAIGN_ROW``), which shows how far the reading seeds'
+    optimum is from the campaign's. From the shipped runs."""
     rows = []
     designs = dict(reading_runs(fidelity))
-    if len(seeds) > 1:
+    if tuple(seeds) != tuple(study(fidelity).reading_seeds):
         designs[CAMPAIGN_ROW] = campaign.orthogonal(fidelity, seeds)
     for name, rs in designs.items():
         eff = tables.efficiencies(rs, campaign.load(rs), reading)
