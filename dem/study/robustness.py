@@ -50,6 +50,7 @@ STUDIES = {"standard": Study("standard", "paper", (0, 1), READINGS, reading_seed
 
 
 def study(fidelity: str) -> Study:
+    """The robustness study of the campaign at ``fidelity`` (a clear error where it has none)."""
     if fidelity not in STUDIES:
         raise ValueError(f"fidelity = {fidelity!r} has no robustness study; allowed: {', '.join(STUDIES)}")
     return STUDIES[fidelity]
