@@ -139,12 +139,18 @@ def finer_peaks(fidelity: str, seeds, reading: str = T_READINGS[0]) -> pd.DataFr
     return pd.DataFrame(rows).set_index(["preset", "cut_size_mm"])
 
 
+def campaign_row_needed(fidelity: str, seeds) -> bool:
+    """Whether the readings' table ends with ``CAMPAIGN_ROW``: the campaign's ``seeds`` are
+    not the study's ``reading_seeds``."""
+    return tuple(seeds) != tuple(study(fidelity).reading_seeds)
+
+
 def readings_caption(fidelity: str, seeds=campaign.DEFAULT_SEEDS) -> str:
     """What ``readings_table(fidelity, seeds)`` holds, in a sentence."""
     names = lambda ss: ", ".join(map(str, ss))  # noqa: E731
     s = study(fidelity)
     text = f"The L16 design at the {fidelity} fidelity under each reading, seeds {names(s.reading_seeds)}"
-    if tuple(seeds) != tuple(s.reading_seeds):
+    if campaign_row_needed(fidelity, seeds):
         text += f", and last the default reading with the campaign's seeds {names(seeds)} (Table 4's design)"
     return text + "; t of Eq. 10: residence"
 
@@ -158,7 +164,7 @@ def readings_table(fidelity: str, seeds=campaign.DEFAULT_SEEDS, reading: str = T
     optimum is from the campaign's. From the shipped runs."""
     rows = []
     designs = dict(reading_runs(fidelity))
-    if tuple(seeds) != tuple(study(fidelity).reading_seeds):
+    if campaign_row_needed(fidelity, seeds):
         designs[CAMPAIGN_ROW] = campaign.orthogonal(fidelity, seeds)
     for name, rs in designs.items():
         eff = tables.efficiencies(rs, campaign.load(rs), reading)
