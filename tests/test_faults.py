@@ -142,7 +142,7 @@ def test_a_campaign_killed_at_a_random_moment_leaves_no_partial_run_and_a_rerun_
     folder = RUN.path(tmp_path).parent
     proc = _fork(partial(_ensure, runs, tmp_path, checkpoint_every=0.0))
     work = reference.attrs["wall_seconds"] - reference.attrs["compile_seconds"]
-    time.sleep(random.Random(2).uniform(0.0, 3.0 * work))    # the three runs take about 3 × work
+    time.sleep(random.Random(2).uniform(0.0, 2.0 * work))    # the three runs take about 3 × work: kill inside them
     _kill(proc)
     visible = [p for p in folder.iterdir() if not p.name.startswith(".")] if folder.exists() else []
     assert all(p.suffix == ".nc" for p in visible)
