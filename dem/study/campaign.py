@@ -65,6 +65,14 @@ TABLE2 = {
     "amplitude": ((1.5, 2.0, 2.5, 3.0, 3.5), 20.0, None, 45.0),
     "angle": ((25.0, 35.0, 45.0, 55.0), 20.0, 2.0, None),
 }
+#: the single-factor sweeps whose seed noise hides the shape of η: every setting on their line
+#: (the other two factors at the sweep's fixed values, no overrides) runs at
+#: ``replicated_seeds`` of the campaign's, at the campaign presets ``REPLICATED_AT``. Chosen by
+#: the rule "the fitted peak is interior in fewer than 90 % of bootstrap resamples" on the
+#: standard campaign at seeds 0-2 (the amplitude sweep at 0.6 mm: 24 %; every other sweep and
+#: cut size 97-100 %)
+REPLICATED = ("amplitude",)
+REPLICATED_AT = ("quick", "standard")
 
 
 @dataclass(frozen=True)
@@ -104,15 +112,34 @@ def spec(frequency_hz, amplitude_mm, angle_deg, fidelity="standard", seed=0, **o
                    tuple(sorted(overrides.items())))
 
 
+def replicated_seeds(seeds) -> tuple:
+    """``seeds`` and as many more after the largest (e.g. 0, 1, 2 → 0, 1, 2, 3, 4, 5)."""
+    seeds = tuple(int(s) for s in seeds)
+    top = max(seeds) + 1
+    return seeds + tuple(range(top, top + len(seeds)))
+
+
+def seeds_at(frequency_hz, amplitude_mm, angle_deg, fidelity, seeds, overrides=None) -> tuple:
+    """The seeds of a setting (Hz, mm, °): ``replicated_seeds(seeds)`` on the line of a
+    ``REPLICATED`` sweep at a ``REPLICATED_AT`` preset without overrides, else ``seeds``."""
+    point = {"frequency": frequency_hz, "amplitude": amplitude_mm, "angle": angle_deg}
+    on_line = any(all(point[g] == fixed for g, fixed in zip(SWEEPS, SWEEPS[f][1:]) if g != f)
+                  for f in REPLICATED)
+    if on_line and fidelity in REPLICATED_AT and not overrides:
+        return replicated_seeds(seeds)
+    return tuple(seeds)
+
+
 def sweep(table, factor, fidelity, seeds, overrides) -> list:
     """The runs of the sweep ``table[factor]`` = (levels, frequency Hz, amplitude mm, angle °;
-    the swept one None), each level with ``seeds``."""
+    the swept one None), each level with ``seeds_at`` its setting (``seeds`` or more)."""
     levels, f, a, ang = table[factor]
     out = []
     for x in levels:
         vals = {"frequency": f, "amplitude": a, "angle": ang, factor: x}
+        at = seeds_at(vals["frequency"], vals["amplitude"], vals["angle"], fidelity, seeds, overrides)
         out += [spec(vals["frequency"], vals["amplitude"], vals["angle"], fidelity, s, **overrides)
-                for s in seeds]
+                for s in at]
     return out
 
 
