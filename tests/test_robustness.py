@@ -32,7 +32,7 @@ def _frame(factor, eta_of, seeds=(0, 1, 2), extra=()):
     for x in sorted(set(levels) | set(extra)):
         for s in seeds:
             row = dict(zip(tables.FACTOR_COLUMNS.values(), fixed))
-            row.update({col: x, "seed": s, "finished": True})
+            row.update({col: x, "seed": s, "finished": True, "outcome": "finished", "retained_pct": 0.5})
             for c in (0.6e-3, 0.7e-3):
                 row[tables.eta_column(c)] = eta_of(x) + (s - 1.0)
             rows.append(row)

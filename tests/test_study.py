@@ -51,7 +51,7 @@ def _sweep_frame(factor, seeds, noise, rng):
     formula, coefficients, x = CASES[factor]
     rows = [{**{c: 1.0 for c in FACTOR_COLUMNS.values()}, FACTOR_COLUMNS[factor]: v, "seed": s,
              "eta_0.6mm": y * (1 + noise * rng.standard_normal()), "eta_0.7mm": y * (1 + noise * rng.standard_normal()),
-             "finished": True}
+             "finished": True, "outcome": "finished", "retained_pct": 0.5}
             for v, y in zip(x, formula(x, **coefficients)) for s in range(seeds)]
     return pd.DataFrame(rows)
 

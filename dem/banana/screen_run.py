@@ -11,7 +11,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from dem.banana.sieving import CUT_SIZES, LOST, OVERSIZE, READINGS, UNDERSIZE, efficiency_parts, sieving_times
+from dem.banana.sieving import (CUT_SIZES, LOST, OVERSIZE, READINGS, RETAINED_ATTRS, UNDERSIZE, efficiency_parts,
+                                outcome_of, retained_share, sieving_times)
 from dem.core.engine import ACTIVE, REMOVED, Engine
 from dem.core.kernels.compiled import CACHE as KERNEL_CACHE, compile_estimate
 from dem.core.io import CHECKPOINT_SECONDS, read_checkpoint, write_checkpoint
@@ -261,8 +262,9 @@ def screen_dataset(scene, bodies: dict, series: dict, snaps: dict, end_time: flo
     shape = scene.all_particles("shape").astype(str)
     f32 = np.float32
     under = bodies["fate"] == UNDERSIZE
+    end = outcome_of(bodies["release_time"], bodies["exit_time"], end_time, finished)
     times = sieving_times(bodies["mass"], bodies["release_time"], bodies["landing_time"],
-                          bodies["exit_time"], end_time, finished)
+                          bodies["exit_time"], end_time, end)
     eff = {r: [efficiency_parts(scene.all_particles("diameter"), bodies["mass"], under, times[r], c)
                for c in CUT_SIZES] for r in READINGS}
     vars_ = {
@@ -295,6 +297,7 @@ def screen_dataset(scene, bodies: dict, series: dict, snaps: dict, end_time: flo
                               {"units": "m", "long_name": "centre of mass at the snapshot times (NaN: not on the screen)"}),
         "sieving_time": ("reading", [times[r] for r in READINGS],
                          {"units": "s", "long_name": "t of Eq. 10 under each reading (NaN: unfinished run)"}),
+        "retained_share": ((), retained_share(bodies["mass"], bodies["exit_time"]), RETAINED_ATTRS),
         "efficiency": (("reading", "cut_size"), [[p["eta"] for p in eff[r]] for r in READINGS],
                        {"units": "% s-1", "long_name": "screening efficiency per unit time (Eq. 10)"}),
         **{k: ("cut_size", [p[k] for p in eff[READINGS[0]]], {"units": "kg", "long_name": name})
@@ -312,5 +315,5 @@ def screen_dataset(scene, bodies: dict, series: dict, snaps: dict, end_time: flo
                                                  "0.6 mm is .sel(cut_size=0.6e-3)"}),
         "reading": ("reading", list(READINGS), LABEL_ATTRS["reading"])},
         attrs={"scene": json.dumps(scene.to_dict()),
-               "seed": int(scene.origin["kwargs"]["seed"]) if scene.origin else -1, **attrs})
+               "seed": int(scene.origin["kwargs"]["seed"]) if scene.origin else -1, **attrs, "outcome": end})
     return ds

@@ -28,26 +28,64 @@ def check_reading(reading: str):
         raise ValueError(f"reading = {reading!r} is not a reading of Eq. 10's t; allowed: {', '.join(READINGS)}")
 
 
-def sieving_times(mass, release_time, landing_time, exit_time, end_time: float, finished: bool) -> dict:
-    """t of Eq. 10 (s) under every reading, from per-particle ``mass`` (kg), ``release_time``,
-    ``landing_time`` (first contact with the deck), ``exit_time`` (NaN: still on the screen)
-    and the run's ``end_time`` (s); NaN under both for a run that is not ``finished``.
+#: a run that reached its time limit has stopped leaving (only particles wedged in the
+#: apertures remain, pegged) when every particle was released and none has left the screen in
+#: its last STALL_SECONDS of simulated time (s): at least 15 vibration periods at 15 Hz, while a
+#: screen still working passes a particle every few ms (a shipped pegged run's remnant stayed
+#: put for 2.7-5 s)
+STALL_SECONDS = 1.0
+#: how a screen run ended: the end rule's share of the mass left ("finished"), only pegged
+#: particles left ("pegged"), or the time limit with particles still leaving ("unfinished")
+OUTCOMES = ("finished", "pegged", "unfinished")
 
-    - ``"residence"`` (the default): the mass-weighted mean over all fed particles of the
-      time from first contact with the deck to leaving the screen. It is the screen's own
-      sieving time, whatever the length of the feed: the paper's η of 42–69 %/s with a
-      separation of at most 100 % needs t ≤ 2.4 s, shorter than its 6 s of feeding, so its
-      t cannot span the whole process. The mass still on the screen when a finished run
-      stops (at most 1 %, 10 % in the quick preset) counts to the end of the run (a lower
-      bound for those particles).
-    - ``"process"`` (the former reading): from the first release until the run's end rule
-      (99 % of the fed mass off the screen) ends a finished run; with a long feed it is
-      nearly the feed's duration in every run."""
-    if not finished:
+
+def outcome_of(release_time, exit_time, end_time: float, finished: bool) -> str:
+    """How a run ended (one of ``OUTCOMES``) from per-particle ``release_time`` and
+    ``exit_time`` (s, NaN: still on the screen), its ``end_time`` (s) and whether its end rule
+    ``finished`` it; see ``STALL_SECONDS``."""
+    if finished:
+        return "finished"
+    exit_time = np.asarray(exit_time, float)
+    released = np.all(np.asarray(release_time, float) <= end_time)
+    left = exit_time[np.isfinite(exit_time)]
+    if released and left.size and end_time - left.max() >= STALL_SECONDS:
+        return "pegged"
+    return "unfinished"
+
+
+def sieving_times(mass, release_time, landing_time, exit_time, end_time: float, outcome: str) -> dict:
+    """t of Eq. 10 (s) under every reading, from per-particle ``mass`` (kg), ``release_time``,
+    ``landing_time`` (first contact with the deck), ``exit_time`` (NaN: still on the screen),
+    the run's ``end_time`` (s) and its ``outcome`` (``outcome_of``); NaN under both for an
+    "unfinished" run.
+
+    - ``"residence"`` (the default): the mass-weighted mean of the time from first contact
+      with the deck to leaving the screen. It is the screen's own sieving time, whatever the
+      length of the feed: the paper's η of 42–69 %/s with a separation of at most 100 % needs
+      t ≤ 2.4 s, shorter than its 6 s of feeding, so its t cannot span the whole process. In a
+      finished run the mass still on the screen at its end (at most 1 %, 10 % in the quick
+      preset) counts to the end (a lower bound for those particles); in a pegged run the
+      mean is over the particles that left (the pegged ones never leave).
+    - ``"process"`` (the former reading): from the first release until the end rule (99 % of
+      the fed mass off the screen) ends a finished run, or until the last particle left a
+      pegged one; with a long feed it is nearly the feed's duration in every run."""
+    if outcome == "unfinished":
         return {r: float("nan") for r in READINGS}
-    m = np.asarray(mass, float)
+    m, exit_time = np.asarray(mass, float), np.asarray(exit_time, float)
+    if outcome == "pegged":
+        left = np.isfinite(exit_time)
+        residence = float(np.sum(m[left] * residences(np.asarray(landing_time)[left], exit_time[left], end_time))
+                          / np.sum(m[left]))
+        return {"residence": residence, "process": float(exit_time[left].max() - np.min(release_time))}
     residence = float(np.sum(m * residences(landing_time, exit_time, end_time)) / np.sum(m))
     return {"residence": residence, "process": float(end_time - np.min(release_time))}
+
+
+def retained_share(mass, exit_time) -> float:
+    """The share (%) of the fed ``mass`` (kg) still on the screen at a run's end (``exit_time``
+    NaN): the pegged mass of a pegged run; what the end rule leaves of a finished one."""
+    m = np.asarray(mass, float)
+    return float(100.0 * m[~np.isfinite(np.asarray(exit_time, float))].sum() / m.sum())
 
 
 def residences(landing_time, exit_time, end_time: float) -> np.ndarray:
@@ -58,21 +96,54 @@ def residences(landing_time, exit_time, end_time: float) -> np.ndarray:
     return left - np.where(np.isfinite(landing_time), landing_time, left)
 
 
+def outcome(run) -> str:
+    """How a screen run dataset ended (one of ``OUTCOMES``; see ``outcome_of``)."""
+    if "outcome" in run.attrs:
+        return str(run.attrs["outcome"])
+    return outcome_of(run["release_time"].values, run["exit_time"].values, float(run["time"][-1]),
+                      bool(run.attrs["finished"]))
+
+
+def with_outcome(run):
+    """A screen run dataset (in place) with its ``outcome`` attr and ``retained_share``, and,
+    for a pegged run written before they were recorded, its sieving times and η under the
+    end rule's reading of pegging (``sieving_times``). Returns the dataset."""
+    if "outcome" in run.attrs:
+        return run
+    end = outcome(run)
+    run.attrs["outcome"] = end
+    run["retained_share"] = ((), retained_share(run["mass"].values, run["exit_time"].values), RETAINED_ATTRS)
+    if end == "pegged":
+        times = sieving_times(run["mass"].values, run["release_time"].values, run["landing_time"].values,
+                              run["exit_time"].values, float(run["time"][-1]), end)
+        under = run["fate"].values == UNDERSIZE
+        run["sieving_time"].values[:] = [times[r] for r in run["reading"].values]
+        run["efficiency"].values[:] = [[efficiency_parts(run["diameter"].values, run["mass"].values, under,
+                                                         times[r], c)["eta"] for c in run["cut_size"].values]
+                                       for r in run["reading"].values]
+    return run
+
+
+#: the attrs of a run dataset's ``retained_share``
+RETAINED_ATTRS = {"units": "%", "long_name": "share of the fed mass still on the screen at the end "
+                                             "(pegged, in a pegged run)"}
+
+
 def sieving_time(run, reading: str = "residence") -> float:
     """t of Eq. 10 (s) of a screen run dataset under ``reading`` (see ``sieving_times``); NaN
-    with a warning naming the run when it ended at its time limit with particles on the screen."""
+    with a warning naming the run when it ended at its time limit with particles still leaving."""
     check_reading(reading)
-    finished = bool(run.attrs["finished"])
-    if not finished:
+    end = outcome(run)
+    if end == "unfinished":
         warnings.warn(unfinished(run), stacklevel=2)
     return sieving_times(run["mass"].values, run["release_time"].values, run["landing_time"].values,
-                         run["exit_time"].values, float(run["time"][-1]), finished)[reading]
+                         run["exit_time"].values, float(run["time"][-1]), end)[reading]
 
 
 def unfinished(run) -> str | None:
-    """What an unfinished run (one that reached its time limit) means for η, naming the run and
-    the particles still on the screen; None for a finished run."""
-    if bool(run.attrs["finished"]):
+    """What an unfinished run (one that reached its time limit with particles still leaving)
+    means for η, naming the run and the particles still on the screen; None for a run with an η."""
+    if outcome(run) != "unfinished":
         return None
     end = float(run["time"][-1])
     still = np.isnan(run["exit_time"].values) & (run["release_time"].values <= end)
@@ -80,8 +151,8 @@ def unfinished(run) -> str | None:
     share = 100.0 * mass[still].sum() / mass.sum()
     return (f"{describe(run)} ended at its time limit of {end:g} s with "
             f"{on} of {run.sizes['particle']} particles ({share:.0f} % of the mass) still on the "
-            "screen: where they would have gone is unknown, so it has no sieving time and η is NaN "
-            "under every reading")
+            f"screen and leaving (one left less than {STALL_SECONDS:g} s before the end): where they "
+            "would have gone is unknown, so it has no sieving time and η is NaN under every reading")
 
 
 def describe(run) -> str:
@@ -115,3 +186,38 @@ def efficiency(run, cut_size: float, reading: str = "residence") -> float:
     return efficiency_parts(run["diameter"].values, run["mass"].values,
                             run["fate"].values == UNDERSIZE, sieving_time(run, reading),
                             cut_size)["eta"]
+
+
+#: gravity (m/s²) in the screening groups
+G = 9.81
+
+
+def throw_number(frequency_hz, amplitude_mm, angle_deg, slope_deg=14.0, reference_slope_deg=14.0):
+    """The throw number D = A ω² sin δ / (g cos α) of a deck of slope α = ``slope_deg`` (°)
+    under the vibration ``frequency_hz`` (Hz), ``amplitude_mm`` (mm), ``angle_deg`` (° from
+    the deck of slope ``reference_slope_deg``): δ = angle − reference + α is the vibration's
+    angle against that deck. D > 1 throws a particle off the deck once per period (screening
+    practice quotes D ≈ 2.5–3.3 for linear screens). Arrays broadcast."""
+    omega = 2.0 * np.pi * np.asarray(frequency_hz, float)
+    alpha = np.radians(slope_deg)
+    delta = np.radians(np.asarray(angle_deg, float) - reference_slope_deg + slope_deg)
+    return np.asarray(amplitude_mm, float) * 1e-3 * omega ** 2 * np.sin(delta) / (G * np.cos(alpha))
+
+
+def deck_speed(frequency_hz, amplitude_mm, angle_deg, slope_deg=14.0, reference_slope_deg=14.0):
+    """The peak speed (m/s) of the deck of slope ``slope_deg`` along itself, A ω cos δ (δ as in
+    ``throw_number``): the scale of the transport speed down the deck, which the vibration
+    angle splits from the throw the other way. Arrays broadcast."""
+    omega = 2.0 * np.pi * np.asarray(frequency_hz, float)
+    delta = np.radians(np.asarray(angle_deg, float) - reference_slope_deg + slope_deg)
+    return np.asarray(amplitude_mm, float) * 1e-3 * omega * np.cos(delta)
+
+
+def panel_throw_numbers(scene) -> np.ndarray:
+    """D of each panel of a screen scene (``throw_number`` with the scene's vibration and the
+    panels' slopes), from the feed end."""
+    v = scene.screen.motion
+    ex, ez = v.direction[0], v.direction[2]
+    slopes = np.array(scene.screen.slopes_deg)
+    above = np.degrees(np.arctan2(ez, ex))                  # the vibration's angle above the horizontal
+    return throw_number(v.frequency, v.amplitude * 1e3, above, slopes, reference_slope_deg=0.0)

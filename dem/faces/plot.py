@@ -368,7 +368,8 @@ def finer(table, factor: str, presets: tuple, note: str | None = None, fig=None)
     (``presets`` = (campaign, finer); ``table``: a ``robustness.finer_table``, drawn from its
     ``rounded`` values), mean ± 1 sd of the seeds (the finer hollow, a little to the right),
     and below, per level, the ratio finer / campaign of the means; a level where a preset
-    has unfinished runs (η undefined: pegging) says how many, at the top of the ratio panel.
+    has unfinished runs (η undefined) or pegged ones (η over the particles that left) says
+    how many, and the largest pegged share of the fed mass, at the top of the ratio panel.
     Returns the figure."""
     from dem.banana.sieving import CUT_SIZES
     from dem.study.tables import FACTOR_COLUMNS, FACTOR_LABELS
@@ -389,8 +390,11 @@ def finer(table, factor: str, presets: tuple, note: str | None = None, fig=None)
     bottom.axhline(1.0, color="0.6", lw=0.8, zorder=0)
     at_tick = blended_transform_factory(bottom.transData, bottom.transAxes)
     for x, row in table.groupby(col).first().iterrows():
-        text = "\n".join(f"{p}: {row[f'unfinished_{p}']:.0f} of {row[f'unfinished_{p}'] + row[f'seeds_{p}']:.0f}"
-                         " runs unfinished" for p in presets if row[f"unfinished_{p}"] > 0)
+        runs = {p: row[f"unfinished_{p}"] + row[f"seeds_{p}"] for p in presets}
+        text = "\n".join([f"{p}: {row[f'unfinished_{p}']:.0f} of {runs[p]:.0f} runs unfinished"
+                           for p in presets if row[f"unfinished_{p}"] > 0] +
+                          [f"{p}: {row[f'pegged_{p}']:.0f} of {runs[p]:.0f} pegged (up to {row[f'retained_pct_max_{p}']:.2g} %)"
+                           for p in presets if row[f"pegged_{p}"] > 0])
         if text:
             bottom.text(x, 0.95, text, transform=at_tick, fontsize=7, ha="left", va="top")
     top.set(ylabel="η (%/s)")

@@ -135,6 +135,7 @@ def update(path=README, with_pictures: bool = True):
               "timings": timings_block, "bench": lambda: file_block("bench.md"),
               "crosscode": lambda: file_block("crosscode_summary.md"),
               "robustness": lambda: file_block("robustness_summary.md"),
+              "optimum": lambda: file_block("optimum_summary.md"), "throw": lambda: file_block("throw_models.md"),
               "versions": lambda: file_block("versions_summary.md"),
               "commands": lambda: file_block("timings.md")}
     text = Path(path).read_text()

@@ -25,7 +25,7 @@ PLAN = [("single_factor", {"factor": "frequency"}), ("single_factor", {"factor":
         ("single_factor", {"factor": "angle"}), ("screen_snapshot", {}), ("sieve_analysis", {}),
         ("validation", {"factor": "frequency"}), ("validation", {"factor": "amplitude"}),
         ("validation", {"factor": "angle"}), ("crosscode", {}), ("orthogonal", {}), ("sieving_time", {}), ("robustness", {}),
-        ("accuracy_cost", {}), ("versions", {})]
+        ("accuracy_cost", {}), ("optimum", {}), ("versions", {})]
 DEFAULT_SEEDS = campaign.DEFAULT_SEEDS
 
 
@@ -76,8 +76,10 @@ def main(argv=None):
     t0 = time.perf_counter()
     runs = reproduction.runs(a.fidelity, a.seeds)
     done = campaign.ensure(runs, workers=a.workers, scheduler=a.scheduler)
+    placed = campaign.ensure(reproduction.placed_runs(a.fidelity, a.seeds), workers=a.workers, scheduler=a.scheduler)
     t1 = time.perf_counter()
-    print(f"campaign: {done.summary()} in data/runs/{a.fidelity}/ ({t1 - t0:.0f} s)", flush=True)
+    print(f"campaign: {done.summary()}, and {placed.summary()} where they decide, in data/runs/{a.fidelity}/ "
+          f"({t1 - t0:.0f} s)", flush=True)
     build = ROOT / "build" / a.fidelity
     build.mkdir(parents=True, exist_ok=True)
     common = parameters.check(fidelity=a.fidelity, seeds=a.seeds, figures_dir=a.figures_dir, scheduler=a.scheduler)
@@ -87,7 +89,8 @@ def main(argv=None):
     common = {**common, "figures_dir": str(folder)}
     for name, extra in PLAN:
         if (name == "accuracy_cost" and a.fidelity not in accuracy.STUDIES) or \
-                (name == "robustness" and a.fidelity not in robustness.STUDIES):
+                (name == "robustness" and a.fidelity not in robustness.STUDIES) or \
+                (name == "optimum" and a.fidelity not in reproduction.SURFACE_AT):
             continue
         if name == "versions" and not versions.summary_path(versions.PREVIOUS, a.fidelity).exists():
             continue

@@ -1,11 +1,24 @@
 """What ``make reproduce`` computes at a fidelity: the paper's campaign with its seeds, the
-accuracy study and the robustness study, each run once."""
+accuracy study, the robustness study and the response-surface design, each run once; then the
+runs placed by those runs' results (the fitted optima's confirmation runs)."""
 from __future__ import annotations
 
-from dem.study import accuracy, campaign, robustness
+from dem.study import accuracy, campaign, robustness, surface
+
+#: the fidelities with a response-surface study (the campaign presets)
+SURFACE_AT = ("quick", "standard")
 
 
 def runs(fidelity: str, seeds=campaign.DEFAULT_SEEDS) -> list:
-    """Every run of the reproduction at ``fidelity`` with ``seeds``, without repeats."""
-    return list(dict.fromkeys(campaign.paper_campaign(fidelity, seeds) + accuracy.runs(fidelity)
-                              + robustness.runs(fidelity, seeds)))
+    """Every run of the reproduction at ``fidelity`` with ``seeds`` that the design fixes, without repeats."""
+    out = campaign.paper_campaign(fidelity, seeds) + accuracy.runs(fidelity) + robustness.runs(fidelity, seeds)
+    out += surface.runs(fidelity, seeds) if fidelity in SURFACE_AT else []
+    return list(dict.fromkeys(out))
+
+
+def placed_runs(fidelity: str, seeds=campaign.DEFAULT_SEEDS) -> list:
+    """The runs whose settings the cached ``runs`` decide: the confirmation runs at each cut
+    size's fitted optimum and at the paper's optima (``surface.confirmation_runs``)."""
+    if fidelity not in SURFACE_AT:
+        return []
+    return surface.confirmation_runs(surface.surfaces(fidelity, seeds), fidelity, seeds)

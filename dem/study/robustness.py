@@ -105,10 +105,11 @@ def sweeps(fidelity: str, seeds) -> dict:
 
 def finer_table(fidelity: str, seeds, reading: str = T_READINGS[0]) -> pd.DataFrame:
     """Figure A3's data: per level of the finer sweep and cut size, η's mean and sd (%/s)
-    over the finished seeds (``seeds``) at the campaign's preset and at the finer one, how
-    many runs did not finish at each (η undefined: pegging), the ratio finer / campaign of
-    the means and their difference in its standard error (finer − campaign over
-    √(sd²/n + sd²/n) of the two presets' finished seeds)."""
+    over the seeds with an η (``seeds``) at the campaign's preset and at the finer one, how
+    many runs did not finish at each (η undefined), how many ended pegged (η over the
+    particles that left) and the largest pegged share of the fed mass (%), the ratio finer /
+    campaign of the means and their difference in its standard error (finer − campaign over
+    √(sd²/n + sd²/n) of the two presets' seeds with an η)."""
     s = study(fidelity)
     rows = []
     for preset, rs in ((fidelity, campaign.single_factor(s.finer_factor, fidelity, seeds)),
@@ -118,7 +119,8 @@ def finer_table(fidelity: str, seeds, reading: str = T_READINGS[0]) -> pd.DataFr
             e = tables.eta_column(c)
             rows += [{"preset": preset, "level": float(x), "cut_size_mm": round(c * 1e3, 3), "eta": row[e],
                       "eta_sd": row[f"{e}_sd"], "seeds": int(row.seeds - row.unfinished),
-                      "unfinished": int(row.unfinished)} for x, row in table.iterrows()]
+                      "unfinished": int(row.unfinished), "pegged": int(row.pegged),
+                      "retained_pct_max": row.retained_pct_max} for x, row in table.iterrows()]
     wide = pd.DataFrame(rows).pivot(index=["level", "cut_size_mm"], columns="preset")
     wide.columns = [f"{a}_{b}" for a, b in wide.columns]
     wide["ratio"] = wide[f"eta_{s.finer}"] / wide[f"eta_{fidelity}"]

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from dem.banana.sieving import CUT_SIZES, OVERSIZE, READINGS, UNDERSIZE, check_reading, sieving_time
+from dem.banana.sieving import CUT_SIZES, OVERSIZE, READINGS, UNDERSIZE, check_reading, outcome, retained_share, sieving_time
 
 FACTOR_COLUMNS = {"frequency": "frequency_hz", "amplitude": "amplitude_mm", "angle": "angle_deg"}
 FACTOR_LABELS = {"frequency": "frequency (Hz)", "amplitude": "amplitude (mm)",
@@ -26,9 +26,11 @@ def eta_column(cut_size: float) -> str:
 
 def efficiencies(runs, datasets, reading: str = READINGS[0]) -> pd.DataFrame:
     """One row per run: its vibration setting (Hz, mm, °), seed, η (%/s) at both cut sizes and
-    Eq. 10's t (s) under ``reading`` (see ``dem.screening.sieving_times``), and whether it
-    finished with how many particles were on the screen at its end (an unfinished run has NaN
-    η and ``sieving_time`` warns, naming it)."""
+    Eq. 10's t (s) under ``reading`` (see ``dem.screening.sieving_times``), how it ended
+    (``outcome``: finished, pegged or unfinished), whether it has an η (``finished``: it did
+    not end unfinished; an unfinished run has NaN η and ``sieving_time`` warns, naming it),
+    how many particles were on the screen at its end and the share of the fed mass they hold
+    (``retained_pct``: the pegged mass of a pegged run)."""
     check_reading(reading)
     rows = []
     for r, ds in zip(runs, datasets):
@@ -37,20 +39,25 @@ def efficiencies(runs, datasets, reading: str = READINGS[0]) -> pd.DataFrame:
                      "angle_deg": r.angle_deg, "seed": r.seed,
                      **{eta_column(c): float(eta.sel(cut_size=c)) for c in CUT_SIZES},
                      "sieving_time_s": sieving_time(ds, reading),
-                     "finished": bool(ds.attrs["finished"]),
-                     "on_screen_at_end": int(ds["on_screen"][-1])})
+                     "outcome": outcome(ds), "finished": outcome(ds) != "unfinished",
+                     "on_screen_at_end": int(ds["on_screen"][-1]),
+                     "retained_pct": retained_share(ds["mass"].values, ds["exit_time"].values)})
     return pd.DataFrame(rows)
 
 
 def sweep_table(eff: pd.DataFrame, factor: str) -> pd.DataFrame:
     """η (%/s) per level of ``factor`` from an ``efficiencies`` frame: mean and standard
-    deviation over seeds (NaN with one seed) at both cut sizes, the number of seeds and how
-    many of them did not finish (their η is NaN and left out of the mean)."""
+    deviation over seeds (NaN with one seed) at both cut sizes, the number of seeds, how many
+    of them did not finish (their η is NaN and left out of the mean), how many ended pegged
+    and the largest retained (pegged) share of the fed mass of a seed (%)."""
     col = FACTOR_COLUMNS[factor]
     eta_cols = [eta_column(c) for c in CUT_SIZES]
     g = eff.groupby(col)[eta_cols]
-    unfinished = (~eff["finished"]).groupby(eff[col]).sum().rename("unfinished")
-    return g.mean().join(g.std(ddof=1).add_suffix("_sd")).join(g.size().rename("seeds")).join(unfinished)
+    by = eff.groupby(col)
+    counts = pd.DataFrame({"unfinished": (~eff["finished"]).groupby(eff[col]).sum(),
+                           "pegged": (eff["outcome"] == "pegged").groupby(eff[col]).sum(),
+                           "retained_pct_max": by["retained_pct"].max()})
+    return g.mean().join(g.std(ddof=1).add_suffix("_sd")).join(g.size().rename("seeds")).join(counts)
 
 
 def level_samples(eff: pd.DataFrame, factor: str, cut_size: float) -> dict:
