@@ -67,3 +67,15 @@ def test_relative_error_is_the_mean_relative_deviation_in_percent():
 def test_bad_input_is_refused(factor, x, y, message):
     with pytest.raises(ValueError, match=message):
         fits.fit(factor, x, y)
+
+
+def test_a_fit_that_jumps_onto_a_plateau_is_called_a_step():
+    """Eq. 12 on a rise from 127 to a level of about 150 with scatter and no fall (the
+    standard amplitude sweep's shape at 0.6 mm with 3 seeds): the fit is a step onto its
+    plateau c; on Eq. 12's own curve (a rise and a fall) it is not."""
+    x = np.array([1.5, 1.75, 2.0, 2.25, 2.5, 3.0, 3.5, 4.0, 4.5])
+    stepped = fits.fit("amplitude", x, np.array([127.5, 150.0, 161.7, 150.0, 154.6, 143.6, 153.2, 147.0, 142.1]))
+    assert stepped.step and fits.is_step(x, stepped.curve(x))
+    formula = fits.EQUATIONS["amplitude"]
+    smooth = fits.fit("amplitude", x, formula(x, a=200.0, b=4.0, c=100.0))
+    assert not smooth.step

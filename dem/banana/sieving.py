@@ -157,7 +157,7 @@ def unfinished(run) -> str | None:
 
 def describe(run) -> str:
     """'run f Hz, A mm, θ°, fidelity, seed s' of a screen run dataset (for messages)."""
-    k = json.loads(run.attrs["scene"]).get("origin", {}).get("kwargs", {})
+    k = json.loads(run.attrs.get("scene", "{}")).get("origin", {}).get("kwargs", {})
     if not k:
         return "the run"
     return (f"run {k['frequency_hz']:g} Hz, {k['amplitude_mm']:g} mm, {k['angle_deg']:g}°, "

@@ -256,8 +256,9 @@ def sweep(eff, factor: str, results=None, peaks=None, ax=None, label: str = "DEM
                 ax.errorbar(x[sel] + shift, mean.eta.to_numpy()[sel], yerr=None if sd is None else sd[sel],
                             fmt=marker, color=color, capsize=3, mfc="white" if open_marker else color, label=text)
         if results is not None:
-            ax.plot(fit[col], fit.eta, color=color, lw=1.2,
-                    label=f"Eq. {EQUATIONS[factor].number} fit, {_cut_text(c)} (RelE {results[c].rel_error:.2f} %)")
+            step = "; degenerate: a step onto a plateau" if results[c].step else ""
+            ax.plot(fit[col], fit.eta, color=color, lw=1.2, ls="--" if step else "-",
+                    label=f"Eq. {EQUATIONS[factor].number} fit, {_cut_text(c)} (RelE {results[c].rel_error:.2f} %{step})")
         if peaks is not None:
             p = rounded(peaks[c])
             ax.axvline(p["peak"], color=color, ls=":", lw=1, label=f"fitted peak, {_cut_text(c)}")

@@ -63,12 +63,30 @@ EQUATIONS = {
 
 @dataclass(frozen=True)
 class FitResult:
-    """A fitted curve: ``curve(x)`` gives y (%/s); ``rel_error`` is RelE (%) at the data."""
+    """A fitted curve: ``curve(x)`` gives y (%/s); ``rel_error`` is RelE (%) at the data;
+    ``step``: the fit degenerated to a step onto a plateau (``is_step``)."""
     factor: str
     names: tuple[str, ...]
     coefficients: dict[str, float]
     rel_error: float
     curve: Callable[..., np.ndarray]
+    step: bool = False
+
+
+#: fitted values at every data point but one end that agree to this share are a plateau: 0.1 %,
+#: far below the seeds' noise of η (2-5 %), so such a fit follows no variation of the data there
+STEP = 1e-3
+
+
+def is_step(x, y_fit) -> bool:
+    """Whether fitted values ``y_fit`` at the data's ``x`` are one constant at every distinct x
+    but the lowest or the highest (to ``STEP`` of their size): the curve jumps onto a plateau
+    between two data points and follows nothing else of the data (the fit is degenerate)."""
+    x, y_fit = np.asarray(x, float), np.asarray(y_fit, float)
+    levels = np.unique(x)
+    at = np.array([y_fit[x == v][0] for v in levels])
+    flat = lambda v: np.ptp(v) <= STEP * np.max(np.abs(v))  # noqa: E731
+    return bool(levels.size > 2 and (flat(at[1:]) or flat(at[:-1])))
 
 
 def relative_error(y, y_fit) -> float:
@@ -138,7 +156,7 @@ def fit(factor: str, x, y) -> FitResult:
     start = {n: float(solved[n]) for n in equation.names}
     coefficients = _polish(equation, x, y, start, start_rss)
     curve = functools.partial(equation, **coefficients)
-    return FitResult(factor, equation.names, coefficients, relative_error(y, curve(x)), curve)
+    return FitResult(factor, equation.names, coefficients, relative_error(y, curve(x)), curve, is_step(x, curve(x)))
 
 
 def _polish(equation: Equation, x, y, start: dict, start_rss: float) -> dict:
