@@ -74,17 +74,22 @@ def test_a_rerun_at_other_parameters_leaves_the_shipped_figures_and_says_where_i
             shutil.rmtree(folder, ignore_errors=True)
 
 
-def test_make_reproduces_notebook_runs_show_the_cells_warnings_and_no_kernel_chatter(tmp_path):
+def test_make_reproduces_notebook_runs_show_the_cells_warnings_once_and_no_kernel_chatter(tmp_path):
+    """A warning two notebooks give (twice in one of them) is said once at the end, with both
+    notebooks' names, and without the source line Python prints under it."""
     notebook = tmp_path / "warns.ipynb"
     nb = nbformat.v4.new_notebook()
-    nb.cells = [nbformat.v4.new_code_cell("import warnings\nwarnings.warn('run 7 did not finish: its η is NaN')")]
+    nb.cells = [nbformat.v4.new_code_cell("import warnings\nfor k in range(2):\n"
+                                          "    warnings.warn(f'run 7 did not finish: its η is NaN', stacklevel=1)")]
     nbformat.write(nb, notebook)
-    run = ("import sys; from pathlib import Path; from dem.faces.reproduce import execute; "
-           "execute(Path(sys.argv[1]), Path(sys.argv[2]), {})")
-    done = subprocess.run([sys.executable, "-c", run, str(notebook), str(tmp_path / "out.ipynb")],
+    run = ("import sys; from pathlib import Path; from dem.faces.reproduce import execute, warning_block; "
+           "said = {n: execute(Path(sys.argv[1]), Path(sys.argv[2]) / n, {}) for n in ('a.ipynb', 'b.ipynb')}; "
+           "print(warning_block(said), file=sys.stderr)")
+    done = subprocess.run([sys.executable, "-c", run, str(notebook), str(tmp_path)],
                           capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr[-2000:]
-    assert "out.ipynb: " in done.stderr and "UserWarning: run 7 did not finish: its η is NaN" in done.stderr
+    assert "warnings (1, each once):\n- run 7 did not finish: its η is NaN [a.ipynb, b.ipynb]" in done.stderr
+    assert done.stderr.count("run 7 did not finish") == 1 and "warnings.warn" not in done.stderr
     for chatter in ("without encryption", "KeyboardInterrupt"):
         assert chatter not in done.stderr + done.stdout
     plain = subprocess.run([*PAPERMILL, str(notebook), str(tmp_path / "plain.ipynb")], cwd=tmp_path,

@@ -156,12 +156,16 @@ def unfinished(run) -> str | None:
 
 
 def describe(run) -> str:
-    """'run f Hz, A mm, θ°, fidelity, seed s' of a screen run dataset (for messages)."""
+    """'run f Hz, A mm, θ°, fidelity, seed s' of a screen run dataset (for messages), with the
+    builder's overrides where it had any (e.g. "(spheres_only=True)"), so that no two runs
+    read alike."""
     k = json.loads(run.attrs.get("scene", "{}")).get("origin", {}).get("kwargs", {})
     if not k:
         return "the run"
+    base = ("frequency_hz", "amplitude_mm", "angle_deg", "fidelity", "seed")
+    extra = ", ".join(f"{name}={value!r}" for name, value in sorted(k.items()) if name not in base)
     return (f"run {k['frequency_hz']:g} Hz, {k['amplitude_mm']:g} mm, {k['angle_deg']:g}°, "
-            f"{k['fidelity']} fidelity, seed {k['seed']}")
+            f"{k['fidelity']} fidelity, seed {k['seed']}" + (f" ({extra})" if extra else ""))
 
 
 def efficiency_parts(diameter, mass, undersize, duration, cut_size):

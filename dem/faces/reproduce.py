@@ -2,7 +2,8 @@
 
 Executed notebooks go to build/<fidelity>/; figures and tables to figures/ at the defaults
 (standard fidelity, seeds 0 1 2), else to build/figures/<label>/ (``dem.faces.parameters.folder``)
-or the folder given. The terminal shows what the notebooks warn of, not the kernels' chatter.
+or the folder given. The terminal shows what the notebooks warn of, each warning once in a block
+at the end, not the kernels' chatter.
 """
 from __future__ import annotations
 
@@ -52,15 +53,31 @@ def warnings_of(notebook) -> list:
             if o.get("output_type") == "stream" and o.get("name") == "stderr"]
 
 
-def execute(notebook: Path, out: Path, params: dict) -> Path:
-    """Run ``notebook`` with papermill into ``out`` (from notebooks/), printing on stderr what
-    its cells warned of; returns ``out``."""
+def execute(notebook: Path, out: Path, params: dict) -> list:
+    """Run ``notebook`` with papermill into ``out`` (from notebooks/); returns what its cells
+    warned of (``warnings_of``)."""
     import papermill as pm
     pm.execute_notebook(str(notebook), str(out), parameters=params, kernel_name=KERNEL,
                         cwd=str(NOTEBOOKS), progress_bar=False, kernel_manager_class=QuietKernelManager)
-    for text in warnings_of(out):
-        print(f"{out.name}: {text.rstrip()}", file=sys.stderr, flush=True)
-    return out
+    return warnings_of(out)
+
+
+def warning_block(said: dict) -> str:
+    """The notebooks' warnings, each once (its text without the source line Python prints
+    under a warning), with the notebooks that gave it: ``said`` maps notebook name → texts."""
+    seen = {}
+    for name, texts in said.items():
+        for text in texts:
+            for line in text.splitlines():
+                if "Warning:" not in line:
+                    continue
+                message = line.split("Warning:", 1)[1].strip()
+                seen.setdefault(message, []).append(name)
+    if not seen:
+        return "warnings: none"
+    lines = [f"warnings ({len(seen)}, each once):"]
+    lines += [f"- {message} [{', '.join(dict.fromkeys(names))}]" for message, names in seen.items()]
+    return "\n".join(lines)
 
 
 def main(argv=None):
@@ -87,6 +104,7 @@ def main(argv=None):
     print(f"figures and tables go to {folder.relative_to(ROOT) if folder.is_relative_to(ROOT) else folder}/",
           flush=True)
     common = {**common, "figures_dir": str(folder)}
+    said = {}
     for name, extra in PLAN:
         if (name == "accuracy_cost" and a.fidelity not in accuracy.STUDIES) or \
                 (name == "robustness" and a.fidelity not in robustness.STUDIES) or \
@@ -95,10 +113,12 @@ def main(argv=None):
         if name == "versions" and not versions.summary_path(versions.PREVIOUS, a.fidelity).exists():
             continue
         suffix = f"_{extra['factor']}" if "factor" in extra else ""
-        out = execute(NOTEBOOKS / f"{name}.ipynb", build / f"{name}{suffix}.ipynb", {**common, **extra})
+        out = build / f"{name}{suffix}.ipynb"
+        said[out.name] = execute(NOTEBOOKS / f"{name}.ipynb", out, {**common, **extra})
         print(f"executed {out.relative_to(ROOT)}", flush=True)
     if folder == FIGURES and parameters.folder(**common) == FIGURES:
         readme.update()                  # the README's numbers are the standard campaign's
+    print(warning_block(said), file=sys.stderr, flush=True)
     print(f"make reproduce: {time.perf_counter() - t0:.0f} s in all "
           f"({time.perf_counter() - t1:.0f} s for the notebooks and the README)")
 
