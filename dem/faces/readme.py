@@ -127,8 +127,13 @@ def pictures():
     save_figure(plot.products(ds).figure, "readme_products")
 
 
-def update(path=README, with_pictures: bool = True):
-    """Rewrite every generated block of the README in place."""
+#: the pages the README links to, each a long section kept beside its figures: their prose
+#: is written there, their generated blocks by ``update``
+PAGES = ("accuracy.md", "robustness.md", "crosscode.md", "versions.md", "speed.md")
+
+
+def update(path=README, with_pictures: bool = True, pages=tuple(FIGURES / p for p in PAGES)):
+    """Rewrite every generated block of the README and of its ``pages`` in place."""
     if with_pictures:
         pictures()
     blocks = {"presets": presets_block, "headline": headline_block, "accuracy": accuracy_block,
@@ -138,10 +143,11 @@ def update(path=README, with_pictures: bool = True):
               "optimum": lambda: file_block("optimum_summary.md"), "throw": lambda: file_block("throw_models.md"),
               "versions": lambda: file_block("versions_summary.md"),
               "commands": lambda: file_block("timings.md")}
-    text = Path(path).read_text()
-    for name, make in blocks.items():
-        text = fill_block(text, name, make)
-    atomic_write(path, lambda tmp: Path(tmp).write_text(text))
+    for target in (path, *pages):
+        text = Path(target).read_text()
+        for name, make in blocks.items():
+            text = fill_block(text, name, make)
+        atomic_write(target, lambda tmp, text=text: Path(tmp).write_text(text))
 
 
 def fill_block(text: str, name: str, make) -> str:
