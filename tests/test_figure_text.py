@@ -157,3 +157,10 @@ def test_the_bench_figure_ticks_every_size_and_says_what_two_processes_count():
     assert "2 processes: their sum" in labels
     assert "settle bed" not in " ".join(t.get_text() for t in fig.texts).lower()
     plt.close(fig)
+
+
+def test_a_sweeps_legend_says_how_many_seeds_each_mean_rests_on():
+    from dem.faces.plot import seed_counts
+    assert seed_counts("frequency", [15, 20, 25], [3, 3, 3]) == "mean ± 1 sd of 3 seeds"
+    assert seed_counts("frequency", [15, 20, 25, 30], [2, 6, 3, 3]) == "mean ± 1 sd of 3 seeds (2 at 15 Hz, 6 at 20 Hz)"
+    assert seed_counts("amplitude", [1.5, 2, 4], [1, 3, 1]) == "one seed (mean ± 1 sd of 3 at 2 mm)"

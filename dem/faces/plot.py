@@ -249,7 +249,8 @@ def sweep(eff, factor: str, results=None, peaks=None, ax=None, label: str = "DEM
         ax.plot(runs[col] + shift, runs.eta, ".", color=color, alpha=0.35, ms=4)
         sd = mean.sd.to_numpy() if mean.seeds.max() > 1 else None
         between = np.isin(x, np.asarray(added, float))
-        main = f"{label}, {_cut_text(c)}" + (": mean ± 1 sd of the seeds" if sd is not None else "")
+        main = f"{label}, {_cut_text(c)}" + (f": {seed_counts(factor, x, mean.with_eta.to_numpy())}"
+                                             if sd is not None else "")
         for sel, open_marker, text in ((~between, hollow, main),
                                        (between, True, f"{label}, {_cut_text(c)}, levels added between the paper's")):
             if sel.any():
@@ -274,6 +275,18 @@ def sweep(eff, factor: str, results=None, peaks=None, ax=None, label: str = "DEM
     ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
     ax.set(xlabel=FACTOR_LABELS[factor], ylabel="η (%/s)")
     return ax
+
+
+def seed_counts(factor: str, levels, counts) -> str:
+    """What each point of a sweep is, for a legend, from the seeds with an η at each level:
+    "mean ± 1 sd of 3 seeds", "mean ± 1 sd of 3 seeds (6 at 20 Hz, 2 at 15 Hz)" where some
+    levels have another count, "one seed (mean ± 1 sd of 3 at 20 Hz)" where most have one."""
+    counts = np.asarray(counts, int)
+    usual = int(np.bincount(counts).argmax())
+    other = [f"{n} at {value_text(factor, v)}" for v, n in zip(levels, counts) if n != usual]
+    if usual == 1:
+        return "one seed" + (f" (mean ± 1 sd of {', '.join(other)})" if other else "")
+    return f"mean ± 1 sd of {usual} seeds" + (f" ({', '.join(other)})" if other else "")
 
 
 #: within a cut size, the order of a sweep's legend entries (by a word of their labels)
@@ -331,6 +344,8 @@ def crosscode_figure(engine, other, factor: str, code: str, note: str | None = N
         extra.append(f"no η (the run reached its time limit with particles on the screen): {'; '.join(unfinished)}")
     if measured is None:
         extra.append("no measured efficiencies in data/experiment (the paper printed them only as plotted points)")
+    if len(other):
+        extra.append(f"{code}'s points are drawn {0.15 * step:g} {_UNITS[factor]} right of their x")
     note = "\n".join(([note] if note else []) + extra)
     handles, labels = sweep_legend(ax)
     first = {lab: i for i, lab in reversed(list(enumerate(labels)))}     # each label once (both codes draw "one seed's run")
@@ -368,7 +383,8 @@ def finer(table, factor: str, presets: tuple, note: str | None = None, fig=None)
     """Figure A3: η (%/s) against ``factor`` at the campaign's preset and a finer one
     (``presets`` = (campaign, finer); ``table``: a ``robustness.finer_table``, drawn from its
     ``rounded`` values), mean ± 1 sd of the seeds (the finer hollow, a little to the right),
-    and below, per level, the ratio finer / campaign of the means; a level where a preset
+    and below, per level, the ratio finer / campaign of the means with a band of ± 2 of its
+    standard errors (from the seeds' coefficients of variation); a level where a preset
     has unfinished runs (η undefined) or pegged ones (η over the particles that left) says
     how many, and the largest pegged share of the fed mass, at the top of the ratio panel.
     Returns the figure."""
@@ -388,6 +404,10 @@ def finer(table, factor: str, presets: tuple, note: str | None = None, fig=None)
                          fmt=marker + ("--" if k else "-"), color=color, capsize=3, mfc="white" if k else color,
                          label=f"{preset}, {_cut_text(c)}: mean ± 1 sd of the seeds")
         bottom.plot(rows[col], rows.ratio, marker + "-", color=color, label=f"{_cut_text(c)}")
+        cv2 = sum((rows[f"eta_sd_{p}"] / rows[f"eta_{p}"]) ** 2 / rows[f"seeds_{p}"] for p in presets)
+        band = 2.0 * rows.ratio * np.sqrt(cv2)
+        bottom.fill_between(rows[col], rows.ratio - band, rows.ratio + band, color=color, alpha=0.12, lw=0,
+                            label=f"± 2 standard errors of the ratio, {_cut_text(c)}")
     bottom.axhline(1.0, color="0.6", lw=0.8, zorder=0)
     at_tick = blended_transform_factory(bottom.transData, bottom.transAxes)
     for x, row in table.groupby(col).first().iterrows():

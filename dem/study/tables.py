@@ -8,7 +8,7 @@ from dem.banana.sieving import CUT_SIZES, OVERSIZE, READINGS, UNDERSIZE, check_r
 
 FACTOR_COLUMNS = {"frequency": "frequency_hz", "amplitude": "amplitude_mm", "angle": "angle_deg"}
 FACTOR_LABELS = {"frequency": "frequency (Hz)", "amplitude": "amplitude (mm)",
-                 "angle": "vibration direction angle (°)"}
+                 "angle": "vibration direction angle (° from the 14° deck)"}
 #: file names of the paper's figures, by notebook and factor
 FIGURE_NAMES = {
     ("single_factor", "frequency"): "fig04_frequency", ("single_factor", "amplitude"): "fig05_amplitude",
@@ -70,9 +70,10 @@ def level_samples(eff: pd.DataFrame, factor: str, cut_size: float) -> dict:
 
 def figure_data(eff: pd.DataFrame, factor: str, curves=None, points: int = 200) -> pd.DataFrame:
     """A sweep figure's data in long form, to re-plot it without the notebook: one row per
-    point, with columns series ("seed k": one run; "mean": over seeds, with ``sd`` and
-    ``seeds``; "fit": the fitted curve), cut_size_mm, the factor's column (Hz, mm or °) and
-    eta (%/s). ``curves``: cut size (m) → fitted y(x), drawn at ``points`` x over the sweep."""
+    point, with columns series ("seed k": one run; "mean": over the seeds with an η, with
+    ``sd``, ``seeds``, ``with_eta`` (the seeds with an η) and ``pegged`` (how many of them
+    ended pegged); "fit": the fitted curve), cut_size_mm, the factor's column (Hz, mm or °)
+    and eta (%/s). ``curves``: cut size (m) → fitted y(x), drawn at ``points`` x over the sweep."""
     col = FACTOR_COLUMNS[factor]
     table = sweep_table(eff, factor)
     parts = []
@@ -82,7 +83,9 @@ def figure_data(eff: pd.DataFrame, factor: str, curves=None, points: int = 200) 
                                    col: eff[col].to_numpy(), "eta": eff[e].to_numpy()}))
         parts.append(pd.DataFrame({"series": "mean", "cut_size_mm": round(c * 1e3, 3), col: table.index.values,
                                    "eta": table[e].to_numpy(), "sd": table[f"{e}_sd"].to_numpy(),
-                                   "seeds": table["seeds"].to_numpy()}))
+                                   "seeds": table["seeds"].to_numpy(),
+                                   "with_eta": (table["seeds"] - table["unfinished"]).to_numpy(),
+                                   "pegged": table["pegged"].to_numpy()}))
         if curves is not None:
             xs = np.linspace(table.index.min(), table.index.max(), points)
             parts.append(pd.DataFrame({"series": "fit", "cut_size_mm": round(c * 1e3, 3), col: xs,
