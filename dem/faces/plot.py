@@ -313,12 +313,14 @@ def sweep_figure(eff, factor: str, notebook: str, note: str | None = None, resul
     return finish(fig, sweep_title(notebook, factor), note, sweep_legend(ax), ncol=3)
 
 
-def crosscode_figure(engine, other, factor: str, code: str, note: str | None = None, measured=None):
+def crosscode_figure(engine, other, factor: str, code: str, note: str | None = None, measured=None, band=None):
     """Figures 9-11 as the cross-code check: η against the swept ``factor`` of this engine
     (``engine``, an ``efficiencies`` frame, filled markers) and of the independent ``code``
     (``other``, hollow markers, drawn a little to the right), with ``measured`` efficiencies
-    (a ``dem.study.experiment.load`` frame) where there are any; ``note`` under the title.
-    Either frame may be empty (runs not computed yet): the note says so. Returns the figure."""
+    (a ``dem.study.experiment.load`` frame) where there are any, and ``code``'s facet bracket
+    (``band``: a ``crosscode.bracket_band``, η on prisms inscribed in and circumscribed about
+    the wires) as a bar at each level it covers; ``note`` under the title. Either frame may be
+    empty (runs not computed yet): the note says so. Returns the figure."""
     from dem.banana.sieving import CUT_SIZES
     from dem.study.campaign import SWEEPS
     fig = plt.figure(figsize=(6.4, 4.4))
@@ -334,6 +336,11 @@ def crosscode_figure(engine, other, factor: str, code: str, note: str | None = N
                            for r in eff[~eff["finished"]].itertuples()]
         else:
             lacking.append(label)
+    if band is not None and len(band):
+        for c in CUT_SIZES:
+            b = band[band.cut_size_mm == round(c * 1e3, 3)]
+            ax.vlines(b.level, b.lo, b.hi, color=_CUT_STYLE[c][1], lw=7, alpha=0.22, zorder=0,
+                      label=f"{code}'s facet bracket (inscribed to circumscribed prisms), {_cut_text(c)}")
     if measured is not None:
         for c in CUT_SIZES:
             m = measured[measured.cut_size_mm == round(c * 1e3, 1)]

@@ -458,3 +458,21 @@ def missing(engine: dict, other: dict) -> pd.DataFrame:
                      "LIGGGHTS seeds": " ".join(map(str, has_l)) or "none",
                      "LIGGGHTS to compute": " ".join(str(s) for s in need_l if s not in has_l) or "-"})
     return pd.DataFrame(rows)
+
+
+def bracket_band(brackets: pd.DataFrame, factor: str) -> pd.DataFrame:
+    """Figures 9-11's facet bracket: per level of Table 1's sweep of ``factor`` that a
+    ``bracket`` table holds (its ``FACETS``-faced prisms) and cut size, LIGGGHTS' η on the
+    inscribed and on the circumscribed prisms (%/s) as the band's low and high ends."""
+    levels, f, a, ang = campaign.SWEEPS[factor]
+    rows = []
+    for x in levels:
+        vals = {"frequency": f, "amplitude": a, "angle": ang, factor: x}
+        c = (vals["frequency"], vals["amplitude"], vals["angle"])
+        here = brackets[(brackets.condition == label(c)) & (brackets.facets == FACETS)].set_index("quantity")
+        for cut in CUT_SIZES:
+            q = f"eta_{cut * 1e3:g}"
+            if q in here.index and here.loc[q, list(PRISMS)].notna().all():
+                ends = here.loc[q, list(PRISMS)].astype(float)
+                rows.append({"level": float(x), "cut_size_mm": round(cut * 1e3, 3), "lo": ends.min(), "hi": ends.max()})
+    return pd.DataFrame(rows, columns=["level", "cut_size_mm", "lo", "hi"])
