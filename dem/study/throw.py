@@ -158,3 +158,14 @@ def readings_check(data: pd.DataFrame, fidelity: str, model: str = "D, θ") -> p
                          "predicted_optimum": found["predicted"][0], "predicted_D": found["predicted"][1],
                          "same": found["measured"][0] == found["predicted"][0]})
     return pd.DataFrame(rows).set_index(["reading", "cut_size_mm"])
+
+
+def readings_text(readings: pd.DataFrame) -> str:
+    """``readings_check`` in words, one line per reading and cut size: where the reading's
+    L16 optimum lies in D on the 14° deck, and whether the D, θ model puts it there."""
+    from dem.faces.digits import text
+    lines = []
+    for (name, c), row in readings.iterrows():
+        verdict = "as the D, θ model predicts" if row.same else f"the D, θ model predicts {row.predicted_optimum} (D {text(row.predicted_D)})"
+        lines.append(f"- {name}, {c:g} mm: the L16 optimum {row.optimum} lies at D {text(row.optimum_D)} on the 14° deck; {verdict}.")
+    return "\n".join(lines)
