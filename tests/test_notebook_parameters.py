@@ -114,3 +114,25 @@ def test_every_notebook_parameter_names_its_type_for_papermill_help():
             default = ast.literal_eval(p["default"])
             assert TYPE_OF[p["inferred_type_name"]](default), f"{path.name}: {name} = {p['default']}"
             assert name in CHECKS and p["help"], f"{path.name}: {name}"
+
+
+def test_make_reproduce_runs_notebooks_side_by_side_and_reports_them_in_the_plans_order(tmp_path):
+    """Two notebooks on two workers: the first sleeps until the second has written its file (so
+    it can finish only if they run at once) and both warnings come back in the plan's order."""
+    from dem.faces import reproduce
+    flag = tmp_path / "second_ran"
+    for name, code in (("first", f"import pathlib, time, warnings\nfor _ in range(600):\n"
+                                 f"    if pathlib.Path({str(flag)!r}).exists(): break\n    time.sleep(0.1)\n"
+                                 f"warnings.warn('first saw the second: ' + str(pathlib.Path({str(flag)!r}).exists()))"),
+                       ("second", f"import pathlib, warnings\npathlib.Path({str(flag)!r}).touch()\nwarnings.warn('second')")):
+        nb = nbformat.v4.new_notebook()
+        nb.cells = [nbformat.v4.new_code_cell(code)]
+        nbformat.write(nb, tmp_path / f"{name}.ipynb")
+    old = reproduce.NOTEBOOKS
+    reproduce.NOTEBOOKS = tmp_path
+    try:
+        said = reproduce.execute_all([("first", {}, "a.ipynb"), ("second", {}, "b.ipynb")], tmp_path, {}, 2)
+    finally:
+        reproduce.NOTEBOOKS = old
+    assert list(said) == ["a.ipynb", "b.ipynb"]
+    assert "first saw the second: True" in said["a.ipynb"][0] and "second" in said["b.ipynb"][0]

@@ -8,6 +8,7 @@ at the end, not the kernels' chatter.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -80,6 +81,40 @@ def warning_block(said: dict) -> str:
     return "\n".join(lines)
 
 
+def plan(fidelity: str) -> list:
+    """``PLAN``'s notebooks that have something to show at ``fidelity``: (notebook, its extra
+    parameters, the executed copy's name)."""
+    out = []
+    for name, extra in PLAN:
+        if (name == "accuracy_cost" and fidelity not in accuracy.STUDIES) or \
+                (name == "robustness" and fidelity not in robustness.STUDIES) or \
+                (name == "optimum" and fidelity not in reproduction.SURFACE_AT) or \
+                (name == "versions" and not versions.summary_path(versions.PREVIOUS, fidelity).exists()):
+            continue
+        out.append((name, extra, f"{name}{'_' + extra['factor'] if 'factor' in extra else ''}.ipynb"))
+    return out
+
+
+def execute_all(notebooks: list, build: Path, common: dict, workers: int) -> dict:
+    """Execute the ``plan``'s ``notebooks`` into ``build``, ``workers`` at a time (each in a
+    kernel of its own: none reads another's products), saying each one as it is done; returns
+    executed copy's name → what its cells warned of, in the plan's order."""
+    from concurrent.futures import ThreadPoolExecutor
+    said = {}
+
+    def one(item):
+        name, extra, copy = item
+        found = execute(NOTEBOOKS / f"{name}.ipynb", build / copy, {**common, **extra})
+        out = build / copy
+        print(f"executed {out.relative_to(ROOT) if out.is_relative_to(ROOT) else out}", flush=True)
+        return found
+
+    with ThreadPoolExecutor(max(1, workers)) as pool:
+        for (_, _, copy), found in zip(notebooks, pool.map(one, notebooks)):
+            said[copy] = found
+    return said
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m dem.faces.reproduce", description=__doc__)
     ap.add_argument("--fidelity", default="standard", choices=("quick", "standard", "paper"))
@@ -104,18 +139,7 @@ def main(argv=None):
     print(f"figures and tables go to {folder.relative_to(ROOT) if folder.is_relative_to(ROOT) else folder}/",
           flush=True)
     common = {**common, "figures_dir": str(folder)}
-    said = {}
-    for name, extra in PLAN:
-        if (name == "accuracy_cost" and a.fidelity not in accuracy.STUDIES) or \
-                (name == "robustness" and a.fidelity not in robustness.STUDIES) or \
-                (name == "optimum" and a.fidelity not in reproduction.SURFACE_AT):
-            continue
-        if name == "versions" and not versions.summary_path(versions.PREVIOUS, a.fidelity).exists():
-            continue
-        suffix = f"_{extra['factor']}" if "factor" in extra else ""
-        out = build / f"{name}{suffix}.ipynb"
-        said[out.name] = execute(NOTEBOOKS / f"{name}.ipynb", out, {**common, **extra})
-        print(f"executed {out.relative_to(ROOT)}", flush=True)
+    said = execute_all(plan(a.fidelity), build, common, a.workers or os.cpu_count() or 1)
     if folder == FIGURES and parameters.folder(**common) == FIGURES:
         readme.update()                  # the README's numbers are the standard campaign's
     print(warning_block(said), file=sys.stderr, flush=True)
