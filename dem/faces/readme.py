@@ -137,7 +137,7 @@ def update(path=README, with_pictures: bool = True, pages=tuple(FIGURES / p for 
     if with_pictures:
         pictures()
     blocks = {"presets": presets_block, "headline": headline_block, "accuracy": accuracy_block,
-              "timings": timings_block, "bench": lambda: file_block("bench.md"),
+              "timings": timings_block, "bench": lambda: file_block("bench.md"), "limit": lambda: file_block("limit.md"),
               "crosscode": lambda: file_block("crosscode_summary.md"),
               "robustness": lambda: file_block("robustness_summary.md"),
               "optimum": lambda: file_block("optimum_summary.md"), "throw": lambda: file_block("throw_models.md"),

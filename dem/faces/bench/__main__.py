@@ -24,12 +24,13 @@ from dem.core.kernels.records import PAIR_COUNT
 from dem.faces import plot
 from dem.faces import readme
 from dem.faces.figures import save_figure, save_text
-from . import liggghts
+from . import limit, liggghts
 from .compile import compile_times
 from .waiting import spin_rates
 from .beds import DT, SKIN, TABLE1, Interaction, bed_scene, settled_bed
 
 SETTLE_SPHERE_STEPS = 10_000_000   # sphere-steps of each code on the prepared bed before timing
+LIMIT_SIZE = 8000                  # the bed of the limit table
 TIMED_SPHERE_STEPS = 40_000_000    # sphere-steps timed per bed (fewer steps for a larger bed)
 
 
@@ -303,6 +304,46 @@ def screen_codes(seconds: float, with_liggghts: bool):
             f"CPU {b['cpu'] / a['cpu']:.1f}×")
 
 
+def limit_table(rows, n: int) -> str:
+    """The pair loop against this machine's floor on the settled bed of ``n`` spheres (its row
+    of the settle table): ns per listed pair and step of this engine and of LIGGGHTS on one
+    core, the contacts' share of the listed pairs, and the floor (``limit.contact_floor`` of
+    one contact times that share: the listed pairs apart cost it nothing, so it is a lower
+    bound), scalar and vectorised; returns the table as markdown."""
+    from scipy.spatial import cKDTree
+    row = next(r for r in rows if r["n"] == n)
+    d, p, lo, hi = settled_bed(n)
+    e = Engine(bed_scene(d, p, lo, hi))
+    size = np.subtract(hi, lo)
+    q = np.asarray(p) - lo
+    q[:, :2] %= size[:2]                                  # periodic in x and y
+    q[:, 2] -= q[:, 2].min()
+    tree = cKDTree(q, boxsize=[size[0], size[1], 1e9])
+    gap = tree.sparse_distance_matrix(tree, float(d.max()), output_type="ndarray")
+    near = gap[gap["i"] < gap["j"]]
+    touching = int(np.sum(near["v"] < 0.5 * (d[near["i"]] + d[near["j"]])))
+    share = touching / row["pairs"]
+    work = {**limit.contact_flops(), "bytes": limit.contact_bytes(e)["bytes"]}
+    peaks = in_new_process(limit.machine_peaks_on, cores()[0])
+    floor = limit.contact_floor(work, peaks)
+    per_pair = lambda rate: 1e9 * n / (rate * row["pairs"])  # noqa: E731
+    lines = [f"The pair loop against this machine's floor ({n} spheres settled, {row['pairs']} listed pairs, "
+             f"{touching} of them touching: a share of {share:.2f}; one contact = {work['flops']} flops "
+             f"({work['div']} divisions, {work['sqrt']} square roots; counted in the compiled kernel) and "
+             f"{work['bytes']} bytes; this machine: {peaks['scalar_gflops']:.1f} GFLOP/s scalar, "
+             f"{peaks['simd_gflops']:.1f} vectorised, {peaks['sqrt_ns']:.2f} ns a square root, "
+             f"{peaks['div_ns']:.2f} ns a division, {peaks['bandwidth_gbs']:.1f} GB/s; ns per listed pair and step, "
+             "one core)", "", "| code | ns per listed pair-step | × the scalar floor |", "|---|---:|---:|"]
+    scalar, simd = share * floor["floor_scalar_ns"], share * floor["floor_simd_ns"]
+    codes = {"this engine": per_pair(row["core"])}
+    if "liggghts" in row:
+        codes["LIGGGHTS"] = per_pair(row["liggghts"])
+    lines += [f"| {name} | {ns:.1f} | {ns / scalar:.1f} |" for name, ns in codes.items()]
+    lines += [f"| floor, scalar arithmetic or memory | {scalar:.1f} | 1.0 |",
+              f"| floor, vectorised arithmetic or memory | {simd:.1f} | {simd / scalar:.2f} |"]
+    return "\n".join(lines)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m dem.faces.bench", description=__doc__)
     ap.add_argument("--sizes", type=int, nargs="+", default=[2000, 8000, 32000, 128000],
@@ -319,10 +360,27 @@ def main(argv=None):
                     help="simulated seconds of the screen in both codes (0: leave it out)")
     ap.add_argument("--only-screen-codes", action="store_true",
                     help="only the screen in both codes (a check; writes no bench.md)")
+    ap.add_argument("--only-limit", action="store_true",
+                    help=f"only the limit table ({LIMIT_SIZE} spheres, one core; writes figures/limit.md)")
     a = ap.parse_args(argv)
     with_l = not a.no_liggghts and shutil.which("liggghts") is not None
     if a.only_screen_codes:
         screen_codes(a.screen_seconds, with_l)
+        return
+    if a.only_limit:
+        n = LIMIT_SIZE
+        settle, steps = steps_for(n, a.settle_sphere_steps), steps_for(n, a.sphere_steps)
+        d, p, lo, hi = settled_bed(n)
+        e = Engine(bed_scene(d, p, lo, hi))
+        e.advance(settle)
+        row = {"n": n, "pairs": int(e.counters[PAIR_COUNT]), **one_core(n, settle, steps, with_l, cores()[0])}
+        row["core"] = row.pop("engine")
+        if not with_l:
+            row.pop("liggghts")
+        text = limit_table([row], n)
+        print(text)
+        save_text(text, "limit.md")
+        readme.update(with_pictures=False)
         return
     out(f"Settle scene: polydisperse sand 0.4–1.2 mm on steel, periodic x, y, a bed at rest "
           f"(a ~10-layer lattice of 2000 collapsed in a preparation run, tiled 2 x 2 for larger N); "
@@ -344,6 +402,10 @@ def main(argv=None):
     out("|" + "|".join("---:" for _ in range(head.count("|") - 1)) + "|")
     rows = settle_table(a.sizes, a.settle_sphere_steps, a.sphere_steps, with_l)
     save_figure(plot.bench(rows), "bench")
+    if any(r["n"] == LIMIT_SIZE for r in rows):
+        text = limit_table(rows, LIMIT_SIZE)
+        out("\n" + text)
+        save_text(text, "limit.md")
     if shutil.which("liggghts") is None:
         out("\n(LIGGGHTS not installed: `apt-get install liggghts` adds the peer column)")
     effect_table(a.effects_size, a.settle_sphere_steps, a.sphere_steps)
