@@ -387,32 +387,3 @@ def design_table(eff: pd.DataFrame, design: Design = DESIGN) -> pd.DataFrame:
     out.insert(3, "coded", [", ".join(f"{v:+.3g}" for v in row) for row in coded])
     out.insert(4, "throw_number", throw_number(points.frequency_hz, points.amplitude_mm, points.angle_deg))
     return out.set_index("kind")
-
-
-def verdict(summary: pd.DataFrame, checks: pd.DataFrame, rules: list) -> str:
-    """The answer in a few sentences, per cut size: where the fitted optimum lies with its
-    region, the surface's nature, whether each checked setting lies in the region and by how
-    many seed sd its measured η falls short of the optimum's; then the throw-number rules
-    (``dem.study.throw.rule_text`` of each of ``rules``)."""
-    from dem.faces.digits import text
-    from dem.study.throw import rule_text
-    lines = []
-    for c, row in summary.iterrows():
-        where = ", ".join(f"{text(row[f'optimum_{p}'])} [{text(row[f'optimum_{p}_lo'])}, {text(row[f'optimum_{p}_hi'])}] {u}"
-                          for p, u in zip(PARAMETERS, ("Hz", "mm", "°")))
-        edge = " on the design's boundary" if row.optimum_on_boundary else ""
-        lines.append(f"- At {c:g} mm the fitted η is largest at {where}{edge} (95 % bootstrap bounds), "
-                     f"predicted {text(row.optimum_eta)} %/s; the surface is a {row.nature} "
-                     f"(eigenvalues {text(row.eigenvalue_1)}, {text(row.eigenvalue_2)}, {text(row.eigenvalue_3)}), "
-                     f"lack of fit p = {text(row.lack_of_fit_p)}.")
-        for name, check in checks.loc[c].iterrows():
-            if name.startswith(OPTIMUM):
-                lines.append(f"  Measured there: {text(check.measured)} %/s "
-                             f"[{text(check.measured_lo)}, {text(check.measured_hi)}] over {check.seeds} seeds.")
-                continue
-            lines.append(f"  {name} ({text(check.frequency_hz)} Hz, {text(check.amplitude_mm)} mm, "
-                         f"{text(check.angle_deg)}°, D {text(check.throw_number)}): "
-                         f"{'inside' if check.in_region else 'outside'} the region; measured {text(check.measured)} %/s, "
-                         f"{text(check.shortfall_sd)} seed sd below the measured optimum.")
-    lines += [f"- Throw number: {rule_text(r)}." for r in rules]
-    return "\n".join(lines)

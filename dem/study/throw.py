@@ -119,15 +119,6 @@ def rule(data: pd.DataFrame, cut_size: float, model: str = "D, θ", points: int 
             "theta_lo": float(near.th.min()), "theta_hi": float(near.th.max()), "seed_sd": sd}
 
 
-def rule_text(row: dict) -> str:
-    """A design rule in words, e.g. "at 0.6 mm η is largest at D ≈ 2.1 and θ ≈ 40° (within one
-    seed sd of it: D 1.8–2.5, θ 35–45°), whichever f and A give that D"."""
-    from dem.faces.digits import text
-    return (f"at {row['cut_size_mm']:g} mm η is largest at D ≈ {text(row['D'])} and θ ≈ {row['theta']:.0f}° "
-            f"(within one seed sd, {text(row['seed_sd'])} %/s, of it: D {text(row['D_lo'])}–{text(row['D_hi'])}, "
-            f"θ {row['theta_lo']:.0f}–{row['theta_hi']:.0f}°), whichever f and A give that D")
-
-
 def readings_check(data: pd.DataFrame, fidelity: str, model: str = "D, θ") -> pd.DataFrame:
     """Per reading of the vibration angle's reference deck (``robustness.READINGS`` that set
     ``reference_slope_deg``, and the default) and cut size: the L16 optimum the reading's runs
@@ -158,14 +149,3 @@ def readings_check(data: pd.DataFrame, fidelity: str, model: str = "D, θ") -> p
                          "predicted_optimum": found["predicted"][0], "predicted_D": found["predicted"][1],
                          "same": found["measured"][0] == found["predicted"][0]})
     return pd.DataFrame(rows).set_index(["reading", "cut_size_mm"])
-
-
-def readings_text(readings: pd.DataFrame) -> str:
-    """``readings_check`` in words, one line per reading and cut size: where the reading's
-    L16 optimum lies in D on the 14° deck, and whether the D, θ model puts it there."""
-    from dem.faces.digits import text
-    lines = []
-    for (name, c), row in readings.iterrows():
-        verdict = "as the D, θ model predicts" if row.same else f"the D, θ model predicts {row.predicted_optimum} (D {text(row.predicted_D)})"
-        lines.append(f"- {name}, {c:g} mm: the L16 optimum {row.optimum} lies at D {text(row.optimum_D)} on the 14° deck; {verdict}.")
-    return "\n".join(lines)
