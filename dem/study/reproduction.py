@@ -18,7 +18,10 @@ def runs(fidelity: str, seeds=campaign.DEFAULT_SEEDS) -> list:
 
 def placed_runs(fidelity: str, seeds=campaign.DEFAULT_SEEDS) -> list:
     """The runs whose settings the cached ``runs`` decide: the confirmation runs at each cut
-    size's fitted optimum and at the paper's optima (``surface.confirmation_runs``)."""
+    size's fitted optimum and at the paper's optima (``surface.confirmation_runs``), and the
+    runs along each ridge path beyond the design (``surface.path_runs``)."""
     if fidelity not in SURFACE_AT:
         return []
-    return surface.confirmation_runs(surface.surfaces(fidelity, seeds), fidelity, seeds)
+    fitted = surface.surfaces(fidelity, seeds)
+    return list(dict.fromkeys(surface.confirmation_runs(fitted, fidelity, seeds)
+                              + surface.path_runs(fitted, fidelity, seeds)))

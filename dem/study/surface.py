@@ -288,10 +288,36 @@ def surface(eff: pd.DataFrame, cut_size: float, design: Design = DESIGN, resampl
                    constrained_maximum(b, B, design.alpha), optima, region(optima), design)
 
 
-def optimum_setting(s: Surface) -> tuple:
-    """The fitted optimum's setting (Hz, mm, °) rounded to ``OPTIMUM_DIGITS``, where it is run."""
-    nat = s.design.natural(s.optimum)
+def _setting(s: Surface, coded) -> tuple:
+    """A coded point's setting (Hz, mm, °) rounded to ``OPTIMUM_DIGITS``, where it is run."""
+    nat = s.design.natural(coded)
     return tuple(round(nat[p], d) for p, d in zip(PARAMETERS, OPTIMUM_DIGITS))
+
+
+def optimum_setting(s: Surface) -> tuple:
+    """The fitted optimum's setting (Hz, mm, °), rounded to ``OPTIMUM_DIGITS``."""
+    return _setting(s, s.optimum)
+
+
+#: coded radii of the ridge path beyond the design's sphere (the path of the constrained
+#: maximum, as rsm's ``canonical.path`` walks it): where the fitted optimum lies on the sphere,
+#: runs along the path show whether η keeps rising outside the design
+PATH_RADII = (2.0, 2.5, 3.0)
+
+
+def path_settings(s: Surface) -> dict:
+    """Coded radius → setting (Hz, mm, °) of the fitted surface's maximum within that radius,
+    for ``PATH_RADII``; none where the fitted optimum lies inside the design's sphere."""
+    if np.linalg.norm(s.optimum) < s.design.alpha * (1.0 - 1e-6):
+        return {}
+    _, b, B = quadratic(s.result.params)
+    return {r: _setting(s, constrained_maximum(b, B, r)) for r in PATH_RADII}
+
+
+def path_runs(surfaces_: dict, fidelity: str, seeds=campaign.DEFAULT_SEEDS) -> list:
+    """The runs along each cut size's ridge path (``path_settings``), each at ``seeds``."""
+    return list(dict.fromkeys(campaign.spec(*setting, fidelity, k) for s in surfaces_.values()
+                              for setting in path_settings(s).values() for k in seeds))
 
 
 def checked_settings(surfaces: dict) -> dict:
@@ -307,6 +333,37 @@ def confirmation_runs(surfaces: dict, fidelity: str, seeds=campaign.DEFAULT_SEED
                               for s in campaign.replicated_seeds(seeds)))
 
 
+def measured(setting: tuple, fidelity: str, seeds, cut_size: float) -> dict:
+    """η (%/s) at ``cut_size`` (m) measured at a setting (Hz, mm, °) by its cached runs at
+    ``seeds``: the mean over those with an η, its ``LEVEL`` t interval and their count."""
+    import scipy.stats
+
+    from dem.study import tables
+    rs = [campaign.spec(*setting, fidelity, k) for k in seeds]
+    y = tables.efficiencies(rs, campaign.load(rs))[tables.eta_column(cut_size)].dropna().to_numpy()
+    half = scipy.stats.t.ppf(0.5 + LEVEL / 2, y.size - 1) * y.std(ddof=1) / np.sqrt(y.size) if y.size > 1 else np.nan
+    return {"measured": float(y.mean()), "measured_lo": float(y.mean() - half),
+            "measured_hi": float(y.mean() + half), "seeds": int(y.size)}
+
+
+def path_table(surfaces_: dict, fidelity: str, seeds=campaign.DEFAULT_SEEDS) -> pd.DataFrame:
+    """Per cut size and coded radius of its ridge path (``path_settings``; the design's own
+    optimum first, at radius α): the setting, its throw number on the 14° deck, η the fitted
+    surface predicts there (beyond α an extrapolation) and η measured (``measured``, at
+    ``seeds``; the optimum at its confirmation seeds)."""
+    from dem.banana.sieving import throw_number
+    rows = []
+    for c, s in surfaces_.items():
+        steps = {s.design.alpha: (optimum_setting(s), campaign.replicated_seeds(seeds))}
+        steps.update({r: (setting, tuple(seeds)) for r, setting in path_settings(s).items()})
+        for r, (setting, ks) in steps.items():
+            natural = dict(zip(PARAMETERS, setting))
+            rows.append({"cut_size_mm": round(c * 1e3, 3), "radius": r, **natural,
+                         "throw_number": float(throw_number(*setting)), **s.predict(natural),
+                         **measured(setting, fidelity, ks, c)})
+    return pd.DataFrame(rows).set_index(["cut_size_mm", "radius"])
+
+
 def surfaces(fidelity: str, seeds=campaign.DEFAULT_SEEDS, resamples: int = RESAMPLES) -> dict:
     """cut size (m) → ``Surface`` of the design's cached runs at ``fidelity``."""
     from dem.banana.sieving import CUT_SIZES
@@ -320,28 +377,19 @@ def checks_table(surfaces_: dict, fidelity: str, seeds=campaign.DEFAULT_SEEDS) -
     shortfall of the measured mean from the measured fitted optimum in seed sd (the design's
     pooled pure-error sd), whether the setting lies in the optimum's region, and its throw
     number on the reference deck. From the cached confirmation runs."""
-    import scipy.stats
-
     from dem.banana.sieving import throw_number
-    from dem.study import tables
     settings = checked_settings(surfaces_)
     rows = []
     for c, s in surfaces_.items():
-        col = tables.eta_column(c)
-        measured = {}
+        found = {}
         for name, setting in settings.items():
-            rs = [campaign.spec(*setting, fidelity, k) for k in campaign.replicated_seeds(seeds)]
-            y = tables.efficiencies(rs, campaign.load(rs))[col].dropna().to_numpy()
-            half = scipy.stats.t.ppf(0.5 + LEVEL / 2, y.size - 1) * y.std(ddof=1) / np.sqrt(y.size)
             natural = dict(zip(PARAMETERS, setting))
             coded = s.design.code(pd.DataFrame({p: [v] for p, v in natural.items()}))[0]
-            measured[name] = y.mean()
+            found[name] = measured(setting, fidelity, campaign.replicated_seeds(seeds), c)
             rows.append({"setting": name, "cut_size_mm": round(c * 1e3, 3), **natural,
                          "throw_number": float(throw_number(*setting)), **s.predict(natural),
-                         "measured": float(y.mean()), "measured_lo": float(y.mean() - half),
-                         "measured_hi": float(y.mean() + half), "seeds": int(y.size),
-                         "in_region": inside(coded, s.region)})
-        best = measured[f"{OPTIMUM}, {c * 1e3:.1f} mm"]
+                         **found[name], "in_region": inside(coded, s.region)})
+        best = found[f"{OPTIMUM}, {c * 1e3:.1f} mm"]["measured"]
         for row in rows[-len(settings):]:
             row["shortfall_sd"] = float((best - row["measured"]) / s.pure_error_sd)
     return pd.DataFrame(rows).set_index(["cut_size_mm", "setting"])
