@@ -29,10 +29,20 @@ def readings_text(readings: pd.DataFrame) -> str:
     return "\n".join(lines)
 
 
-def verdict(summary: pd.DataFrame, checks: pd.DataFrame, rules: list, readings: pd.DataFrame) -> str:
+def path_text(path: pd.DataFrame) -> str:
+    """``dem.study.surface.path_table`` of one cut size in words: the measured η along the
+    ridge path, from the design's optimum outward."""
+    steps = [f"{text(row.measured)} at {text(row.frequency_hz)} Hz, {text(row.amplitude_mm)} mm, "
+             f"{text(row.angle_deg)}° (radius {r:.3g}, D {text(row.throw_number)})" for r, row in path.iterrows()]
+    return "; ".join(steps)
+
+
+def verdict(summary: pd.DataFrame, checks: pd.DataFrame, path: pd.DataFrame, rules: list,
+            readings: pd.DataFrame) -> str:
     """The answer in a few sentences, per cut size: where the fitted optimum lies with its
-    region, the surface's nature, whether each checked setting lies in the region and by how
-    many seed sd its measured η falls short of the optimum's; then the throw-number rules
+    region, the surface's nature, η measured there and along the ridge path beyond the design
+    (``path``: ``dem.study.surface.path_table``), whether each checked setting lies in the
+    region and by how many seed sd its measured η falls short of the optimum's; then the throw-number rules
     (``rule_text`` of each of ``rules``, ``dem.study.throw.rule``) and where each reading's L16
     optimum goes (``readings_text`` of ``dem.study.throw.readings_check``)."""
     lines = []
@@ -48,6 +58,8 @@ def verdict(summary: pd.DataFrame, checks: pd.DataFrame, rules: list, readings: 
             if name.startswith(OPTIMUM):
                 lines.append(f"  Measured there: {text(check.measured)} %/s "
                              f"[{text(check.measured_lo)}, {text(check.measured_hi)}] over {check.seeds} seeds.")
+                if c in path.index.get_level_values(0) and len(path.loc[c]) > 1:
+                    lines.append(f"  Along the ridge beyond the design, η measured (%/s): {path_text(path.loc[c])}.")
                 continue
             lines.append(f"  {name} ({text(check.frequency_hz)} Hz, {text(check.amplitude_mm)} mm, "
                          f"{text(check.angle_deg)}°, D {text(check.throw_number)}): "
