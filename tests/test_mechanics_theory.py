@@ -11,9 +11,8 @@ at 0.5 %. Everything is measured from the public ``dem.run`` dataset; theory com
 pairs + walls + friction (stuck contacts, static loads) · the same with rolling friction
 (twisting pair, Hertz impacts) · pairs + clumps (torque-free clumps).
 
-``test_static_load_is_carried_by_the_elastic_force`` is an expected failure (strict): it
-shows an engine defect found while writing these tests (see its reason); it turns into an
-error, to be unmarked, once the engine is fixed.
+``test_static_load_is_carried_by_the_elastic_force`` checks the static overlaps at 1e-3: it
+found a defect of model version 2's implicit normal damping (see its docstring), fixed since.
 """
 from __future__ import annotations
 

@@ -19,6 +19,8 @@ from dem.faces import plot
 from dem.study import campaign
 from dem.model.deck import Screen, vibration_direction
 
+from _dem_theory import G, SAND, STEEL, e_star, sphere_mass, static_overlap
+
 SMALL = dict(fidelity="quick", count=30, time_limit=1.5)
 
 
@@ -86,16 +88,36 @@ def _on_flat_mesh(diameter, s, y, drop=0.3e-3):
     return scene, scr
 
 
+def _resting_heights(r, rw, half, weight, es, mu):
+    """The lowest and highest centre height above the wire axes (m) of a sphere (radius ``r``)
+    carried by four wires (radius ``rw``, at ``half`` from its centre in plan): the contact
+    normal at α from the vertical, cos α = h/(r + r_w) with h = √((r + r_w)² − half²); each
+    contact's normal force F_n with its tangential force F_t (|F_t| ≤ μ F_n) carries a quarter
+    of the ``weight``: F_n cos α ± F_t sin α = W/4, so W/(4(cos α + μ sin α)) ≤ F_n ≤
+    W/(4(cos α − μ sin α)); Hertz's static overlap δ = (3 F_n/(4 E* √r))^(2/3) (a wire counts
+    flat, R* = r) at each bound, and the centre at √((r + r_w − δ)² − half²)."""
+    h = math.sqrt((r + rw) ** 2 - half ** 2)
+    cos, sin = h / (r + rw), half / (r + rw)
+    heights = []
+    for share in (cos - mu * sin, cos + mu * sin):          # the deepest overlap first
+        delta = static_overlap(weight / (4.0 * share), r, es)
+        heights.append(math.sqrt((r + rw - delta) ** 2 - half ** 2))
+    return tuple(heights)
+
+
 def test_large_sphere_stays_on_a_static_mesh():
+    """It rests on the four wires around the aperture, its centre at the height that Hertz's
+    static overlap on each wire leaves (``_resting_heights``: between the bounds of the load
+    the tangential forces may share, with Coulomb's cap), about 0.04 µm below the rigid
+    contact height, and at rest."""
     scene, scr = _on_flat_mesh(1.0e-3, 4.2e-3, 1.4e-3)      # over an aperture centre
     e = Engine(scene)
     e.advance(int(0.05 / scene.dt))
     assert e.bfate[0] == 0 and e.bstate[0] == 1
-    # it rests on the four wires around the aperture, each at p/2 from the centre in plan:
-    # centre above the wire plane by sqrt((r + r_w)^2 - (p/2)^2), less a small static overlap
     r, rw, half = 0.5e-3, 0.35e-3, 0.7e-3
-    expected = math.sqrt((r + rw) ** 2 - half**2)
-    assert abs(e.bx[0, 2] - expected) < 0.05 * r
+    weight = sphere_mass(SAND, 2 * r) * G
+    lo, hi = _resting_heights(r, rw, half, weight, e_star(SAND, STEEL), 0.5)
+    assert lo <= e.bx[0, 2] <= hi, (e.bx[0, 2], lo, hi)
     assert np.linalg.norm(e.bv[0]) < 1e-3
 
 
