@@ -1,4 +1,7 @@
 """The cross-code campaign's design: its settings, its scenes' time step, and LIGGGHTS' run keys."""
+import math
+
+import numpy as np
 import pytest
 
 from dem.banana.presets import banana_screen
@@ -17,13 +20,26 @@ def test_the_three_sweeps_give_18_distinct_settings_the_centre_first():
     assert len(crosscode.engine_runs()) == 18 * len(crosscode.ENGINE_SEEDS)
 
 
+def _rayleigh_step(scene, fraction):
+    """``fraction`` of the Rayleigh time T_R = πR√(ρ/G)/(0.1631ν + 0.8766) of the scene's
+    smallest sphere (the particles' material: the deck's steel is stiffer), from the formula."""
+    sand = next(m for m in scene.materials if m.name == "sand")
+    radius = 0.5 * min(float(np.min(p.diameter)) for p in scene.particles)
+    return fraction * math.pi * radius * math.sqrt(sand.density / sand.shear_modulus) / (0.1631 * sand.poisson + 0.8766)
+
+
 def test_every_cross_code_scene_takes_its_time_step_where_the_presets_is_refused():
     """Spheres for clumps lengthen the Rayleigh time but not the fastest impact: the preset's
-    0.2 T_R is refused at the centre; DT_FRACTION is accepted at all 18 settings."""
+    0.2 T_R is refused at the centre; at all 18 settings the step is DT_FRACTION of the
+    Rayleigh time of the smallest sphere (the standard preset's G, a tenth of Table 1's),
+    computed here from the formula, and the same at every setting (one feed, seed 0)."""
     with pytest.raises(StepTooLargeError, match="dt_fraction"):
         banana_screen(*crosscode.CENTRE, fidelity="standard", spheres_only=True)
-    steps = {banana_screen(*c, fidelity="standard", **crosscode.OVERRIDES).dt for c in crosscode.conditions()}
-    assert len(steps) == 1, "one time step for every setting"
+    scenes = [banana_screen(*c, fidelity="standard", **crosscode.OVERRIDES) for c in crosscode.conditions()]
+    for scene in scenes:
+        assert scene.materials[0].shear_modulus == pytest.approx(0.1 * 23e6, rel=1e-15)
+        assert scene.dt == pytest.approx(_rayleigh_step(scene, crosscode.DT_FRACTION), rel=1e-12)
+    assert len({scene.dt for scene in scenes}) == 1, "one time step for every setting"
 
 
 def test_a_liggghts_key_names_the_version_the_deck_and_the_keywords_not_the_model_version(monkeypatch):
