@@ -156,24 +156,31 @@ def test_same_scene_and_seed_give_the_same_dataset():
 
 SCRIPT = textwrap.dedent("""
     import sys, numba
+    import dem.core.engine
     from dem.banana import presets as scenes
     from dem.core.io import write_run
+    from dem.core.kernels.compiled import make_advance
     from dem.banana.screen_run import run_screen
     assert numba.get_num_threads() == int(sys.argv[2])
+    dem.core.engine.THREADED_MIN_SPHERES = 1          # the threaded step however few spheres are in
     scene = scenes.banana_screen({f}, {a}, {ang}, seed=0, **{tiny!r})
     write_run(run_screen(scene, progress=False), sys.argv[1])
+    print("threaded step called:", bool(make_advance(scene.effects, True).signatures))
 """)
 
 
 def test_the_result_does_not_depend_on_the_number_of_numba_threads(tmp_path):
-    """The engine is serial: 1 and 2 threads give the same dataset, bit for bit."""
+    """The violent run in processes of 1 and 2 numba threads, the threaded step taken from the
+    first sphere on (``THREADED_MIN_SPHERES`` = 1 there; the process of 2 is checked to have
+    called it, the one of 1 to have had none), gives this process's serial dataset bit for bit."""
     code = SCRIPT.format(f=VIOLENT[0], a=VIOLENT[1], ang=VIOLENT[2], tiny=TINY)
     procs = {n: subprocess.Popen([sys.executable, "-c", code, str(tmp_path / f"{n}.nc"), str(n)],
-                                 env={**os.environ, "NUMBA_NUM_THREADS": str(n)},
+                                 env={**os.environ, "NUMBA_NUM_THREADS": str(n)}, stdout=subprocess.PIPE, text=True,
                                  cwd=os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
              for n in (1, 2)}
-    for p in procs.values():
-        assert p.wait(timeout=300) == 0
+    said = {n: p.communicate(timeout=300)[0] for n, p in procs.items()}
+    assert all(p.returncode == 0 for p in procs.values()), said
+    assert said[1].split()[-1] == "False" and said[2].split()[-1] == "True", said
     here = results(run(*VIOLENT))
     for n in procs:
         there = results(read_run(tmp_path / f"{n}.nc"))
