@@ -142,3 +142,30 @@ def equality(old: pd.DataFrame, new: pd.DataFrame, reading: str = READINGS[0]) -
     v_old, v_new = (str(t.model_version.iloc[0]) for t in (old, new))
     counts = counts.assign(**{f"cpu_hours_v{v_old}": cpu_hours(old), f"cpu_hours_v{v_new}": cpu_hours(new)})
     return counts.set_index("alpha")
+
+
+#: the equivalence margin of ``equivalence``: one seed standard deviation (``compare``'s unit)
+MARGIN_SD = 1.0
+
+
+def equivalence(old: pd.DataFrame, new: pd.DataFrame, reading: str = READINGS[0], margin: float = MARGIN_SD,
+                alpha: float = 0.05) -> dict:
+    """Whether the versions are equal in their statistics, one value per condition: the two cut
+    sizes' ``difference_in_sd`` averaged (they are computed from the same runs, so not
+    independent), and Welch's smaller p of the two, Bonferroni-corrected (× 2).
+
+    TOST on the conditions' mean difference d̄ (in seed sd): equivalent within ±``margin``
+    where the two one-sided t tests (n − 1 degrees of freedom) both reject at ``alpha``, i.e.
+    the 1 − 2·``alpha`` confidence interval (``lo``, ``hi``) lies inside ±margin; ``p_tost`` the
+    larger one-sided p. Beside it, the count of conditions whose corrected p is below
+    ``alpha`` and the binomial probability of at least that many by chance (``chance_p``)."""
+    table = compare(old, new, reading)
+    per = table.groupby(CONDITION).agg(d=("difference_in_sd", "mean"), p=("p", "min"))
+    n, mean = len(per), float(per.d.mean())
+    se = float(per.d.std(ddof=1)) / np.sqrt(n)
+    half = float(stats.t.ppf(1.0 - alpha, n - 1) * se)
+    p_tost = max(float(stats.t.sf((mean + margin) / se, n - 1)), float(stats.t.cdf((mean - margin) / se, n - 1)))
+    significant = int((np.minimum(2.0 * per.p, 1.0) < alpha).sum())
+    return {"conditions": n, "mean_difference_sd": mean, "lo": mean - half, "hi": mean + half, "margin": margin,
+            "p_tost": p_tost, "equivalent": bool(p_tost < alpha), "significant": significant,
+            "chance_p": float(stats.binom.sf(significant - 1, n, alpha))}
