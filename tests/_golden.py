@@ -4,9 +4,13 @@ them, and recomputed by the suite bit for bit (``test_golden.py``).
 Regenerate them only together with a raised ``dem.MODEL_VERSION``, or when a golden scene itself
 changes (the screen uses the quick preset): ``.venv/bin/python tests/_golden.py``.
 
-A CPU type whose numpy and LAPACK compute the clump shapes' mass constants in other last bits
-(``dem.model.shapes.constants_digest``) has golden runs of its own, ``<name>.<digest>.nc``,
-made by the same model version with ``.venv/bin/python tests/_golden.py --platform``.
+Each golden file stores, in its attribute ``constants_digest``, the digest of the clump shapes'
+mass constants (``dem.model.shapes.constants_digest``) of the machine that made it: machines
+with the same digest compute the same bits, so the suite recomputes a golden run bit for bit
+wherever the digests agree and skips only where they say another CPU type. The reference runs
+were made on the compendium's machine (digest 438f921942dd); another CPU type may have golden
+runs of its own, ``<name>.<digest>.nc``, made by the same model version with
+``.venv/bin/python tests/_golden.py --platform``.
 """
 from __future__ import annotations
 
@@ -23,6 +27,8 @@ from dem.core.io import write_run
 from dem.model.shapes import constants_digest
 
 HERE = Path(__file__).resolve().parent / "golden"
+#: the attribute of a golden file that holds its machine's ``constants_digest``
+DIGEST = "constants_digest"
 
 
 def screen_scene():
@@ -76,6 +82,7 @@ def main(argv=None):
     platform = constants_digest() if ap.parse_args(argv).platform else None
     for name, make in GOLDEN.items():
         ds = dem.run(make())
+        ds.attrs[DIGEST] = constants_digest()
         write_run(ds, path_of(name, platform))
         print(f"{path_of(name, platform)}: MODEL_VERSION {ds.attrs['model_version']}, {ds.attrs['steps']} steps")
 
