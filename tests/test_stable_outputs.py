@@ -1,20 +1,25 @@
-"""The written outputs do not carry digits the results cannot support: with every run's η moved
-by a relative 1e-9 (what another CPU type does to the analysis, and more), ``make reproduce``
-writes the same bytes in every table, and the figures drawn from the same rounded values.
+"""The written outputs do not carry digits the results cannot support: with every run's clock
+stretched by a relative 1e-9 (what another CPU type does to the analysis, and more), ``make
+reproduce`` writes the same bytes in every table, and the figures drawn from the same rounded
+values.
 
 Two copies of the project (its package, notebooks and shipped data) are reproduced at CI's
-quick fidelity, seeds 0 and 1, at once: one as shipped, one with the η of every run file
-multiplied by 1 + 1e-9. Real papermill runs in the project's kernel, which imports each copy's
-package (PYTHONPATH goes before the checkout's own path); nothing is simulated (the runs are
-shipped)."""
+quick fidelity, seeds 0 and 1, at once: one as shipped, one with every run file ``_moved``:
+its times (s) × (1 + 1e-9) and its stored η ÷ (1 + 1e-9), so that η moves alike where it is
+read (the quick tables) and where it is recomputed from the particles' times (the cross-code
+outputs, and every sieving time t). Real papermill runs in the project's kernel, which imports
+each copy's package (PYTHONPATH goes before the checkout's own path); nothing is simulated (the
+runs are shipped)."""
 import os
 import shutil
 import subprocess
 import sys
 
+import pytest
+
 from dem.core.io import read_run, write_run
 from dem.paths import DATA, ROOT
-from dem.study import crosscode, reproduction
+from dem.study import crosscode, reproduction, tables
 
 SEEDS = [0, 1]
 RELATIVE = 1e-9
@@ -40,10 +45,43 @@ def _perturb(root):
     cross += [run.path(root / "data" / "runs" / "liggghts") for run in dict.fromkeys(crosscode.liggghts_runs() + crosscode.bracket_runs())]
     cross = [p for p in cross if p.exists()]
     for path in paths + cross:
-        ds = read_run(path)
-        ds["efficiency"] = ds["efficiency"] * (1.0 + RELATIVE)
-        write_run(ds, path)
+        write_run(_moved(read_run(path)), path)
     return len(paths), len(cross)
+
+
+def _moved(ds):
+    """A run dataset with its clock stretched: every variable and coordinate in s × (1 +
+    RELATIVE), the stored η ÷ (1 + RELATIVE) (η = E/t), all else kept."""
+    out = ds.copy()
+    for name in [n for n, v in ds.variables.items() if v.attrs.get("units") == "s"]:
+        moved = ds[name].copy(data=ds[name].values * (1.0 + RELATIVE))
+        out = out.assign_coords({name: moved}) if name in ds.coords else out.assign({name: moved})
+    out["efficiency"] = ds["efficiency"] / (1.0 + RELATIVE)
+    return out
+
+
+def test_a_moved_run_moves_what_every_output_reads_by_the_relative_step():
+    """What the quick tables read (the stored η, ``tables.efficiencies``' t) and what the
+    cross-code outputs recompute (``crosscode.summary``'s η and t, the friction check's unpegged
+    residence) each move by 1e-9 relative (within 1e-12, rounding) in a ``_moved`` run: neither
+    half of the stability check is left unperturbed."""
+    run = crosscode.engine_runs()[0]
+    ds = read_run(run.path())
+    moved = _moved(ds)
+
+    def change(a, b):
+        return abs(b / a - 1.0)
+
+    for reading in ("residence", "process"):
+        a, b = (tables.efficiencies([run], [x], reading).iloc[0] for x in (ds, moved))
+        assert change(a["eta_0.7mm"], b["eta_0.7mm"]) == pytest.approx(RELATIVE, abs=1e-12)
+        assert change(a.sieving_time_s, b.sieving_time_s) == pytest.approx(RELATIVE, abs=1e-12)
+    a, b = crosscode.summary(ds), crosscode.summary(moved)
+    for q in ("eta_0.6", "eta_0.7", "residence_s"):
+        assert change(a[q], b[q]) == pytest.approx(RELATIVE, abs=1e-12), q
+    cap = 0.865e-3
+    assert change(crosscode.unpegged_residence(ds, cap), crosscode.unpegged_residence(moved, cap)) == \
+        pytest.approx(RELATIVE, abs=1e-12)
 
 
 def _reproduce(copy):
@@ -71,4 +109,4 @@ def test_eta_moved_by_1e_9_writes_the_same_tables_and_figures(tmp_path):
     tables = [n for n in names if n.endswith((".csv", ".md"))]
     assert len(tables) >= 40 and {"fits_frequency.csv", "table5.md", "peaks.csv", "tableA1.csv"} <= set(tables)
     differ = [n for n in names if (a / n).read_bytes() != (b / n).read_bytes()]
-    assert not differ, f"written differently after η moved by {RELATIVE:g}: {differ}"
+    assert not differ, f"written differently after the runs' clocks moved by {RELATIVE:g}: {differ}"
