@@ -86,7 +86,7 @@ def test_the_shipped_summary_of_this_version_is_fresh_and_holds_each_run_files_e
     for (f, a, ang, seed), rows in shipped.groupby([*CONDITION, "seed"]):
         with xr.open_dataset(campaign.spec(f, a, ang, "standard", seed).path()) as ds:
             stored = ds["efficiency"].sel(reading=rows.reading.to_numpy(), cut_size=[0.6e-3, 0.7e-3]).values
-        np.testing.assert_allclose(rows[["eta_0.6mm", "eta_0.7mm"]].to_numpy(float), stored, rtol=1e-12)
+        np.testing.assert_array_equal(rows[["eta_0.6mm", "eta_0.7mm"]].to_numpy(float), stored)
     pd.testing.assert_frame_equal(shipped, versions.summary(), check_exact=False, rtol=1e-12)
 
 
