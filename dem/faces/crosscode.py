@@ -5,18 +5,23 @@ from __future__ import annotations
 
 import argparse
 
-from dem.study import campaign, crosscode
+from dem.study import campaign, crosscode, seedset
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m dem.faces.crosscode", description=__doc__)
     ap.add_argument("--code", choices=("liggghts", "engine", "both"), default="both")
-    ap.add_argument("--liggghts-seeds", type=int, nargs="+", default=list(crosscode.LIGGGHTS_SEEDS))
-    ap.add_argument("--engine-seeds", type=int, nargs="+", default=list(crosscode.ENGINE_SEEDS))
+    ap.add_argument("--liggghts-seeds", nargs="+", default=[str(s) for s in crosscode.LIGGGHTS_SEEDS])
+    ap.add_argument("--engine-seeds", nargs="+", default=[str(s) for s in crosscode.ENGINE_SEEDS])
     ap.add_argument("--centre-only", action="store_true", help="only the centre condition")
     ap.add_argument("--nice", type=int, default=19, help="niceness of the LIGGGHTS process")
     ap.add_argument("--keep-work", action="store_true", help="keep each LIGGGHTS run's folder in build/liggghts/")
     a = ap.parse_args(argv)
+    try:
+        a.liggghts_seeds = seedset.option(a.liggghts_seeds, "--liggghts-seeds")
+        a.engine_seeds = seedset.option(a.engine_seeds, "--engine-seeds")
+    except ValueError as err:
+        ap.error(str(err))
     centre = lambda r: (r.frequency_hz, r.amplitude_mm, r.angle_deg) == crosscode.CENTRE  # noqa: E731
     if a.code in ("liggghts", "both"):
         runs = [r for r in crosscode.campaign_runs(a.liggghts_seeds) if centre(r) or not a.centre_only]

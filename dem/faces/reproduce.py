@@ -14,12 +14,12 @@ from pathlib import Path
 from jupyter_client.manager import AsyncKernelManager
 from traitlets import default
 
-from dem.faces import parameters, readme
+from dem.faces import kernel, parameters, readme
 from dem.paths import FIGURES, ROOT
-from dem.study import accuracy, campaign, reproduction, robustness, versions
+from dem.study import accuracy, campaign, reproduction, robustness, seedset, versions
 
 NOTEBOOKS = ROOT / "notebooks"
-KERNEL = "banana-dem"
+KERNEL = kernel.NAME
 #: (notebook, extra parameters) in the order they run
 PLAN = [("single_factor", {"factor": "frequency"}), ("single_factor", {"factor": "amplitude"}),
         ("single_factor", {"factor": "angle"}), ("screen_snapshot", {}), ("sieve_analysis", {}),
@@ -66,13 +66,18 @@ def execute(notebook: Path, out: Path, params: dict) -> Path:
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m dem.faces.reproduce", description=__doc__)
     ap.add_argument("--fidelity", default="standard", choices=("quick", "standard", "paper"))
-    ap.add_argument("--seeds", type=int, nargs="+", default=DEFAULT_SEEDS)
+    ap.add_argument("--seeds", nargs="+", default=[str(s) for s in DEFAULT_SEEDS],
+                    help="distinct whole numbers >= 0, as words or one list (0 1 2 or 0,1,2)")
     ap.add_argument("--figures-dir", type=Path, default=None,
                     help="where figures and tables go (default: figures/ at the defaults, else build/figures/<label>/)")
     ap.add_argument("--scheduler", default=None,
                     help='dask scheduler address ("tcp://host:8786") or "local"; default: local processes')
     ap.add_argument("--workers", type=int, default=None)
     a = ap.parse_args(argv)
+    try:
+        a.seeds = seedset.option(a.seeds, "--seeds")
+    except ValueError as err:
+        ap.error(str(err))
     t0 = time.perf_counter()
     runs = reproduction.runs(a.fidelity, a.seeds)
     done = campaign.ensure(runs, workers=a.workers, scheduler=a.scheduler)

@@ -46,6 +46,7 @@ from dem.core.io import CHECKPOINT_SECONDS, read_run, write_run
 from dem.core.provenance import described, digest
 from dem.paths import DATA
 from dem.study import orthogonal as orthogonal_design
+from dem.study import seedset
 from dem.version import MODEL_VERSION
 
 RUNS = DATA / "runs"
@@ -114,7 +115,7 @@ def spec(frequency_hz, amplitude_mm, angle_deg, fidelity="standard", seed=0, **o
 
 def replicated_seeds(seeds) -> tuple:
     """``seeds`` and as many more after the largest (e.g. 0, 1, 2 → 0, 1, 2, 3, 4, 5)."""
-    seeds = tuple(int(s) for s in seeds)
+    seeds = seedset.distinct(seeds)
     top = max(seeds) + 1
     return seeds + tuple(range(top, top + len(seeds)))
 
@@ -134,6 +135,7 @@ def sweep(table, factor, fidelity, seeds, overrides) -> list:
     """The runs of the sweep ``table[factor]`` = (levels, frequency Hz, amplitude mm, angle °;
     the swept one None), each level with ``seeds_at`` its setting (``seeds`` or more)."""
     levels, f, a, ang = table[factor]
+    seeds = seedset.distinct(seeds)
     out = []
     for x in levels:
         vals = {"frequency": f, "amplitude": a, "angle": ang, factor: x}
@@ -158,6 +160,7 @@ def table2(factor, fidelity="standard", seeds=(0,), **overrides) -> list:
 def orthogonal(fidelity="standard", seeds=(0,), **overrides) -> list:
     """The 16 runs of the L16 orthogonal design (Tables 3 and 4), in Table 4's order."""
     table = orthogonal_design.settings(orthogonal_design.L16)
+    seeds = seedset.distinct(seeds)
     return [spec(f, a, ang, fidelity, s, **overrides)
             for f, a, ang in table[list(orthogonal_design.PARAMETERS)].itertuples(index=False) for s in seeds]
 

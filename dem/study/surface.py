@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from dem.study import campaign
+from dem.study import campaign, seedset
 
 #: the three factors, as RunSpec fields (Hz, mm, °)
 PARAMETERS = ("frequency_hz", "amplitude_mm", "angle_deg")
@@ -77,6 +77,7 @@ DESIGN = Design(CENTRE, REACH)
 
 def runs(fidelity: str = "standard", seeds=campaign.DEFAULT_SEEDS, design: Design = DESIGN) -> list:
     """The design's runs: every point at ``seeds``, the centre at ``campaign.replicated_seeds``."""
+    seeds = seedset.distinct(seeds)
     out = []
     for row in design.points().itertuples(index=False):
         for s in (campaign.replicated_seeds(seeds) if row.kind == "centre" else seeds):
