@@ -1,6 +1,7 @@
 # The compendium's commands. Every target builds .venv from environment.txt when it is missing.
 PY        := .venv/bin/python
 KERNEL    := banana-dem
+KERNELSPEC := .venv/share/jupyter/kernels/$(KERNEL)/kernel.json
 FIDELITY  ?= standard
 SCHEDULER ?=
 SEEDS     ?=
@@ -12,14 +13,18 @@ export PYTHONHASHSEED := 0
 
 .PHONY: setup test bench profile reproduce crosscode timings lab clean
 
-setup: .venv/.ready
+setup: .venv/.ready $(KERNELSPEC)
 
 .venv/.ready: environment.txt
 	python3 -m venv .venv
 	.venv/bin/pip install --quiet --upgrade pip
 	.venv/bin/pip install --quiet -r environment.txt
 	$(PY) -c "import site, pathlib; pathlib.Path(site.getsitepackages()[0], 'banana_dem.pth').write_text('$(CURDIR)\n')"
-	$(PY) -m ipykernel install --sys-prefix --name $(KERNEL) --display-name "banana-screen DEM" >/dev/null
+	touch $@
+
+# the notebooks' kernel (dem.faces.kernel), rewritten when its launcher changes
+$(KERNELSPEC): .venv/.ready dem/faces/kernel.py
+	$(PY) -m dem.faces.kernel install >/dev/null
 	touch $@
 
 # in parallel, one worker per core; a module's tests stay on one worker (its fixtures run once)

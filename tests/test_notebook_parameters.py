@@ -30,6 +30,7 @@ def _papermill(cwd, *params):
 def _outputs(nb_path) -> str:
     nb = nbformat.read(nb_path, as_version=4)
     return "\n".join(o.get("text", "") + "".join(o.get("data", {}).get("text/plain", ""))
+                     + "".join(o.get("data", {}).get("text/markdown", ""))
                      + o.get("evalue", "") for c in nb.cells for o in c.get("outputs", []))
 
 
@@ -43,7 +44,7 @@ def test_relative_figures_dir_lands_in_the_project_and_lists_parse(tmp_path):
             "fig08_sieve_analysis.csv", "fig08_sieve_analysis.md", "fig08_sieve_analysis.pdf",
             "fig08_sieve_analysis.png"]
         assert sorted(p.name for p in tmp_path.iterdir()) == ["out.ipynb"]   # nothing beside it
-        assert f"figures and tables go to {ROOT / rel}" in _outputs(tmp_path / "out.ipynb")
+        assert f"figures and tables go to `{ROOT / rel}`" in _outputs(tmp_path / "out.ipynb")
     finally:
         shutil.rmtree(ROOT / rel, ignore_errors=True)
 
@@ -58,14 +59,19 @@ def test_a_misspelt_parameter_stops_the_notebook_with_the_allowed_names(tmp_path
 
 
 def test_a_rerun_at_other_parameters_leaves_the_shipped_figures_and_says_where_it_writes(tmp_path):
-    """The README's papermill example, run from another folder without a figures_dir."""
+    """The README's papermill example, run from another folder without a figures_dir (and with
+    papermill echoing the notebook's output): it says once where it writes, and the kernel
+    does not warn of its plain TCP on the loopback."""
     shipped = {p.name: p.read_bytes() for p in FIGURES.glob("fig08_sieve_analysis.*")}
     folder = BUILD / "figures" / "quick_seeds-0-1"
     existed = folder.exists()
     try:
-        done = _papermill(tmp_path, "-p", "fidelity", "quick", "-p", "seeds", "0,1")
+        done = _papermill(tmp_path, "-p", "fidelity", "quick", "-p", "seeds", "0,1", "--log-output")
         assert done.returncode == 0, done.stderr[-2000:]
-        assert f"figures and tables go to {folder} (not figures/" in done.stderr     # on the terminal
+        said = f"figures and tables go to {folder} (not figures/, which holds make reproduce's"
+        assert done.stderr.count(said) == 1   # on the terminal once, the notebook's log included
+        assert "figures and tables go to" not in done.stdout
+        assert "without encryption" not in done.stderr       # the kernel listens on the loopback
         assert sorted(p.name for p in folder.glob("fig08_sieve_analysis.*")) == sorted(shipped)
         assert {p.name: p.read_bytes() for p in FIGURES.glob("fig08_sieve_analysis.*")} == shipped
         assert sorted(p.name for p in tmp_path.iterdir()) == ["out.ipynb"]
@@ -89,7 +95,8 @@ def test_make_reproduces_notebook_runs_show_the_cells_warnings_and_no_kernel_cha
         assert chatter not in done.stderr + done.stdout
     plain = subprocess.run([*PAPERMILL, str(notebook), str(tmp_path / "plain.ipynb")], cwd=tmp_path,
                            capture_output=True, text=True, timeout=600)
-    assert "Kernel is running over TCP without encryption" in plain.stderr    # what it would say
+    assert plain.returncode == 0, plain.stderr[-2000:]
+    assert "without encryption" not in plain.stderr      # a plain papermill run: the kernel is on the loopback
 
 
 #: the type a parameter's comment names, as a check of its default value
@@ -109,3 +116,15 @@ def test_every_notebook_parameter_names_its_type_for_papermill_help():
             default = ast.literal_eval(p["default"])
             assert TYPE_OF[p["inferred_type_name"]](default), f"{path.name}: {name} = {p['default']}"
             assert name in CHECKS and p["help"], f"{path.name}: {name}"
+
+
+def test_the_kernel_drops_the_plain_tcp_warning_on_the_loopback_only():
+    import logging
+    from types import SimpleNamespace
+
+    from dem.faces.kernel import PLAIN_TCP, LoopbackTcp
+    record = lambda msg: logging.LogRecord("IPKernelApp", logging.WARNING, "", 0, msg, (), None)  # noqa: E731
+    for ip, kept in (("127.0.0.1", False), ("::1", False), ("localhost", False), ("10.0.0.1", True),
+                     ("0.0.0.0", True), ("kernels.example", True)):
+        assert LoopbackTcp(SimpleNamespace(ip=ip)).filter(record(PLAIN_TCP + ". All communication")) is kept, ip
+    assert LoopbackTcp(SimpleNamespace(ip="127.0.0.1")).filter(record("Heartbeat failed"))

@@ -203,7 +203,7 @@ def test_a_single_seed_number_is_a_list_of_one():
     assert parameters.check(scheduler="local", cut_size_mm=0.7) == {"scheduler": "local", "cut_size_mm": 0.7}
 
 
-ALLOWED_SEEDS = r"allowed: a non-empty list of whole numbers >= 0"
+ALLOWED_SEEDS = r"allowed: a non-empty list of distinct whole numbers >= 0"
 ALLOWED_SCHEDULER = r'allowed: None, "local" or "tcp://host:port" \(port 1–65535\)'
 
 
@@ -212,8 +212,14 @@ ALLOWED_SCHEDULER = r'allowed: None, "local" or "tcp://host:port" \(port 1–655
     ("fidelity", None, r"fidelity = None is not a preset"),
     ("seeds", [], r"seeds = \[\] is not a list of seeds; " + ALLOWED_SEEDS),
     ("seeds", 0.5, r"seeds = 0.5 is not a list of seeds"),
-    ("seeds", "zero", r"seeds = 'zero' is not a list of seeds"),
-    ("seeds", "0,x", r"seeds = '0,x' is not a list of seeds"),
+    ("seeds", "zero", r"seeds = 'zero': 'zero' is not a whole number >= 0"),
+    ("seeds", "0,x", r"seeds = '0,x': 'x' is not a whole number >= 0; " + ALLOWED_SEEDS),
+    ("seeds", "0,1,,2", r"seeds = '0,1,,2': item 3 is empty; " + ALLOWED_SEEDS),
+    ("seeds", "0,1,", r"seeds = '0,1,': item 3 is empty"),
+    ("seeds", "[]", r"seeds = '\[\]' is not a list of seeds"),
+    ("seeds", "0,0", r"seeds = \[0, 0\]: seed 0 is repeated \(each seed is one feed, counted once\); " + ALLOWED_SEEDS),
+    ("seeds", [1, 2, 1], r"seeds = \[1, 2, 1\]: seed 1 is repeated"),
+    ("seeds", "True", r"seeds = 'True': 'True' is not a whole number"),
     ("seeds", "[0, -1]", r"seeds = \[0, -1\]: -1 is not a whole number >= 0"),
     ("seeds", [0, -1], r"seeds = \[0, -1\]: -1 is not a whole number >= 0; " + ALLOWED_SEEDS),
     ("seeds", [1.5], r"seeds = \[1.5\]: 1.5 is not a whole number"),
@@ -225,6 +231,8 @@ ALLOWED_SCHEDULER = r'allowed: None, "local" or "tcp://host:port" \(port 1–655
     ("scheduler", "tcp://host:99999", r"scheduler = 'tcp://host:99999' is not"),
     ("scheduler", 8786, r"scheduler = 8786 is not"),
     ("factor", "speed", r"factor = 'speed' is not one of frequency, amplitude, angle"),
+    ("factor", "freqency", r"factor = 'freqency' is not one of frequency, amplitude, angle \(did you mean 'frequency'\?\)$"),
+    ("fidelity", "quik", r"fidelity = 'quik' is not a preset; allowed: paper, standard, quick \(did you mean 'quick'\?\)$"),
     ("factor", ["angle"], r"factor = \['angle'\] is not one of"),
     ("cut_size_mm", 0.65, r"cut_size_mm = 0.65 is not a cut size of the paper; allowed: 0.6 or 0.7 mm"),
     ("cut_size_mm", 0.7e-3, r"cut_size_mm = 0.0007 is not a cut size"),

@@ -22,6 +22,7 @@ from dem.banana.presets import FIDELITY
 from dem.banana.sieving import CUT_SIZES, READINGS
 from dem.errors import check_range
 from dem.paths import BUILD, FIGURES, ROOT
+from dem.study import seedset
 from dem.study.campaign import DEFAULT_SEEDS, SWEEPS
 from dem.study.findings import ORTHOGONAL_CUT_SIZE
 
@@ -33,37 +34,19 @@ INJECTED = "# Parameters"
 def fidelity(value) -> str:
     """One of the presets (quick | standard | paper)."""
     if not isinstance(value, str) or value not in FIDELITY:
-        raise ValueError(f"fidelity = {value!r} is not a preset; allowed: {', '.join(FIDELITY)}")
+        raise ValueError(f"fidelity = {value!r} is not a preset; allowed: {', '.join(FIDELITY)}"
+                         + _did_you_mean(value, FIDELITY))
     return value
 
 
 def seeds(value) -> list:
-    """A non-empty list of whole numbers >= 0; text as typed after ``-p seeds`` ("[0, 1]",
-    "0,1", "0 1") and a single whole number are read as that list."""
-    allowed = 'allowed: a non-empty list of whole numbers >= 0, e.g. [0, 1, 2], "[0, 1]" or "0,1"'
+    """A non-empty list of distinct whole numbers >= 0 (``dem.study.seedset``); text as typed
+    after ``-p seeds`` ("[0, 1]", "0,1", "0 1") and a single whole number are read as that list."""
     if isinstance(value, str):
-        value = _number_list(value)
+        value = seedset.parse(value)
     elif isinstance(value, numbers.Integral) and not isinstance(value, bool):
         value = [value]
-    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) == 0:
-        raise ValueError(f"seeds = {value!r} is not a list of seeds; {allowed}")
-    for s in value:
-        if isinstance(s, bool) or not isinstance(s, numbers.Real) or not math.isfinite(s) \
-                or s != int(s) or s < 0:
-            raise ValueError(f"seeds = {value!r}: {s!r} is not a whole number >= 0; {allowed}")
-    return [int(s) for s in value]
-
-
-def _number_list(text: str):
-    """ "[0, 1]", "0,1" or "0 1" as a list of the numbers written; other text unchanged."""
-    body = text.strip()
-    if body.startswith("[") and body.endswith("]"):
-        body = body[1:-1]
-    try:
-        items = [ast.literal_eval(t) for t in re.split(r"[,\s]+", body.strip()) if t]
-    except (ValueError, SyntaxError):
-        return text
-    return items if items and all(isinstance(v, numbers.Real) for v in items) else text
+    return list(seedset.distinct(value))
 
 
 #: the parameters that change what a notebook writes, at ``make reproduce``'s defaults: the
@@ -123,7 +106,7 @@ def scheduler(value):
 def factor(value) -> str:
     """A swept factor: frequency | amplitude | angle."""
     if not isinstance(value, str) or value not in SWEEPS:
-        raise ValueError(f"factor = {value!r} is not one of {', '.join(SWEEPS)}")
+        raise ValueError(f"factor = {value!r} is not one of {', '.join(SWEEPS)}" + _did_you_mean(value, SWEEPS))
     return value
 
 
@@ -140,7 +123,8 @@ def cut_size_mm(value) -> float:
 def reading(value) -> str:
     """A reading of Eq. 10's t (dem.screening.READINGS: residence | process)."""
     if not isinstance(value, str) or value not in READINGS:
-        raise ValueError(f"reading = {value!r} is not a reading of Eq. 10's t; allowed: {', '.join(READINGS)}")
+        raise ValueError(f"reading = {value!r} is not a reading of Eq. 10's t; allowed: {', '.join(READINGS)}"
+                         + _did_you_mean(value, READINGS))
     return value
 
 
@@ -169,18 +153,44 @@ def check(**params) -> dict:
     if chosen:
         out["figures_dir"] = folder(**out)
     if "figures_dir" in out and injected is not None:
-        print(f"figures and tables go to {out['figures_dir']}")
-        if chosen and sys.__stderr__ is not None:
-            why = "" if out["figures_dir"] == FIGURES else \
-                " (not figures/: the parameters are not make reproduce's defaults; figures_dir names a folder)"
-            print(f"figures and tables go to {out['figures_dir']}{why}", file=sys.__stderr__, flush=True)
+        _say_where(out["figures_dir"], chosen)
     return out
+
+
+def _say_where(folder: Path, chosen: bool):
+    """Say once where a notebook writes: in the notebook as Markdown alone (which papermill's
+    ``--log-output`` does not echo) and, where the folder was chosen here, on the terminal
+    that runs the kernel."""
+    from IPython.display import display
+    why = "" if not chosen or folder == FIGURES else \
+        " (not figures/, which holds make reproduce's: these parameters differ from its defaults; " \
+        "figures_dir = a folder writes there instead)"
+    display({"text/markdown": f"figures and tables go to `{folder}`{why}"}, raw=True)
+    if chosen:
+        _on_terminal(f"figures and tables go to {folder}{why}")
+
+
+def _on_terminal(line: str):
+    """Write ``line`` to the kernel's own stderr, not into the notebook: where ipykernel
+    captures file descriptor 2, its stderr's fileno() is the terminal's copy; else fd 2 is it."""
+    try:
+        fd = sys.stderr.fileno()
+    except (OSError, ValueError, AttributeError):
+        fd = sys.__stderr__.fileno() if sys.__stderr__ is not None else None
+    if fd is not None:
+        os.write(fd, f"{line}\n".encode())
 
 
 def _unknown(name, allowed, what) -> str:
     close = difflib.get_close_matches(name, list(allowed), n=1)
     hint = f" (did you mean {close[0]!r}?)" if close else ""
     return f"unknown notebook parameter {name!r}{hint}; {what}: {', '.join(allowed)}"
+
+
+def _did_you_mean(value, allowed) -> str:
+    """ " (did you mean 'frequency'?)" for a misspelt text ``value`` close to one of ``allowed``; "" else."""
+    close = difflib.get_close_matches(value, list(allowed), n=1) if isinstance(value, str) else []
+    return f" (did you mean {close[0]!r}?)" if close else ""
 
 
 def _injected():
