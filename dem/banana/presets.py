@@ -38,7 +38,11 @@ class ScreenSetup:
     rolling friction; time_limit (s); output_interval (s) of the time series;
     reference_slope_deg: the deck the vibration angle is measured from; size_means (m): the
     means of the feed's equal-count size populations (one mean: a feed of that one only);
-    size_sd (m): the standard deviation of each population; left_fraction: the run ends when this share of the fed mass has left the screen."""
+    size_sd (m): the standard deviation of each population; left_fraction: the run ends when
+    this share of the fed mass has left the screen. The deck: slopes_deg (°) of its panels
+    from the feed end (their count is the panel count), panel_length (m) of each in
+    horizontal projection, aperture and wire_diameter (m) of its square mesh; a periodic width
+    must be a whole number of the pitch, aperture + wire_diameter."""
 
     width: float = PAPER_WIDTH
     periodic: bool = False
@@ -55,6 +59,10 @@ class ScreenSetup:
     size_means: tuple = SizeDistribution.means
     size_sd: float = SizeDistribution.sd
     left_fraction: float = 0.99
+    slopes_deg: tuple = PAPER_SLOPES_DEG
+    panel_length: float = Screen.panel_length
+    aperture: float = Screen.aperture
+    wire_diameter: float = Screen.wire_diameter
 
     @property
     def feed_rate(self) -> float:
@@ -112,8 +120,7 @@ def banana_screen(frequency_hz: float, amplitude_mm: float, angle_deg: float,
                     ("sand", "steel"): Interaction(**roll(PARTICLE_DECK))}
     motion = Vibration(frequency_hz, amplitude_mm * 1e-3,
                        vibration_direction(angle_deg, s.reference_slope_deg))
-    screen = Screen("steel", PAPER_SLOPES_DEG, width=s.width, motion=motion)
-    top = screen.vertices()[0, 2]
+    screen = _deck(s, motion)
     walls = [Plane((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), "steel", motion=motion)]       # back wall
     if not s.periodic:
         walls += [Plane((0.0, 0.0, 0.0), (0.0, 1.0, 0.0), "steel", motion=motion),
@@ -122,8 +129,10 @@ def banana_screen(frequency_hz: float, amplitude_mm: float, angle_deg: float,
     r_max = 0.5 * sizes.range[1] * 1.3
     y_lo, y_hi = (0.0, s.width) if s.periodic else (r_max, s.width - r_max)
     x_lo = motion.amplitude * abs(motion.direction[0]) + r_max + 1e-3   # clear of the back wall's stroke
+    x_hi = min(x_lo + 20e-3, screen.discharge_x - r_max)
+    top = _feed_base(screen, x_lo, x_hi)
     feed = Feed(s.feed_count, s.feed_rate, lower=(x_lo, y_lo, top + 4e-3),
-                upper=(x_lo + 20e-3, y_hi, top + 14e-3), sizes=sizes,
+                upper=(x_hi, y_hi, top + 14e-3), sizes=sizes,
                 shapes=("sphere",) if s.spheres_only else SHAPE_NAMES)
     check_range("left_fraction", s.left_fraction, 0.5, 1.0, "", closed_low=True, closed_high=True)
     _check_feed_time(s)
@@ -131,8 +140,10 @@ def banana_screen(frequency_hz: float, amplitude_mm: float, angle_deg: float,
     drawn = feed.draw(rng)
     _check_feed_sizes(drawn["diameter"], sizes, s, seed)
     margin = 5e-3
-    domain = Box((-margin, 0.0 if s.periodic else -margin, -0.03),
-                 (screen.discharge_x + 0.03, s.width if s.periodic else s.width + margin, top + 0.03),
+    heights = screen.vertices()[:, 2]
+    domain = Box((-margin, 0.0 if s.periodic else -margin, min(heights.min(), 0.0) - 0.03),
+                 (screen.discharge_x + 0.03, s.width if s.periodic else s.width + margin,
+                  max(heights.max(), top) + 0.03),
                  periodic=(False, s.periodic, False))
     parts = dict(
         materials=[sand, steel], interactions=interactions,
@@ -156,6 +167,35 @@ def banana_screen(frequency_hz: float, amplitude_mm: float, angle_deg: float,
             f"{amplitude_mm:g}): {err}") from None
     object.__setattr__(scene, "setup", s)
     return scene
+
+
+def _deck(s: ScreenSetup, motion: Vibration) -> Screen:
+    """The woven-wire deck of ``s``; a periodic width that is not a whole number of the mesh's
+    pitch is refused here, in the setup's own words, with the widths allowed."""
+    try:
+        screen = Screen("steel", s.slopes_deg, panel_length=s.panel_length, wire_diameter=s.wire_diameter,
+                        aperture=s.aperture, width=s.width, motion=motion)
+    except ValueError as err:
+        raise ValueError(f"banana_screen: {str(err).replace('Screen.', '')}") from None
+    n = s.width / screen.pitch
+    if s.periodic and (abs(n - round(n)) > 1e-6 or round(n) < 1):
+        p = screen.pitch * 1e3
+        k = max(1, math.floor(n))
+        raise ValueError(
+            f"banana_screen: width = {s.width * 1e3:.4g} mm is not a whole number of the mesh's pitch "
+            f"{p:.4g} mm (aperture {s.aperture * 1e3:.4g} + wire_diameter {s.wire_diameter * 1e3:.4g} mm), "
+            f"which the periodic slice needs; allowed: width = k × {p:.4g} mm, the nearest "
+            f"{k * p:.4g} or {(k + 1) * p:.4g} mm (width={k * screen.pitch:.4g} or {(k + 1) * screen.pitch:.4g}, in m)")
+    return screen
+
+
+def _feed_base(screen: Screen, x_lo: float, x_hi: float) -> float:
+    """Height (m) the feed's release box stands on: the deck's feed end, or its highest point
+    under the box (x_lo–x_hi, m) where a panel there rises. The fall from it sets the scene's
+    impact speed."""
+    v = screen.vertices()
+    inside = v[(v[:, 0] > x_lo) & (v[:, 0] < x_hi), 2]
+    return max(v[0, 2], *screen.surface_z([x_lo, x_hi]), *inside)
 
 
 def _refuse_without_lift(frequency_hz: float, amplitude_mm: float):
