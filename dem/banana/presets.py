@@ -120,12 +120,12 @@ def banana_screen(frequency_hz: float, amplitude_mm: float, angle_deg: float,
                     ("sand", "steel"): Interaction(**roll(PARTICLE_DECK))}
     motion = Vibration(frequency_hz, amplitude_mm * 1e-3,
                        vibration_direction(angle_deg, s.reference_slope_deg))
-    screen = _deck(s, motion)
+    sizes = SizeDistribution(means=s.size_means, sd=s.size_sd)
+    screen = _deck(s, motion, sizes)
     walls = [Plane((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), "steel", motion=motion)]       # back wall
     if not s.periodic:
         walls += [Plane((0.0, 0.0, 0.0), (0.0, 1.0, 0.0), "steel", motion=motion),
                   Plane((0.0, s.width, 0.0), (0.0, -1.0, 0.0), "steel", motion=motion)]
-    sizes = SizeDistribution(means=s.size_means, sd=s.size_sd)
     r_max = 0.5 * sizes.range[1] * 1.3
     y_lo, y_hi = (0.0, s.width) if s.periodic else (r_max, s.width - r_max)
     x_lo = motion.amplitude * abs(motion.direction[0]) + r_max + 1e-3   # clear of the back wall's stroke
@@ -169,9 +169,10 @@ def banana_screen(frequency_hz: float, amplitude_mm: float, angle_deg: float,
     return scene
 
 
-def _deck(s: ScreenSetup, motion: Vibration) -> Screen:
+def _deck(s: ScreenSetup, motion: Vibration, sizes: SizeDistribution) -> Screen:
     """The woven-wire deck of ``s``; a periodic width that is not a whole number of the mesh's
-    pitch is refused here, in the setup's own words, with the widths allowed."""
+    pitch is refused here, in the setup's own words, with the nearest widths allowed (wider
+    than twice the largest particle of ``sizes``, as a periodic slice must be)."""
     try:
         screen = Screen("steel", s.slopes_deg, panel_length=s.panel_length, wire_diameter=s.wire_diameter,
                         aperture=s.aperture, width=s.width, motion=motion)
@@ -179,13 +180,15 @@ def _deck(s: ScreenSetup, motion: Vibration) -> Screen:
         raise ValueError(f"banana_screen: {str(err).replace('Screen.', '')}") from None
     n = s.width / screen.pitch
     if s.periodic and (abs(n - round(n)) > 1e-6 or round(n) < 1):
-        p = screen.pitch * 1e3
-        k = max(1, math.floor(n))
+        p, d_max = screen.pitch, sizes.range[1]
+        k_min = math.floor(2.0 * d_max / p) + 1
+        k = max(k_min, math.floor(n))
         raise ValueError(
             f"banana_screen: width = {s.width * 1e3:.4g} mm is not a whole number of the mesh's pitch "
-            f"{p:.4g} mm (aperture {s.aperture * 1e3:.4g} + wire_diameter {s.wire_diameter * 1e3:.4g} mm), "
-            f"which the periodic slice needs; allowed: width = k × {p:.4g} mm, the nearest "
-            f"{k * p:.4g} or {(k + 1) * p:.4g} mm (width={k * screen.pitch:.4g} or {(k + 1) * screen.pitch:.4g}, in m)")
+            f"{p * 1e3:.4g} mm (aperture {s.aperture * 1e3:.4g} + wire_diameter {s.wire_diameter * 1e3:.4g} mm), "
+            f"which the periodic slice needs; allowed: width = k × {p * 1e3:.4g} mm with k >= {k_min} (wider "
+            f"than twice the largest particle's {d_max * 1e3:.3g} mm), the nearest {k * p * 1e3:.4g} or "
+            f"{(k + 1) * p * 1e3:.4g} mm")
     return screen
 
 

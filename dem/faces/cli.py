@@ -15,10 +15,27 @@ from dem.core.io import write_run
 #: exit status of a run that ended at its time limit (without --keep-unfinished)
 UNFINISHED = 3
 REQUIRED = ("--frequency", "--amplitude", "--angle", "--output")
+#: the options of your own screen: flag → (ScreenSetup field, factor to its SI unit, type of
+#: one value, several values, metavar, help)
+SCREEN_OPTIONS = {
+    "--aperture": ("aperture", 1e-3, float, False, "MM", "the square mesh's aperture"),
+    "--wire-diameter": ("wire_diameter", 1e-3, float, False, "MM", "the mesh's wire diameter"),
+    "--slopes": ("slopes_deg", 1.0, float, True, "DEG", "each panel's slope from the feed end; their count is "
+                 "the panel count (e.g. --slopes 25 17 9 3)"),
+    "--panel-length": ("panel_length", 1e-3, float, False, "MM", "each panel's horizontal length"),
+    "--reference-slope": ("reference_slope_deg", 1.0, float, False, "DEG",
+                          "the slope of the deck the vibration angle is measured from"),
+    "--width": ("width", 1e-3, float, False, "MM", "of the screen or its periodic slice (a whole number of the pitch)"),
+    "--count": ("count", 1, int, False, "N", "particles fed in all"),
+    "--rate": ("rate", 1.0, float, False, "PER_S", "particles fed per second"),
+    "--size-means": ("size_means", 1e-3, float, True, "MM", "the means of the feed's equal-count size populations"),
+    "--size-sd": ("size_sd", 1e-3, float, False, "MM", "the standard deviation of each size population"),
+}
 #: the scene's names of what the options set, as the errors from the scene put them
 OPTION_OF = {"allow_weak_vibration=True (--allow-weak-vibration on the command line)": "--allow-weak-vibration",
              "banana_screen: ": "", "frequency_hz": "--frequency", "amplitude_mm": "--amplitude",
-             "angle_deg": "--angle", "time_limit": "--time-limit", "seed": "--seed", "fidelity": "--fidelity"}
+             "angle_deg": "--angle", "time_limit": "--time-limit", "seed": "--seed", "fidelity": "--fidelity",
+             **{field: flag for flag, (field, *_) in SCREEN_OPTIONS.items()}}
 
 
 def in_options(message: str) -> str:
@@ -55,6 +72,10 @@ def parser() -> tuple:
     r.add_argument("--time-limit", type=float, default=None,
                    help="s of simulated time before the run stops unfinished (default: the preset's)")
     r.add_argument("-o", "--output", help="netCDF file to write (required)")
+    deck = r.add_argument_group("your own screen (default: the preset's; only those given change it)")
+    for flag, (field, _, kind, several, metavar, what) in SCREEN_OPTIONS.items():
+        deck.add_argument(flag, dest=field, type=kind, nargs="+" if several else None, metavar=metavar,
+                          help=what)
     r.add_argument("--allow-weak-vibration", action="store_true",
                    help="run a vibration too weak to lift a particle (Γ = Aω²/g well below 1), "
                         "refused otherwise")
@@ -81,6 +102,16 @@ def _arguments(ap, r, argv):
     return a
 
 
+def overrides(a) -> dict:
+    """The ScreenSetup overrides the options ``a`` give, in SI units (none given: none)."""
+    out = {} if a.time_limit is None else {"time_limit": a.time_limit}
+    for field, scale, _, several, *_ in SCREEN_OPTIONS.values():
+        value = getattr(a, field)
+        if value is not None:
+            out[field] = tuple(v * scale for v in value) if several else value * scale
+    return out
+
+
 def main(argv=None) -> int:
     with warnings.catch_warnings():          # warnings as plain lines, not source excerpts
         warnings.showwarning = lambda message, *_, **__: print(f"warning: {message}", file=sys.stderr)
@@ -91,9 +122,8 @@ def _main(argv) -> int:
     ap, r = parser()
     a = _arguments(ap, r, argv)
     try:
-        limit = {} if a.time_limit is None else {"time_limit": a.time_limit}
         scene = banana_screen(a.frequency, a.amplitude, a.angle, fidelity=a.fidelity, seed=a.seed,
-                              allow_weak_vibration=a.allow_weak_vibration, **limit)
+                              allow_weak_vibration=a.allow_weak_vibration, **overrides(a))
     except ValueError as err:
         r.error(in_options(str(err)))
     try:

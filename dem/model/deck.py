@@ -35,7 +35,14 @@ class Screen:
     motion: Vibration | None = None
 
     def __post_init__(self):
-        object.__setattr__(self, "slopes_deg", tuple(float(s) for s in self.slopes_deg))
+        try:
+            slopes = tuple(float(s) for s in self.slopes_deg)
+        except (TypeError, ValueError):
+            slopes = None
+        if not slopes:
+            raise ValueError(f"Screen.slopes_deg = {self.slopes_deg!r}: expected one slope (°) per panel, "
+                             "from the feed end, at least one, e.g. (25, 17, 9, 3)")
+        object.__setattr__(self, "slopes_deg", slopes)
         for k, s in enumerate(self.slopes_deg):
             check_range(f"Screen.slopes_deg[{k}]", s, -60.0, 60.0, "°", closed_low=True, closed_high=True)
         check_range("Screen.panel_length", self.panel_length, 0.0, 10.0, "m")

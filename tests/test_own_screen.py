@@ -1,0 +1,110 @@
+"""A screen of your own: each knob of ScreenSetup reaches the scene built; a periodic width off
+the pitch is refused once, naming the widths allowed; the feed stands on the deck built (its
+drop and the time step's impact speed follow it) and lands on it; the command line's options
+reach the same knobs; a default call's description names none of the new knobs."""
+import math
+
+import numpy as np
+import pytest
+
+import dem
+from dem.faces import cli
+from dem.model.deck import vibration_direction
+
+FOUR = dict(slopes_deg=(25.0, 17.0, 9.0, 3.0), aperture=0.8e-3, width=3e-3)
+
+
+def _quick(**knobs):
+    return dem.scenes.banana_screen(20.0, 2.0, 45.0, fidelity="quick", seed=0, **knobs)
+
+
+def test_each_knob_of_the_deck_and_the_feed_reaches_the_scene():
+    s = _quick(slopes_deg=(20, 10), panel_length=40e-3, aperture=1.0e-3, wire_diameter=0.5e-3,
+               width=4.5e-3, reference_slope_deg=0.0, count=40, rate=200.0,
+               size_means=(0.5e-3, 0.9e-3), size_sd=0.05e-3)
+    scr = s.screen
+    assert (scr.slopes_deg, scr.n_panels, scr.panel_length) == ((20.0, 10.0), 2, 40e-3)
+    assert (scr.aperture, scr.wire_diameter, scr.pitch, scr.width) == (1.0e-3, 0.5e-3, 1.5e-3, 4.5e-3)
+    assert scr.discharge_x == pytest.approx(80e-3) and s.domain.upper[0] == pytest.approx(110e-3)
+    assert s.domain.upper[1] - s.domain.lower[1] == pytest.approx(4.5e-3)
+    assert scr.motion.direction == pytest.approx(vibration_direction(45.0, 0.0))     # from the horizontal
+    d, release = s.all_particles("diameter"), s.all_particles("release_time")
+    assert len(d) == 40 and np.diff(release) == pytest.approx(1 / 200.0)
+    fine = d < 0.7e-3
+    assert fine.sum() == 20 and abs(d[fine].mean() - 0.5e-3) < 0.03e-3 and abs(d[~fine].mean() - 0.9e-3) < 0.03e-3
+    assert 0.03e-3 < d[fine].std() < 0.07e-3
+    assert {k: s.origin["kwargs"][k] for k in ("aperture", "count")} == {"aperture": 1.0e-3, "count": 40}
+
+
+def test_a_default_call_names_none_of_the_decks_knobs():
+    """So the keys of the shipped runs stay (test_shipped_keys checks the files themselves)."""
+    kwargs = _quick().origin["kwargs"]
+    assert set(kwargs) == {"frequency_hz", "amplitude_mm", "angle_deg", "fidelity", "seed"}
+
+
+def test_a_periodic_width_off_the_pitch_is_refused_once_with_the_widths_allowed():
+    with pytest.raises(ValueError) as err:
+        _quick(aperture=0.8e-3)                      # quick's 2.8 mm slice, a 1.5 mm pitch
+    assert str(err.value) == (
+        "banana_screen: width = 2.8 mm is not a whole number of the mesh's pitch 1.5 mm (aperture 0.8 "
+        "+ wire_diameter 0.7 mm), which the periodic slice needs; allowed: width = k × 1.5 mm with "
+        "k >= 2 (wider than twice the largest particle's 1.3 mm), the nearest 3 or 4.5 mm")
+    assert _quick(aperture=0.8e-3, width=3e-3).screen.pitch == pytest.approx(1.5e-3)
+    assert _quick(aperture=0.8e-3, periodic=False, width=30e-3).domain.periodic == (False, False, False)
+
+
+@pytest.mark.parametrize("knobs,message", [
+    (dict(slopes_deg=()), r"banana_screen: slopes_deg = \(\): expected one slope \(°\) per panel"),
+    (dict(slopes_deg=25.0), r"banana_screen: slopes_deg = 25.0: expected one slope"),
+    (dict(slopes_deg=(25.0, 70.0)), r"banana_screen: slopes_deg\[1\] = 70.0 is outside the allowed range"),
+    (dict(aperture=0.0), r"banana_screen: aperture = 0.0 is outside the allowed range \(0, 0.1\) m"),
+    (dict(panel_length=-1.0), r"banana_screen: panel_length = -1.0 is outside"),
+])
+def test_a_bad_deck_is_refused_by_the_knobs_name(knobs, message):
+    with pytest.raises(ValueError, match=message):
+        _quick(**knobs)
+
+
+@pytest.mark.parametrize("slopes", [(25.0, 17.0, 9.0, 3.0), (-5.0, 20.0, 10.0), (3.0,)])
+def test_the_feed_stands_on_the_deck_built(slopes):
+    """4–14 mm above the deck's feed end (or its highest point under the feed, where a panel
+    there rises), so at least 4 mm above the deck under each particle, and over the deck;
+    the impact speed is that drop's."""
+    s = _quick(slopes_deg=slopes, panel_length=20e-3 if len(slopes) == 1 else 32e-3)
+    x = s.all_particles("position")
+    above = x[:, 2] - s.screen.surface_z(x[:, 0])
+    spread = x[:, 0].max() * math.tan(math.radians(abs(slopes[0])))   # the deck's rise or fall under the feed
+    assert above.min() > 4e-3 - 1e-12 and above.max() < 14e-3 + spread + 1e-12
+    assert (x[:, 0] < s.screen.discharge_x).all()
+    if slopes[0] > 0:                                # the feed end is the deck's top: 4–14 mm above it
+        over_top = x[:, 2] - s.screen.vertices()[0, 2]
+        assert over_top.min() > 4e-3 - 1e-12 and over_top.max() < 14e-3 + 1e-12
+    assert s.impact_speed == pytest.approx(math.sqrt(2 * 9.81 * 14e-3) + s.screen.motion.peak_speed,
+                                           rel=1e-6)
+
+
+def test_the_feed_lands_on_a_four_panel_deck():
+    s = _quick(**FOUR, count=12, rate=100.0, time_limit=0.25)
+    ds = dem.run(s, threads=1)
+    assert np.isfinite(ds.landing_time.values).all()                     # each one met the deck
+    assert (ds.landing_time.values < ds.release_time.values + 0.1).all()  # after a drop of at most ~25 mm
+
+
+def test_the_command_lines_options_reach_the_same_knobs():
+    ap, r = cli.parser()
+    a = ap.parse_args(["run", "--frequency", "20", "--amplitude", "2", "--angle", "45", "-o", "x.nc",
+                       "--slopes", "25", "17", "9", "3", "--aperture", "0.8", "--width", "3",
+                       "--count", "60", "--size-means", "0.5", "1.0", "--reference-slope", "0"])
+    got = cli.overrides(a)
+    assert got.pop("slopes_deg") == (25.0, 17.0, 9.0, 3.0) and got.pop("size_means") == pytest.approx((0.5e-3, 1e-3))
+    assert got == pytest.approx(dict(aperture=0.8e-3, width=3e-3, count=60, reference_slope_deg=0.0))
+    none = ap.parse_args(["run", "--frequency", "20", "--amplitude", "2", "--angle", "45", "-o", "x.nc"])
+    assert cli.overrides(none) == {}
+
+
+def test_the_command_line_names_its_option_in_the_widths_error(capsys):
+    with pytest.raises(SystemExit):
+        cli.main(["run", "--frequency", "20", "--amplitude", "2", "--angle", "45", "--fidelity", "quick",
+                  "--aperture", "0.8", "-o", "build/never.nc"])
+    err = capsys.readouterr().err
+    assert "--width = 2.8 mm is not a whole number of the mesh's pitch 1.5 mm (--aperture 0.8" in err
