@@ -108,3 +108,11 @@ def test_the_command_line_names_its_option_in_the_widths_error(capsys):
                   "--aperture", "0.8", "-o", "build/never.nc"])
     err = capsys.readouterr().err
     assert "--width = 2.8 mm is not a whole number of the mesh's pitch 1.5 mm (--aperture 0.8" in err
+
+
+def test_the_readme_shows_the_worked_example_as_it_runs_and_its_table():
+    from dem.faces import own_screen
+    from dem.faces.readme import README
+    text = README.read_text()
+    assert own_screen.block() in text                       # the code own_screen.main executes
+    assert "| 25 |" in (own_screen.FIGURES / "own_screen.md").read_text()
