@@ -15,6 +15,7 @@ from dem.banana.sieving import CUT_SIZES, LOST, OVERSIZE, READINGS, UNDERSIZE, e
 from dem.core.engine import ACTIVE, REMOVED, Engine
 from dem.core.kernels.compiled import CACHE as KERNEL_CACHE, compile_estimate
 from dem.core.io import CHECKPOINT_SECONDS, read_checkpoint, write_checkpoint
+from dem.core.progress import bar as progress_bar
 from dem.core.provenance import digest, run_attrs
 from dem.version import MODEL_VERSION
 
@@ -53,14 +54,9 @@ def with_units(ds: xr.Dataset) -> xr.Dataset:
 
 
 def _progress(show: bool | None):
-    """A tqdm bar in % of the way to the run's end (``_share``), the ``BAR_WORDS`` after it,
-    on a terminal (None: only when stderr is a terminal)."""
-    if show is None:
-        show = sys.stderr.isatty()
-    if not show:
-        return None
-    from tqdm import tqdm
-    return tqdm(total=100.0, bar_format="{l_bar}{bar}| [{elapsed}{postfix}]")
+    """A bar in % of the way to the run's end (``_share``): the time so far, the time left,
+    then the ``BAR_WORDS`` (``dem.core.progress.bar``; None: on a terminal or in a notebook)."""
+    return progress_bar(100.0, show, bar_format="{l_bar}{bar}| [{elapsed}<{remaining}{postfix}]")
 
 
 def _share(e, fraction: float, limit: int) -> float:
@@ -119,7 +115,7 @@ def run_screen(scene, progress: bool | None = None, checkpoint=None,
                checkpoint_every: float = CHECKPOINT_SECONDS, threads: int | None = None) -> xr.Dataset:
     """Simulate a screen scene until 99 % of the fed mass has left it (or its time limit).
 
-    progress: a bar toward the run's end (None: on a terminal only); without it, a run that
+    progress: a bar toward the run's end (None: on a terminal or in a notebook); without it, a run that
     compiles the step says so on stderr in one line, with about how long it takes.
 
     checkpoint: a file (.npz) where the run saves its whole state, atomically, every

@@ -43,6 +43,7 @@ from pathlib import Path
 
 from dem.banana.presets import banana_screen
 from dem.core.io import CHECKPOINT_SECONDS, read_run, write_run
+from dem.core.progress import bar as progress_bar, clock, say, shown
 from dem.core.provenance import described, digest
 from dem.paths import DATA
 from dem.study import orthogonal as orthogonal_design
@@ -392,7 +393,7 @@ def ensure(runs, root: Path = RUNS, workers: int | None = None, scheduler=None,
         return Ensured(paths[r] for r in runs)
     cores = os.cpu_count() or 1
     workers = max(1, min(workers or cores, len(pending)))
-    bar = _bar(len(pending), progress)
+    bar = _bar(pending, progress, root, workers)
     held = {}
     damaged = set()                               # the runs recomputed because damaged
 
@@ -503,14 +504,36 @@ def _execute(task, take, more, workers, limit, scheduler, poll):
             cluster.close()
 
 
-def _bar(total, progress):
-    import sys
-    if progress is None:
-        progress = sys.stderr.isatty()
-    if not progress:
+def _bar(pending, progress, root, workers):
+    """The campaign's bar (``dem.core.progress.bar``, a line per run in a notebook), after a
+    line that says how many runs and about how long."""
+    if not shown(progress):
         return None
-    from tqdm import tqdm
-    return tqdm(total=total, unit="run", desc="campaign")
+    n = len(pending)
+    say(f"campaign: computing {n} run{'s' * (n != 1)} on {workers} worker{'s' * (workers != 1)}, "
+        f"{_about(pending, root, workers)}")
+    return progress_bar(n, progress, lines=True, unit="run", desc="campaign")
+
+
+def _about(pending, root, workers, sample: int = 30) -> str:
+    """How long the ``pending`` runs take, from the median CPU seconds of up to ``sample``
+    cached runs of their fidelities under ``root``: "about 2 min (…)"."""
+    import statistics
+
+    import netCDF4
+    seconds = []
+    for folder in sorted({Path(root) / r.fidelity for r in pending}):
+        for path in sorted(folder.glob("*.nc"))[:sample]:
+            try:
+                with netCDF4.Dataset(path) as nc:
+                    seconds.append(float(nc.getncattr("cpu_seconds")))
+            except (OSError, AttributeError):     # damaged, or written before cpu_seconds
+                continue
+    if not seconds:
+        return "how long is known once the first has finished (no cached run to go by)"
+    rounds = -(-len(pending) // workers)
+    return (f"about {clock(statistics.median(seconds) * rounds)} (the median cached run at this "
+            f"fidelity took {clock(statistics.median(seconds))} of CPU)")
 
 
 def load(runs, root: Path = RUNS) -> list:
