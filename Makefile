@@ -11,7 +11,7 @@ LAB_ARGS  ?=
 ROOT_ARG  := $(if $(filter 0,$(shell id -u)),--allow-root)
 export PYTHONHASHSEED := 0
 
-.PHONY: setup test bench profile reproduce crosscode timings lab clean
+.PHONY: setup test bench profile reproduce crosscode timings status lab clean
 
 setup: .venv/.ready $(KERNELSPEC)
 
@@ -47,6 +47,10 @@ crosscode: setup
 
 timings: setup
 	$(PY) -m dem.faces.timings
+
+# the run files under data/runs/: shipped (tracked by git) or computed here (not shipped)
+status: setup
+	@$(PY) -m dem.faces.status
 
 # the project's root served (README, figures/, data/ browsable), its notebooks/ opened
 lab: setup

@@ -14,7 +14,7 @@ from pathlib import Path
 from jupyter_client.manager import AsyncKernelManager
 from traitlets import default
 
-from dem.faces import kernel, parameters, readme
+from dem.faces import kernel, parameters, readme, status
 from dem.paths import FIGURES, ROOT
 from dem.study import accuracy, campaign, reproduction, robustness, seedset, versions
 
@@ -82,7 +82,9 @@ def main(argv=None):
     runs = reproduction.runs(a.fidelity, a.seeds)
     done = campaign.ensure(runs, workers=a.workers, scheduler=a.scheduler)
     t1 = time.perf_counter()
-    print(f"campaign: {done.summary()} in data/runs/{a.fidelity}/ ({t1 - t0:.0f} s)", flush=True)
+    local = [p for p in status.local_runs() or () if p.parent.name == a.fidelity]
+    note = f"; {len(local)} files there were computed here, not shipped (make status lists them)" if local else ""
+    print(f"campaign: {done.summary()} in data/runs/{a.fidelity}/ ({t1 - t0:.0f} s){note}", flush=True)
     build = ROOT / "build" / a.fidelity
     build.mkdir(parents=True, exist_ok=True)
     common = parameters.check(fidelity=a.fidelity, seeds=a.seeds, figures_dir=a.figures_dir, scheduler=a.scheduler)
