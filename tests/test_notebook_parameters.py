@@ -102,7 +102,7 @@ def test_make_reproduces_notebook_runs_show_the_cells_warnings_and_no_kernel_cha
 #: the type a parameter's comment names, as a check of its default value
 TYPE_OF = {"str": lambda v: isinstance(v, str), "float": lambda v: isinstance(v, float),
            "list[int]": lambda v: isinstance(v, list) and all(isinstance(s, int) for s in v),
-           "Optional[str]": lambda v: v is None or isinstance(v, str)}
+           "Optional[str]": lambda v: v is None or isinstance(v, str), "dict": lambda v: isinstance(v, dict)}
 
 
 def test_every_notebook_parameter_names_its_type_for_papermill_help():

@@ -125,8 +125,9 @@ def test_vibration_ranges_other_ends(args, pattern):
 
 
 def test_periodic_screen_width_must_hold_whole_wire_pitches():
-    with pytest.raises(ValueError, match=r"periodic width 3 mm is not a whole number of wire pitches "
-                                         r"\(1.4 mm\); allowed: k × 1.4 mm, e.g. 2.8 or 4.2 mm"):
+    with pytest.raises(ValueError, match=r"banana_screen: width = 3 mm is not a whole number of the mesh's "
+                                         r"pitch 1.4 mm .*; allowed: width = k × 1.4 mm with k >= 2 .*, the "
+                                         r"nearest 2.8 or 4.2 mm"):
         scenes.banana_screen(20, 2, 45, fidelity="quick", width=3.0e-3)
     with pytest.raises(ValueError, match=r"largest particle \(0.00126 m\) must be smaller than half the "
                                          r"periodic Box along axis 1 \(0.0014 m\)"):
@@ -197,6 +198,17 @@ def test_seeds_parse_as_typed_after_p(typed):
     assert parameters.check(seeds=typed) == {"seeds": [0, 1]}
 
 
+def test_your_own_screen_as_a_notebook_parameter_and_its_folder():
+    """``-p screen "{'aperture': 0.8e-3, ...}"`` arrives as text; its runs' figures go to a
+    folder of their own, never figures/."""
+    typed = "{'aperture': 0.8e-3, 'width': 3e-3, 'slopes_deg': [25, 17, 9, 3]}"
+    got = parameters.check(screen=typed, figures_dir=None)
+    assert got["screen"] == {"aperture": 0.8e-3, "slopes_deg": (25, 17, 9, 3), "width": 3e-3}
+    assert got["figures_dir"] == parameters.BUILD / "figures" / "screen-aperture=0.0008-slopes_deg=25,17,9,3-width=0.003"
+    assert parameters.check(screen={}, figures_dir=None) == {"screen": {}, "figures_dir": parameters.FIGURES}
+    assert len(campaign.single_factor("angle", "quick", [0], **got["screen"])) == 7
+
+
 def test_a_single_seed_number_is_a_list_of_one():
     assert parameters.check(seeds=3) == {"seeds": [3]} and parameters.check(seeds="3") == {"seeds": [3]}
     assert parameters.check(scheduler=None) == {"scheduler": None}
@@ -238,6 +250,10 @@ ALLOWED_SCHEDULER = r'allowed: None, "local" or "tcp://host:port" \(port 1–655
     ("cut_size_mm", 0.7e-3, r"cut_size_mm = 0.0007 is not a cut size"),
     ("cut_size_mm", -1, r"cut_size_mm = -1 is outside the allowed range \(0, inf\) mm"),
     ("cut_size_mm", "0.7mm", r"cut_size_mm: expected a number, got '0.7mm'"),
+    ("screen", "{'apperture': 0.8e-3}", r"screen: 'apperture' is not a knob of the screen \(did you mean "
+                                         r"'aperture'\?\); allowed: a dict of ScreenSetup fields \(width, "),
+    ("screen", "aperture=0.8e-3", r"screen = 'aperture=0.8e-3' is not a dict of screen knobs"),
+    ("screen", [("aperture", 1)], r"screen = \[\('aperture', 1\)\] is not a dict"),
     ("figures_dir", "", r"figures_dir = '': expected a folder path"),
     ("figures_dir", 3, r"figures_dir = 3: expected a folder path"),
     ("fidelty", "quick", r"unknown notebook parameter 'fidelty' \(did you mean 'fidelity'\?\); "

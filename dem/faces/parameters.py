@@ -16,9 +16,10 @@ import os
 import re
 import sys
 import tempfile
+from dataclasses import fields
 from pathlib import Path
 
-from dem.banana.presets import FIDELITY
+from dem.banana.presets import FIDELITY, ScreenSetup
 from dem.banana.sieving import CUT_SIZES, READINGS
 from dem.errors import check_range
 from dem.paths import BUILD, FIGURES, ROOT
@@ -49,18 +50,48 @@ def seeds(value) -> list:
     return list(seedset.distinct(value))
 
 
+def screen(value) -> dict:
+    """Your own screen: ScreenSetup overrides by field name, in SI units (``{}``: the paper's
+    screen), as a dict or as its text ("{'aperture': 0.8e-3, 'width': 3e-3}"); a list value
+    becomes a tuple. The values are checked where the first scene is built."""
+    allowed = f"allowed: a dict of ScreenSetup fields ({', '.join(f.name for f in fields(ScreenSetup))})"
+    if isinstance(value, str):
+        try:
+            value = ast.literal_eval(value.strip() or "{}")
+        except (ValueError, SyntaxError):
+            pass
+    if value is None:
+        value = {}
+    if not isinstance(value, dict):
+        raise ValueError(f"screen = {value!r} is not a dict of screen knobs; {allowed}")
+    names = [f.name for f in fields(ScreenSetup)]
+    for name in value:
+        if name not in names:
+            raise ValueError(f"screen: {name!r} is not a knob of the screen{_did_you_mean(name, names)}; {allowed}")
+    return {k: tuple(v) if isinstance(v, list) else v for k, v in sorted(value.items())}
+
+
 #: the parameters that change what a notebook writes, at ``make reproduce``'s defaults: the
 #: figures of a run with these (or without them) are the shipped ones, in figures/
 DEFAULTS = {"fidelity": "standard", "seeds": DEFAULT_SEEDS, "reading": READINGS[0],
-            "cut_size_mm": round(ORTHOGONAL_CUT_SIZE * 1e3, 6)}
+            "cut_size_mm": round(ORTHOGONAL_CUT_SIZE * 1e3, 6), "screen": {}}
 
 
 def label(**params) -> str:
     """The name of a run of notebooks from the parameters (checked values) that differ from
-    ``DEFAULTS``, e.g. "quick_seeds-0-1", "t-process", "cut-0.6mm"; "" where none differs."""
+    ``DEFAULTS``, e.g. "quick_seeds-0-1", "t-process", "cut-0.6mm",
+    "screen-aperture=0.0008-width=0.003"; "" where none differs."""
     words = {"fidelity": str, "seeds": lambda v: "seeds-" + "-".join(map(str, v)),
-             "reading": lambda v: f"t-{v}", "cut_size_mm": lambda v: f"cut-{v:g}mm"}
+             "reading": lambda v: f"t-{v}", "cut_size_mm": lambda v: f"cut-{v:g}mm",
+             "screen": lambda v: "screen-" + "-".join(f"{k}={_knob(x)}" for k, x in v.items())}
     return "_".join(words[k](params[k]) for k in DEFAULTS if k in params and params[k] != DEFAULTS[k])
+
+
+def _knob(value) -> str:
+    """A screen knob's value in a folder's name: numbers as %g, a tuple's joined by commas."""
+    if isinstance(value, tuple):
+        return ",".join(_knob(v) for v in value)
+    return f"{value:g}" if isinstance(value, float) else str(value)
 
 
 def folder(**params) -> Path:
@@ -128,7 +159,7 @@ def reading(value) -> str:
     return value
 
 
-CHECKS = {f.__name__: f for f in (fidelity, seeds, figures_dir, scheduler, factor, cut_size_mm, reading)}
+CHECKS = {f.__name__: f for f in (fidelity, seeds, figures_dir, scheduler, factor, cut_size_mm, reading, screen)}
 
 
 def check(**params) -> dict:
