@@ -116,3 +116,11 @@ def test_the_readme_shows_the_worked_example_as_it_runs_and_its_table():
     text = README.read_text()
     assert own_screen.block() in text                       # the code own_screen.main executes
     assert "| 25 |" in (own_screen.FIGURES / "own_screen.md").read_text()
+
+
+def test_a_run_of_your_own_screen_rebuilds_from_its_description():
+    import json
+    s = _quick(**FOUR)
+    rebuilt = dem.Scene.from_dict(json.loads(json.dumps(s.to_dict())))
+    assert rebuilt.screen == s.screen
+    assert json.dumps(rebuilt.to_dict(), default=str) == json.dumps(s.to_dict(), default=str)   # the same key
