@@ -113,9 +113,9 @@ def test_the_command_line_names_its_option_in_the_widths_error(capsys):
 def test_the_readme_shows_the_worked_example_as_it_runs_and_its_table():
     from dem.faces import own_screen
     from dem.faces.readme import README
-    text = README.read_text()
-    assert own_screen.block() in text                       # the code own_screen.main executes
-    assert "| 25 |" in (own_screen.FIGURES / "own_screen.md").read_text()
+    written = (own_screen.FIGURES / "own_screen.md").read_text().strip()
+    assert f"```python\n{own_screen.EXAMPLE}```" in written and "| 25 |" in written   # the code main executes
+    assert written in README.read_text()
 
 
 def test_a_run_of_your_own_screen_rebuilds_from_its_description():

@@ -1,9 +1,9 @@
 """The README's worked example of a screen of your own: a four-panel deck with 0.8 mm
 apertures at the quick fidelity, its η at three frequencies.
 
-``python -m dem.faces.own_screen`` runs ``EXAMPLE`` (the README shows it as written; its runs
-are cached in build/runs/, a few CPU seconds each), writes its table as
-figures/own_screen.md and fills the README's block "own-screen" with both.
+``python -m dem.faces.own_screen`` runs ``EXAMPLE`` (its runs are cached in build/runs/, a few
+CPU seconds each), writes it and its table as figures/own_screen.md and fills the README's
+block "own-screen" from that file (``make reproduce`` refills it from there too).
 """
 from __future__ import annotations
 
@@ -11,11 +11,13 @@ import os
 
 import pandas as pd
 
+from dem.faces import readme
 from dem.faces.figures import FIGURES, save_table
 from dem.paths import ROOT
+from dem.study import campaign
 
 NAME = "own_screen"
-#: the example, run as written (``main``) and shown as written (``block``)
+#: the example, run as written and shown as written (``main``)
 EXAMPLE = '''\
 import dem
 
@@ -43,24 +45,15 @@ def table(runs, datasets) -> pd.DataFrame:
     return df
 
 
-def block() -> str:
-    """The README's block: the example as code, then its table (once ``main`` has run)."""
-    path = FIGURES / f"{NAME}.md"
-    numbers = path.read_text().strip() if path.exists() else "(`python -m dem.faces.own_screen` prints them here)"
-    return f"```python\n{EXAMPLE}```\n\n{numbers}"
-
-
 def main():
-    """Run ``EXAMPLE`` from the project's root, write its table and the README's block."""
-    from dem.faces import readme
-    from dem.study import campaign
+    """Run ``EXAMPLE`` from the project's root; write it and its table, then the README's block."""
     os.chdir(ROOT)                               # its build/runs is the project's
     scope: dict = {}
     exec(compile(EXAMPLE, "README: your own screen", "exec"), scope)
     df = table(scope["runs"], campaign.load(scope["runs"], root=ROOT / "build" / "runs"))
-    save_table(df, NAME, FIGURES, caption="A four-panel deck (25°, 17°, 9°, 3°) with 0.8 mm apertures, "
-                                          "quick fidelity, 2 mm and 45°, seed 0:")
-    readme.update_block("own-screen", block)
+    save_table(df, NAME, FIGURES, caption=f"```python\n{EXAMPLE}```\n\nIts runs (a four-panel deck, 25°, 17°, "
+                                          "9°, 3°, with 0.8 mm apertures; quick fidelity, 2 mm, 45°, seed 0):")
+    readme.update_block("own-screen", lambda: readme.file_block(f"{NAME}.md"))
 
 
 if __name__ == "__main__":

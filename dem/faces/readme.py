@@ -13,7 +13,7 @@ import pandas as pd
 
 from dem.banana.presets import FIDELITY, PAPER_WIDTH, describe
 from dem.core.io import atomic_write
-from dem.faces import own_screen, plot
+from dem.faces import plot
 from dem.faces.figures import FIGURES, markdown, save_figure
 from dem.paths import ROOT
 from dem.study import accuracy, campaign, reproduction, robustness
@@ -136,7 +136,7 @@ def update(path=README, with_pictures: bool = True):
               "crosscode": lambda: file_block("crosscode_summary.md"),
               "robustness": lambda: file_block("robustness_summary.md"),
               "versions": lambda: file_block("versions_summary.md"),
-              "commands": lambda: file_block("timings.md"), "own-screen": own_screen.block}
+              "commands": lambda: file_block("timings.md"), "own-screen": lambda: file_block("own_screen.md")}
     text = Path(path).read_text()
     for name, make in blocks.items():
         text = fill_block(text, name, make)
