@@ -28,13 +28,13 @@ def shown(show: bool | None) -> bool:
 
 
 def screen(stream=None) -> tuple:
-    """(columns, rows) of the terminal behind ``stream`` (stderr), each ``FALLBACK``'s where it
-    reports none (0)."""
+    """(columns, rows) for tqdm's bar on ``stream`` (stderr): ``FALLBACK``'s where a terminal
+    reports 0, else (None, None): tqdm's own choice (a terminal's size; no trimming elsewhere)."""
     try:
         size = os.get_terminal_size((stream or sys.stderr).fileno())
-    except (OSError, ValueError, AttributeError):
-        return FALLBACK
-    return size.columns or FALLBACK[0], size.lines or FALLBACK[1]
+    except (OSError, ValueError, AttributeError):      # not a terminal
+        return None, None
+    return (None, None) if size.columns and size.lines else FALLBACK
 
 
 def clock(seconds: float) -> str:
