@@ -142,12 +142,18 @@ def update(path=README, with_pictures: bool = True, pages=tuple(FIGURES / p for 
               "robustness": lambda: file_block("robustness_summary.md"),
               "optimum": lambda: file_block("optimum_summary.md"), "throw": lambda: file_block("throw_models.md"),
               "versions": lambda: file_block("versions_summary.md"),
-              "commands": lambda: file_block("timings.md")}
+              "commands": lambda: file_block("timings.md"), "own-screen": lambda: file_block("own_screen.md")}
     for target in (path, *pages):
         text = Path(target).read_text()
         for name, make in blocks.items():
             text = fill_block(text, name, make)
         atomic_write(target, lambda tmp, text=text: Path(tmp).write_text(text))
+
+
+def update_block(name: str, make, path=README):
+    """Rewrite the README's block ``name`` alone, with ``make()``."""
+    text = fill_block(Path(path).read_text(), name, make)
+    atomic_write(path, lambda tmp: Path(tmp).write_text(text))
 
 
 def fill_block(text: str, name: str, make) -> str:

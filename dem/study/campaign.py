@@ -43,9 +43,11 @@ from pathlib import Path
 
 from dem.banana.presets import banana_screen
 from dem.core.io import CHECKPOINT_SECONDS, read_run, write_run
+from dem.core.progress import bar as progress_bar, clock, say, shown
 from dem.core.provenance import described, digest
 from dem.paths import DATA
 from dem.study import orthogonal as orthogonal_design
+from dem.study import seedset
 from dem.version import MODEL_VERSION
 
 RUNS = DATA / "runs"
@@ -114,7 +116,7 @@ def spec(frequency_hz, amplitude_mm, angle_deg, fidelity="standard", seed=0, **o
 
 def replicated_seeds(seeds) -> tuple:
     """``seeds`` and as many more after the largest (e.g. 0, 1, 2 → 0, 1, 2, 3, 4, 5)."""
-    seeds = tuple(int(s) for s in seeds)
+    seeds = seedset.distinct(seeds)
     top = max(seeds) + 1
     return seeds + tuple(range(top, top + len(seeds)))
 
@@ -134,6 +136,7 @@ def sweep(table, factor, fidelity, seeds, overrides) -> list:
     """The runs of the sweep ``table[factor]`` = (levels, frequency Hz, amplitude mm, angle °;
     the swept one None), each level with ``seeds_at`` its setting (``seeds`` or more)."""
     levels, f, a, ang = table[factor]
+    seeds = seedset.distinct(seeds)
     out = []
     for x in levels:
         vals = {"frequency": f, "amplitude": a, "angle": ang, factor: x}
@@ -158,6 +161,7 @@ def table2(factor, fidelity="standard", seeds=(0,), **overrides) -> list:
 def orthogonal(fidelity="standard", seeds=(0,), **overrides) -> list:
     """The 16 runs of the L16 orthogonal design (Tables 3 and 4), in Table 4's order."""
     table = orthogonal_design.settings(orthogonal_design.L16)
+    seeds = seedset.distinct(seeds)
     return [spec(f, a, ang, fidelity, s, **overrides)
             for f, a, ang in table[list(orthogonal_design.PARAMETERS)].itertuples(index=False) for s in seeds]
 
@@ -390,7 +394,7 @@ def ensure(runs, root: Path = RUNS, workers: int | None = None, scheduler=None,
         return Ensured(paths[r] for r in runs)
     cores = os.cpu_count() or 1
     workers = max(1, min(workers or cores, len(pending)))
-    bar = _bar(len(pending), progress)
+    bar = _bar(pending, progress, root, workers)
     held = {}
     damaged = set()                               # the runs recomputed because damaged
 
@@ -501,14 +505,36 @@ def _execute(task, take, more, workers, limit, scheduler, poll):
             cluster.close()
 
 
-def _bar(total, progress):
-    import sys
-    if progress is None:
-        progress = sys.stderr.isatty()
-    if not progress:
+def _bar(pending, progress, root, workers):
+    """The campaign's bar (``dem.core.progress.bar``, a line per run in a notebook), after a
+    line that says how many runs and about how long."""
+    if not shown(progress):
         return None
-    from tqdm import tqdm
-    return tqdm(total=total, unit="run", desc="campaign")
+    n = len(pending)
+    say(f"campaign: computing {n} run{'s' * (n != 1)} on {workers} worker{'s' * (workers != 1)}, "
+        f"{_about(pending, root, workers)}")
+    return progress_bar(n, progress, lines=True, unit="run", desc="campaign")
+
+
+def _about(pending, root, workers, sample: int = 30) -> str:
+    """How long the ``pending`` runs take, from the median CPU seconds of up to ``sample``
+    cached runs of their fidelities under ``root``: "about 2 min (…)"."""
+    import statistics
+
+    import netCDF4
+    seconds = []
+    for folder in sorted({Path(root) / r.fidelity for r in pending}):
+        for path in sorted(folder.glob("*.nc"))[:sample]:
+            try:
+                with netCDF4.Dataset(path) as nc:
+                    seconds.append(float(nc.getncattr("cpu_seconds")))
+            except (OSError, AttributeError):     # damaged, or written before cpu_seconds
+                continue
+    if not seconds:
+        return "how long is known once the first has finished (no cached run to go by)"
+    rounds = -(-len(pending) // workers)
+    return (f"about {clock(statistics.median(seconds) * rounds)} (the median cached run at this "
+            f"fidelity took {clock(statistics.median(seconds))} of CPU)")
 
 
 def load(runs, root: Path = RUNS) -> list:
