@@ -13,13 +13,20 @@ from dem.study.fits import EQUATIONS
 import _by_hand as by_hand
 
 
+#: the runs of each sweep on both grids at seeds 0-2: 3 a level, 6 on the amplitude sweep's line
+#: (20 Hz, 45°: campaign.REPLICATED), which every amplitude level and one level of each other sweep is on
+BOTH_GRIDS = {"frequency": 3 * 7 + 6, "amplitude": 6 * 9, "angle": 3 * 8 + 6}
+
+
 def test_every_level_holds_both_grids_each_gap_between_two_of_table_1s_levels():
     for factor, (levels, *_fixed) in campaign.SWEEPS.items():
         runs = robustness.every_level(factor, "standard", (0, 1, 2))
         col = tables.FACTOR_COLUMNS[factor]
         got = [getattr(r, col) for r in runs]
         assert got == sorted(got) and sorted(set(got)) == sorted(set(levels) | set(robustness.GAPS[factor]))
-        assert len(runs) == 3 * (len(levels) + len(robustness.GAPS[factor]))
+        assert len(runs) == BOTH_GRIDS[factor]
+        on_line = [r for r in runs if (r.frequency_hz, r.angle_deg) == (20.0, 45.0)]
+        assert {r.seed for r in on_line} == set(range(6)) and all(r.seed < 3 for r in runs if r not in on_line)
         fixed = {c for r in runs for c in [tuple(getattr(r, k) for k in tables.FACTOR_COLUMNS.values() if k != col)]}
         assert len(fixed) == 1, "every run at the sweep's fixed values"
         for g in robustness.GAPS[factor]:

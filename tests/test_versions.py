@@ -77,15 +77,34 @@ def test_the_summary_of_model_version_2_holds_every_run_of_the_standard_campaign
         by_hand.eq11_peak(means.index, means.to_numpy()), abs=1e-3)
 
 
+def _pegged_eta(ds, readings) -> np.ndarray:
+    """η (%/s) at 0.6 and 0.7 mm of a run file that ended pegged, by hand: Eq. 10 over every
+    fed particle, t over the particles that left (residence: mass-weighted from landing to
+    exit; process: first release to the last exit)."""
+    m, d, exit_ = ds.mass.values, ds.diameter.values, ds.exit_time.values
+    left = np.isfinite(exit_)
+    t = {"residence": np.sum(m[left] * (exit_[left] - ds.landing_time.values[left])) / m[left].sum(),
+         "process": exit_[left].max() - ds.release_time.values.min()}
+    under = ds.fate.values == 1
+    share = [(m[(d < c) & under].sum() / m[d < c].sum() - m[(d >= c) & under].sum() / m[d >= c].sum()) * 100
+             for c in (0.6e-3, 0.7e-3)]
+    return np.array([[s / t[r] for s in share] for r in readings])
+
+
 def test_the_shipped_summary_of_this_version_is_fresh_and_holds_each_run_files_eta():
     """Each η of data/versions/model<MODEL_VERSION>_standard.csv is the one stored in that
-    run's file (read here with xarray, not with ``tables``); and, a freshness check of the
+    run's file (read here with xarray, not with ``tables``; for a pegged run whose file was
+    written before the pegging rule, its η worked here by hand); and, a freshness check of the
     shipped file, it is what ``summary`` reads from the shipped runs of the standard campaign
     now (so the next version can be compared with it)."""
     shipped = versions.read_summary(versions.summary_path(versions.MODEL_VERSION))
     for (f, a, ang, seed), rows in shipped.groupby([*CONDITION, "seed"]):
         with xr.open_dataset(campaign.spec(f, a, ang, "standard", seed).path()) as ds:
             stored = ds["efficiency"].sel(reading=rows.reading.to_numpy(), cut_size=[0.6e-3, 0.7e-3]).values
+            if np.isnan(stored).all() and not ds.attrs["finished"]:      # written before the pegging rule
+                np.testing.assert_allclose(rows[["eta_0.6mm", "eta_0.7mm"]].to_numpy(float),
+                                           _pegged_eta(ds, rows.reading.to_numpy()), rtol=1e-12)
+                continue
         np.testing.assert_array_equal(rows[["eta_0.6mm", "eta_0.7mm"]].to_numpy(float), stored)
     pd.testing.assert_frame_equal(shipped, versions.summary(), check_exact=False, rtol=1e-12)
 
