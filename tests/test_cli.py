@@ -24,8 +24,8 @@ def test_an_unfinished_run_says_so_and_exits_non_zero_unless_kept(tmp_path, caps
     last = [f for f in re.split(r"[\r\n]", err) if "%|" in f][-1]
     assert last.startswith("100%|") and ", t 0.30/0.3 s, " in last
     assert int(re.search(r"mass off (\d+)%/90%", last).group(1)) < 90
-    assert (f"UNFINISHED: run 20 Hz, 2 mm, 45°, quick fidelity, seed 0 ended at its time limit of 0.3 s "
-            f"with {on} of 150 particles") in err
+    assert (f"UNFINISHED: run 20 Hz, 2 mm, 45°, quick fidelity, seed 0 (time_limit=0.3) ended at its time "
+            f"limit of 0.3 s with {on} of 150 particles") in err
     assert "η is NaN under every reading" in err and "η(0.6 mm)" not in err
     assert main([*SETTING, "--time-limit", "0.3", "--no-progress", "--keep-unfinished", "-o", str(out)]) == 0
 
