@@ -87,6 +87,10 @@ def throw(data, fits: dict, note: str | None = None, angles=(30.0, 37.5, 45.0)):
         ax.set(xlabel="throw number D = Aω² sin δ / (g cos α) on the 14° deck", title=f"cut size {c * 1e3:.1f} mm")
     axes[0].set_ylabel("η (%/s)")
     fig.colorbar(sc, ax=axes[-1], label="vibration angle (° from the 14° deck)")
+    from matplotlib.lines import Line2D
     handles, labels = axes[0].get_legend_handles_labels()
+    sets = [Line2D([], [], ls="", marker=markers[n], mfc="0.7", mec="k", mew=0.3, ms=5) for n in SETS]
+    lines = [(h, lab) for h, lab in zip(handles, labels) if lab not in SETS]
     return finish(fig, "Figure A5: η against the throw number, every default-reading run", note,
-                  (handles, labels), ncol=4)
+                  (sets + [h for h, _ in lines], [f"{n} runs (colour: the angle)" for n in SETS] + [lab for _, lab in lines]),
+                  ncol=4)

@@ -47,14 +47,16 @@ def verdict(summary: pd.DataFrame, checks: pd.DataFrame, path: pd.DataFrame, rul
     optimum goes (``readings_text`` of ``dem.study.throw.readings_check``)."""
     lines = []
     for c, row in summary.iterrows():
-        where = ", ".join(f"{text(row[f'optimum_{p}'])} [{text(row[f'optimum_{p}_lo'])}, {text(row[f'optimum_{p}_hi'])}] {u}"
-                          for p, u in zip(PARAMETERS, ("Hz", "mm", "°")))
+        where = ", ".join(f"{text(row[f'optimum_{p}'])} [{text(row[f'optimum_{p}_lo'])}, {text(row[f'optimum_{p}_hi'])}]{u}"
+                          for p, u in zip(PARAMETERS, (" Hz", " mm", "°")))
         edge = " on the design's boundary" if row.optimum_on_boundary else ""
         lines.append(f"- At {c:g} mm the fitted η is largest at {where}{edge} (95 % bootstrap bounds), "
                      f"predicted {text(row.optimum_eta)} %/s; the surface is a {row.nature} "
                      f"(eigenvalues {text(row.eigenvalue_1)}, {text(row.eigenvalue_2)}, {text(row.eigenvalue_3)}), "
                      f"lack of fit p = {text(row.lack_of_fit_p)}.")
         for name, check in checks.loc[c].iterrows():
+            if name.startswith(OPTIMUM) and name != f"{OPTIMUM}, {c:.1f} mm":
+                continue                                 # the other cut size's optimum
             if name.startswith(OPTIMUM):
                 lines.append(f"  Measured there: {text(check.measured)} %/s "
                              f"[{text(check.measured_lo)}, {text(check.measured_hi)}] over {check.seeds} seeds.")
@@ -63,7 +65,8 @@ def verdict(summary: pd.DataFrame, checks: pd.DataFrame, path: pd.DataFrame, rul
                 continue
             lines.append(f"  {name} ({text(check.frequency_hz)} Hz, {text(check.amplitude_mm)} mm, "
                          f"{text(check.angle_deg)}°, D {text(check.throw_number)}): "
-                         f"{'inside' if check.in_region else 'outside'} the region; measured {text(check.measured)} %/s, "
-                         f"{text(check.shortfall_sd)} seed sd below the measured optimum.")
+                         f"{'inside' if check.in_region else 'outside'} the region; measured {text(check.measured)} %/s "
+                         f"[{text(check.measured_lo)}, {text(check.measured_hi)}], {text(abs(check.shortfall_sd))} seed sd "
+                         f"{'below' if check.shortfall_sd >= 0 else 'above'} the measured optimum.")
     lines += [f"- Throw number: {rule_text(r)}." for r in rules]
     return "\n".join(lines) + "\n" + readings_text(readings)

@@ -359,7 +359,7 @@ def path_table(surfaces_: dict, fidelity: str, seeds=campaign.DEFAULT_SEEDS) -> 
         steps.update({r: (setting, tuple(seeds)) for r, setting in path_settings(s).items()})
         for r, (setting, ks) in steps.items():
             natural = dict(zip(PARAMETERS, setting))
-            rows.append({"cut_size_mm": round(c * 1e3, 3), "radius": r, **natural,
+            rows.append({"cut_size_mm": round(c * 1e3, 3), "radius": round(r, 3), **natural,
                          "throw_number": float(throw_number(*setting)), **s.predict(natural),
                          **measured(setting, fidelity, ks, c)})
     return pd.DataFrame(rows).set_index(["cut_size_mm", "radius"])
