@@ -37,13 +37,29 @@ def path_text(path: pd.DataFrame) -> str:
     return "; ".join(steps)
 
 
+def models_text(models: pd.DataFrame) -> str:
+    """``dem.study.throw.comparison`` in words, a line per cut size: whether f and A act
+    through D alone (the nested F-test of the deck speed), and which model AIC prefers."""
+    lines = []
+    for c in models.index.get_level_values(0).unique():
+        m = models.loc[c]
+        d, v, full = m.loc["D, θ"], m.loc["D, θ + deck speed"], m.loc["f, A, θ"]
+        alone = "no" if v.p_vs_smaller < 0.05 else "yes, within the noise"
+        lines.append(f"- Do f and A act through D alone at {c:g} mm? {alone}: the deck speed's two terms take "
+                     f"AIC from {text(d.aic)} to {text(v.aic)} (F = {text(v.F_vs_smaller)}, p = {text(v.p_vs_smaller)}); "
+                     f"the full quadratic in f, A, θ has {text(full.aic)}, so AIC prefers "
+                     f"\"{m.aic.idxmin()}\".")
+    return "\n".join(lines)
+
+
 def verdict(summary: pd.DataFrame, checks: pd.DataFrame, path: pd.DataFrame, rules: list,
-            readings: pd.DataFrame) -> str:
+            readings: pd.DataFrame, models: pd.DataFrame) -> str:
     """The answer in a few sentences, per cut size: where the fitted optimum lies with its
     region, the surface's nature, η measured there and along the ridge path beyond the design
     (``path``: ``dem.study.surface.path_table``), whether each checked setting lies in the
     region and by how many seed sd its measured η falls short of the optimum's; then the throw-number rules
-    (``rule_text`` of each of ``rules``, ``dem.study.throw.rule``) and where each reading's L16
+    (``rule_text`` of each of ``rules``, ``dem.study.throw.rule``), whether f and A act through D
+    alone (``models_text`` of ``models``, ``dem.study.throw.comparison``) and where each reading's L16
     optimum goes (``readings_text`` of ``dem.study.throw.readings_check``)."""
     lines = []
     for c, row in summary.iterrows():
@@ -69,4 +85,5 @@ def verdict(summary: pd.DataFrame, checks: pd.DataFrame, path: pd.DataFrame, rul
                          f"[{text(check.measured_lo)}, {text(check.measured_hi)}], {text(abs(check.shortfall_sd))} seed sd "
                          f"{'below' if check.shortfall_sd >= 0 else 'above'} the measured optimum.")
     lines += [f"- Throw number: {rule_text(r)}." for r in rules]
+    lines.append(models_text(models))
     return "\n".join(lines) + "\n" + readings_text(readings)
