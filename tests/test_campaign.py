@@ -22,14 +22,23 @@ def _tiny(freq, seed=0):
     return campaign.spec(freq, 2.0, 45.0, seed=seed, **TINY)
 
 
+def _settings(runs) -> set:
+    return {(r.frequency_hz, r.amplitude_mm, r.angle_deg) for r in runs}
+
+
 def test_run_sets_have_the_papers_sizes():
-    assert [len(campaign.single_factor(f)) for f in ("frequency", "amplitude", "angle")] == [6, 7, 7]
-    assert [len(campaign.table2(f)) for f in ("frequency", "amplitude", "angle")] == [5, 5, 4]
+    """Table 1's and Table 2's settings, and the L16 design's, at one seed; the amplitude
+    sweep's line (20 Hz, 45°: campaign.REPLICATED) runs at twice the seeds, 0 and 1."""
+    sets = {f: campaign.single_factor(f) for f in ("frequency", "amplitude", "angle")}
+    assert [len(_settings(rs)) for rs in sets.values()] == [6, 7, 7]
+    assert [len(rs) for rs in sets.values()] == [6 + 1, 2 * 7, 7 + 1]
+    assert {r.seed for r in sets["amplitude"]} == {0, 1}
+    assert [len(_settings(campaign.table2(f))) for f in ("frequency", "amplitude", "angle")] == [5, 5, 4]
     orth = campaign.orthogonal()
     assert len(orth) == 16 and (orth[10].frequency_hz, orth[10].amplitude_mm, orth[10].angle_deg) == (22.0, 2.2, 33.0)
     # Table 2's groups lie inside Table 1's sweeps, and the three sweeps share their centre
-    # (20 Hz, 2 mm, 45°): 6 + 7 + 7 - 2 = 18 single-factor runs and 16 orthogonal ones
-    assert len(campaign.paper_campaign()) == 34
+    # (20 Hz, 2 mm, 45°): 6 + 7 + 7 - 2 = 18 single-factor settings and 16 orthogonal ones
+    assert len(_settings(campaign.paper_campaign())) == 34
 
 
 def test_key_depends_on_scene_seed_and_model_version_only():

@@ -337,6 +337,7 @@ def crosscode_figure(engine, other, factor: str, code: str, note: str | None = N
         else:
             lacking.append(label)
     if band is not None and len(band):
+        band = rounded(band)
         for c in CUT_SIZES:
             b = band[band.cut_size_mm == round(c * 1e3, 3)]
             ax.vlines(b.level, b.lo, b.hi, color=_CUT_STYLE[c][1], lw=7, alpha=0.22, zorder=0,

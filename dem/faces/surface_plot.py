@@ -7,6 +7,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
+from dem.faces.digits import rounded
 from dem.faces.plot import finish
 
 _AXES = {"frequency_hz": "frequency (Hz)", "amplitude_mm": "amplitude (mm)",
@@ -22,22 +23,23 @@ def slices(surfaces: dict, checks: dict, note: str | None = None, points: int = 
     fitted optimum, each holding the third factor at its optimum value: the design points
     (filled where they lie on the slice, hollow otherwise), the bootstrap optima (grey dots),
     the fitted optimum (star) and the ``checks`` (name → setting Hz, mm, °). ``surfaces``: cut
-    size (m) → ``dem.study.surface.Surface``. Returns the figure."""
+    size (m) → ``dem.study.surface.Surface``. Drawn from ``rounded`` values, as every figure
+    is. Returns the figure."""
     from dem.study.surface import PARAMETERS
     fig = plt.figure(figsize=(12, 3.7 * len(surfaces)))
     grid = fig.subplots(len(surfaces), 3, squeeze=False)
     for row, (c, s) in zip(grid, surfaces.items()):
-        best = s.design.natural(s.optimum)
+        best = rounded(pd.Series(s.design.natural(s.optimum)))
         lo = {p: s.design.centre[p] - s.design.reach[p] for p in PARAMETERS}
         hi = {p: s.design.centre[p] + s.design.reach[p] for p in PARAMETERS}
-        boot = pd.DataFrame([s.design.natural(x) for x in s.optima])
+        boot = rounded(pd.DataFrame([s.design.natural(x) for x in s.optima]))
         design = s.design.points()
         for ax, (px, py, pz) in zip(row, _SLICES):
             xs, ys = np.linspace(lo[px], hi[px], points), np.linspace(lo[py], hi[py], points)
             gx, gy = np.meshgrid(xs, ys)
             frame = pd.DataFrame({px: gx.ravel(), py: gy.ravel(), pz: best[pz]})
             coded = s.design.code(frame)
-            z = s.result.predict(pd.DataFrame(coded, columns=["x1", "x2", "x3"])).to_numpy().reshape(gx.shape)
+            z = rounded(s.result.predict(pd.DataFrame(coded, columns=["x1", "x2", "x3"])).to_numpy()).reshape(gx.shape)
             filled = ax.contourf(gx, gy, z, levels=12, cmap="viridis")
             lines = ax.contour(gx, gy, z, levels=filled.levels, colors="white", linewidths=0.4)
             ax.clabel(lines, lines.levels[::2], fontsize=6, fmt="%.0f")
@@ -62,13 +64,14 @@ def throw(data, fits: dict, note: str | None = None, angles=(30.0, 37.5, 45.0)):
     """Figure A5: η (%/s) of every default-reading run against the throw number D on the 14°
     deck (log axis), coloured by the vibration angle, one marker per run set, per cut size;
     with the "D, θ" model's η at ``angles``. ``data``: ``dem.study.throw.frame``; ``fits``:
-    cut size (m) → the fitted "D, θ" model. Returns the figure."""
+    cut size (m) → the fitted "D, θ" model. Drawn from ``rounded`` values. Returns the figure."""
     from matplotlib.colors import Normalize
 
     from dem.study.tables import eta_column
     from dem.study.throw import SETS
     fig = plt.figure(figsize=(11, 4.2))
     axes = fig.subplots(1, len(fits), sharey=True, squeeze=False)[0]
+    data = rounded(data)
     norm = Normalize(data.th.min(), data.th.max())
     markers = dict(zip(SETS, "o^sD"))
     for ax, (c, r) in zip(axes, fits.items()):
@@ -79,7 +82,7 @@ def throw(data, fits: dict, note: str | None = None, angles=(30.0, 37.5, 45.0)):
                             edgecolors="k", linewidths=0.3, label=name)
         dd = np.exp(np.linspace(np.log(data.D.min()), np.log(data.D.max()), 200))
         for th in angles:
-            pred = r.predict(pd.DataFrame({"lnD": np.log(dd), "th": th}))
+            pred = rounded(r.predict(pd.DataFrame({"lnD": np.log(dd), "th": th})).to_numpy())
             ax.plot(dd, pred, "-", color=plt.get_cmap("plasma")(norm(th)), lw=1.5, label=f"D, θ model at {th:g}°")
         ax.set_xscale("log")
         ax.set_xticks([1, 1.5, 2, 3, 4, 6])
