@@ -332,8 +332,9 @@ def limit_table(rows, n: int) -> str:
              f"({work['div']} divisions, {work['sqrt']} square roots; counted in the compiled kernel) and "
              f"{work['bytes']} bytes; this machine: {peaks['scalar_gflops']:.1f} GFLOP/s scalar, "
              f"{peaks['simd_gflops']:.1f} vectorised, {peaks['sqrt_ns']:.2f} ns a square root, "
-             f"{peaks['div_ns']:.2f} ns a division, {peaks['bandwidth_gbs']:.1f} GB/s; ns per listed pair and step, "
-             "one core)", "", "| code | ns per listed pair-step | × the scalar floor |", "|---|---:|---:|"]
+             f"{peaks['div_ns']:.2f} ns a division, {peaks['bandwidth_gbs']:.1f} GB/s on one core; a code's time is "
+             "its whole step's, one core, over this bed's listed pairs, the floor the pairs' work alone, so a lower "
+             "bound)", "", "| code | ns per listed pair-step | × the scalar floor |", "|---|---:|---:|"]
     scalar, simd = share * floor["floor_scalar_ns"], share * floor["floor_simd_ns"]
     codes = {"this engine": per_pair(row["core"])}
     if "liggghts" in row:

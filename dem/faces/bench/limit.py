@@ -17,7 +17,7 @@ import re
 import time
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from dem.core.kernels import step
 
@@ -128,9 +128,10 @@ def _sqrt_div(n, a, b, which):
     return b[0]
 
 
-@njit(error_model="numpy", parallel=True)
+@njit(error_model="numpy")
 def _triad(a, b, c, s):
-    for k in prange(a.size):
+    """STREAM's triad a = b + s·c, one core (a threaded loop cannot start in a forked child)."""
+    for k in range(a.size):
         a[k] = b[k] + s * c[k]
 
 
@@ -148,8 +149,8 @@ def _best(f, *args, rounds: int = 5) -> float:
 def machine_peaks(n: int = 20_000_000, bytes_: int = 256 * 2 ** 20) -> dict:
     """This machine's measured peaks on one core: GFLOP/s of scalar multiply-adds and of a
     vectorised one, ns per square root and per division (vectorised loops over an array in
-    the L1 cache), and the memory bandwidth of a triad (GB/s, 24 bytes per element) on the
-    cores this process may use."""
+    the L1 cache), and the memory bandwidth of a triad (GB/s, 24 bytes per element) on one
+    core."""
     small = np.linspace(1.0, 2.0, 512)
     out = np.empty_like(small)
     reps = max(1, n // small.size)
@@ -177,7 +178,7 @@ def contact_floor(work: dict, peaks: dict) -> dict:
 
 
 def machine_peaks_on(cpu: int) -> dict:
-    """``machine_peaks`` on core ``cpu`` alone (the bandwidth too: one core's)."""
+    """``machine_peaks`` on core ``cpu`` alone."""
     import os
     os.sched_setaffinity(0, {cpu})
     return machine_peaks()
