@@ -102,6 +102,8 @@ def rule(data: pd.DataFrame, cut_size: float, model: str = "D, θ", points: int 
     """The design rule of ``model`` at ``cut_size`` (m): over the runs' range of D and θ, the
     (D, θ) of the largest predicted η, and the range of D and of θ where the prediction stays
     within one seed sd (``seed_sd``) of it."""
+    if "lnV" in MODELS[model]:
+        raise ValueError(f"model = {model!r}: the rule is read from a model in D and θ alone")
     r = fit(data, cut_size, model)
     col = tables.eta_column(cut_size)
     ok = data[np.isfinite(data[col])]
@@ -109,8 +111,6 @@ def rule(data: pd.DataFrame, cut_size: float, model: str = "D, θ", points: int 
     dd = np.exp(np.linspace(np.log(ok.D.min()), np.log(ok.D.max()), points))
     tt = np.linspace(ok.th.min(), ok.th.max(), points // 4 + 1)
     grid = pd.DataFrame([(d, t) for d in dd for t in tt], columns=["D", "th"]).assign(lnD=lambda g: np.log(g.D))
-    if "lnV" in MODELS[model]:
-        raise ValueError(f"model = {model!r}: the rule is read from a model in D and θ alone")
     grid["eta"] = r.predict(grid).to_numpy()
     best = grid.loc[grid.eta.idxmax()]
     near = grid[grid.eta >= best.eta - sd]
