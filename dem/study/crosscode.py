@@ -363,7 +363,7 @@ def bracket(engine: dict, other: dict, tab: pd.DataFrame | None = None) -> pd.Da
 
 def left_on_screen(engine: dict, other: dict) -> pd.DataFrame:
     """At each condition where a run of either code did not finish (it reached its time limit
-    before 99 % of the fed mass was off the screen, so η is undefined), what every shipped run
+    before 99 % of the fed mass was off the screen: pegged, or unfinished), what every shipped run
     there left on the screen at its end: per code and seed, their count, their share of the
     fed mass (%), their diameters (mm), the diameters (mm) that theory says peg on that code's
     wires (``dem.banana.liggghts.locking_diameters``: round wires here, circumscribed prisms
