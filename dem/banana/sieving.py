@@ -202,19 +202,22 @@ def throw_number(frequency_hz, amplitude_mm, angle_deg, slope_deg=14.0, referenc
     the deck of slope ``reference_slope_deg``): δ = angle − reference + α is the vibration's
     angle against that deck. D > 1 throws a particle off the deck once per period (screening
     practice quotes D ≈ 2.5–3.3 for linear screens). Arrays broadcast."""
-    omega = 2.0 * np.pi * np.asarray(frequency_hz, float)
-    alpha = np.radians(slope_deg)
-    delta = np.radians(np.asarray(angle_deg, float) - reference_slope_deg + slope_deg)
-    return np.asarray(amplitude_mm, float) * 1e-3 * omega ** 2 * np.sin(delta) / (G * np.cos(alpha))
+    omega, delta = _against_deck(frequency_hz, angle_deg, slope_deg, reference_slope_deg)
+    return np.asarray(amplitude_mm, float) * 1e-3 * omega ** 2 * np.sin(delta) / (G * np.cos(np.radians(slope_deg)))
 
 
 def deck_speed(frequency_hz, amplitude_mm, angle_deg, slope_deg=14.0, reference_slope_deg=14.0):
     """The peak speed (m/s) of the deck of slope ``slope_deg`` along itself, A ω cos δ (δ as in
     ``throw_number``): the scale of the transport speed down the deck, which the vibration
     angle splits from the throw the other way. Arrays broadcast."""
-    omega = 2.0 * np.pi * np.asarray(frequency_hz, float)
-    delta = np.radians(np.asarray(angle_deg, float) - reference_slope_deg + slope_deg)
+    omega, delta = _against_deck(frequency_hz, angle_deg, slope_deg, reference_slope_deg)
     return np.asarray(amplitude_mm, float) * 1e-3 * omega * np.cos(delta)
+
+
+def _against_deck(frequency_hz, angle_deg, slope_deg, reference_slope_deg):
+    """ω (rad/s) and δ (rad), the vibration's angle against the deck of slope ``slope_deg``."""
+    return (2.0 * np.pi * np.asarray(frequency_hz, float),
+            np.radians(np.asarray(angle_deg, float) - reference_slope_deg + slope_deg))
 
 
 def panel_throw_numbers(scene) -> np.ndarray:

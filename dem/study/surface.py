@@ -22,9 +22,8 @@ import numpy as np
 import pandas as pd
 
 from dem.study import campaign, seedset
+from dem.study.orthogonal import PARAMETERS      # the three factors, as RunSpec fields (Hz, mm, °)
 
-#: the three factors, as RunSpec fields (Hz, mm, °)
-PARAMETERS = ("frequency_hz", "amplitude_mm", "angle_deg")
 #: the centre of the design and the half-range its axial points reach (Hz, mm, °)
 CENTRE = {"frequency_hz": 21.0, "amplitude_mm": 2.15, "angle_deg": 37.5}
 REACH = {"frequency_hz": 5.0, "amplitude_mm": 0.65, "angle_deg": 7.5}
