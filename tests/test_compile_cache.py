@@ -20,24 +20,30 @@ SCRIPT = textwrap.dedent("""
     import dem.core.engine
     from dem.banana.screen_run import _compile_note
     from dem.core.engine import Engine
-    threads = int(sys.argv[1])
+    from dem.core.kernels.compiled import STAGES
+    threads, mu = int(sys.argv[1]), float(sys.argv[2])
     dem.core.engine.THREADED_MIN_SPHERES = 1          # the threaded step for this one sphere
-    e = Engine(wall_scene(SAND, 1e-3, 0.6e-3, (0.0, 0.0, -0.5), e=0.5, mu=0.3, gravity=(0, 0, -9.81)),
+    e = Engine(wall_scene(SAND, 1e-3, 0.6e-3, (0.0, 0.0, -0.5), e=0.5, mu=mu, gravity=(0, 0, -9.81)),
                threads=threads)
     state = e.compile_state
     _compile_note(e, None)            # what a run without a terminal says before its first step
     e.advance(2000)
-    stats = (e._threaded if threads > 1 else e._serial).stats
-    print(json.dumps({"state": state, "hits": sum(stats.cache_hits.values()),
+    advance = e._threaded if threads > 1 else e._serial
+    stats = advance.stats
+    module = sys.modules[advance.py_func.__module__]
+    stages = {name: sum(getattr(module, name).stats.cache_misses.values()) for name in STAGES
+              if getattr(module, name).signatures}
+    print(json.dumps({"state": state, "hits": sum(stats.cache_hits.values()), "stage_misses": stages,
                       "misses": sum(stats.cache_misses.values()), "z": e.bx[0].tolist(),
                       "v": e.bv[0].tolist(), "compile_s": e.compile_seconds}))
 """)
 
 
-def _processes(cache, threads, count=1):
-    """``count`` processes started together on ``cache``: what each measured and printed."""
+def _processes(cache, threads, count=1, mu=0.3):
+    """``count`` processes started together on ``cache`` (the sphere's friction ``mu``): what
+    each measured and printed."""
     env = {**os.environ, "DEM_KERNEL_CACHE": str(cache), "NUMBA_NUM_THREADS": "2"}
-    procs = [subprocess.Popen([sys.executable, "-c", SCRIPT, str(threads)], env=env, stdout=subprocess.PIPE,
+    procs = [subprocess.Popen([sys.executable, "-c", SCRIPT, str(threads), str(mu)], env=env, stdout=subprocess.PIPE,
                               stderr=subprocess.PIPE, text=True,
                               cwd=os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
              for _ in range(count)]
@@ -69,6 +75,22 @@ def test_processes_compile_the_step_once_between_them_and_a_later_one_loads_it(t
     for r in [*together, later]:
         assert r["z"] == compiler["z"] and r["v"] == compiler["v"]      # the same bits
     assert len(list(tmp_path.glob("step_*.py"))) == (1 if threads == 1 else 2)   # serial, threaded
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_a_new_set_of_effects_compiles_only_the_stages_that_read_a_new_switch(tmp_path, threads):
+    """The sphere with friction, then without (only the friction switch differs): the second
+    process compiles ``advance`` and the stages that read FRICTION, and loads every other
+    stage the first one compiled."""
+    from dem.core.kernels.compiled import reads
+    [with_friction] = _processes(tmp_path, threads)
+    [without] = _processes(tmp_path, threads, mu=0.0)
+    assert without["state"] == "compile" and without["misses"] == 1
+    assert set(without["stage_misses"]) == set(with_friction["stage_misses"])
+    assert all(with_friction["stage_misses"].values())              # the first compiled them all
+    compiled_again = {name for name, misses in without["stage_misses"].items() if misses}
+    assert compiled_again == {name for name in without["stage_misses"] if "FRICTION" in reads(name)}
+    assert compiled_again and compiled_again != set(without["stage_misses"])
 
 
 def test_the_kernel_cache_is_in_the_users_cache_folder_unless_told(tmp_path):

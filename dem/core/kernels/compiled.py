@@ -1,14 +1,19 @@
-"""One compiled step per set of effects, compiled once per machine, not once per process.
+"""The step compiled once per machine, not once per process, and each of its stages once per
+set of the effects it reads, shared by every scene whose effects agree on them.
 
 ``make_advance(effects)`` writes a copy of ``dem.core.kernels.step`` with its effect switches
-frozen to the kernel cache folder (``cache_folder``: ``$DEM_KERNEL_CACHE``, else ``kernels/`` in
-the user's cache folder, ``dem.paths.user_cache``, shared by every clone), named by a hash of the
-effects, of the source of every kernel module and of numba's version, and imports it; numba
-caches the copy's machine code beside it (``__pycache__``), so a later process with the same
-effects loads that code instead of compiling it. A copy is written once (under a lock, then
-never touched again: numba's cache is keyed on the file's time stamp), and compiled by one
-process at a time (under the copy's own lock): processes that start together, such as the
-test suite's workers, compile it once and the others load it."""
+frozen (``copy_source``) to the kernel cache folder (``cache_folder``: ``$DEM_KERNEL_CACHE``,
+else ``kernels/`` in the user's cache folder, ``dem.paths.user_cache``, shared by every clone),
+named by a hash of the switches, of the source of every kernel module and of numba's version,
+and imports it. Its ``advance`` calls the stages (``STAGES``: the step's functions compiled on
+their own, not inlined), each taken from a copy keyed by the switches that stage reads
+(``reads``; the others left at their template value), so a new set of effects compiles only
+the stages whose own switches are new, and ``advance`` itself. numba caches each copy's
+machine code beside it (``__pycache__``), so a later process with the same effects loads that
+code instead of compiling it. A copy is written once (under a lock, then never touched again:
+numba's cache is keyed on the file's time stamp), and each function is compiled by one process
+at a time (under its own lock): processes that start together, such as the test suite's
+workers, compile it once and the others load it."""
 from __future__ import annotations
 
 import fcntl
@@ -22,6 +27,7 @@ from functools import lru_cache
 from pathlib import Path
 
 import numba
+from numba.core.dispatcher import Dispatcher
 
 from dem.paths import user_cache
 
@@ -42,27 +48,60 @@ def cache_folder(env=os.environ) -> Path:
 CACHE = cache_folder()
 
 
-def copy_path(effects, parallel: bool) -> Path:
-    """Where the step copy of ``effects`` (a ``dem.core.scene.Effects``), threaded or not, lives."""
+def switches(effects, parallel: bool) -> dict:
+    """The step's switches for ``effects`` (a ``dem.core.scene.Effects``), threaded or not:
+    {name: bool}, PARALLEL included."""
+    return {**{name: bool(getattr(effects, field)) for name, field in template.SWITCHES.items()},
+            "PARALLEL": parallel}
+
+
+def copy_path(values: dict, kind: str = "step") -> Path:
+    """Where the copy of the step with switches ``values`` lives (``kind``: step, stage, ...)."""
     h = hashlib.sha256(numba.__version__.encode())
     for f in sorted(KERNELS.glob("*.py")):
         h.update(f.name.encode() + f.read_bytes())
-    h.update(repr([bool(getattr(effects, field)) for field in template.SWITCHES.values()] + [parallel]).encode())
-    return CACHE / f"step_{h.hexdigest()[:16]}.py"
+    h.update(repr(sorted(values.items())).encode())
+    return CACHE / f"{kind}_{h.hexdigest()[:16]}.py"
 
 
-def copy_source(effects, parallel: bool) -> str:
-    """The text of ``dem.core.kernels.step`` with each switch set from ``effects`` and PARALLEL."""
+def copy_source(values: dict) -> str:
+    """The text of ``dem.core.kernels.step`` with each switch set from ``values``."""
     text = Path(template.__file__).read_text()
-    values = {name: bool(getattr(effects, field)) for name, field in template.SWITCHES.items()}
-    for name, value in {**values, "PARALLEL": parallel}.items():
+    for name, value in values.items():
         line = f"\n{name} = True\n"
         if text.count(line) != 1:
             raise RuntimeError(f"dem.core.kernels.step must set {name} = True on a line of its own, once")
-        text = text.replace(line, f"\n{name} = {value}\n")
+        text = text.replace(line, f"\n{name} = {bool(value)}\n")
     return text
 
 
+def _own_functions(module=template) -> dict:
+    """The compiled functions defined in the step's module: {name: dispatcher}."""
+    return {name: f for name, f in vars(module).items()
+            if isinstance(f, Dispatcher) and f.py_func.__module__ == module.__name__}
+
+
+#: the stages of ``advance``: the step's functions compiled on their own (not inlined)
+STAGES = tuple(name for name, f in _own_functions().items()
+               if name != "advance" and f.targetoptions.get("inline", "never") != "always")
+
+
+@lru_cache(maxsize=None)
+def reads(name: str) -> frozenset:
+    """The switches the step's function ``name`` reads, itself or through the step's inlined
+    helpers it calls (from their code's global names); PARALLEL for a function with parallel
+    loops (its decorator is chosen by it)."""
+    own = _own_functions()
+    names = set(own[name].py_func.__code__.co_names)
+    found = names & set(template.SWITCHES) | {"PARALLEL"} & names
+    if own[name].targetoptions.get("parallel"):
+        found.add("PARALLEL")
+    for callee in names & set(own) - {name}:
+        found |= reads(callee)
+    return frozenset(found)
+
+
+@lru_cache(maxsize=None)
 def load_copy(path: Path, text: str):
     """Write ``text`` to ``path`` unless it is there (under a lock, whole or not at all; never
     rewritten after: numba's cache is keyed on the file's time stamp) and import it."""
@@ -76,8 +115,20 @@ def load_copy(path: Path, text: str):
     module = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = module
     spec.loader.exec_module(module)
-    _compile_alone(module.advance, path)
     return module
+
+
+def with_stages(module, values: dict):
+    """The ``advance`` of the step copy ``module`` (switches ``values``) calling each stage from the copy keyed by the switches that stage reads, each compiled (or loaded)
+    under its own lock, ``advance`` under its copy's."""
+    for name in STAGES:
+        own = {k: v for k, v in values.items() if k in reads(name)}
+        path = copy_path(own, "stage")
+        stage = getattr(load_copy(path, copy_source(own)), name)
+        _compile_alone(stage, path.with_name(f".{path.stem}.{name}.lock"))
+        setattr(module, name, stage)
+    _compile_alone(module.advance, Path(module.__file__).with_name(f".{Path(module.__file__).stem}.lock"))
+    return module.advance
 
 
 @contextmanager
@@ -88,21 +139,25 @@ def _locked(lock: Path):
         yield
 
 
-def _compile_alone(dispatcher, path: Path):
-    """Make ``dispatcher`` compile under the lock of its copy at ``path``: a process that waits
-    for it finds the machine code the first one cached and loads it (numba looks in its disk
-    cache before compiling); a compile that missed the cache is timed in ``LAST_COMPILE``."""
+def _compile_alone(dispatcher, lock: Path):
+    """Make ``dispatcher`` compile under the file lock ``lock``, once (a second call leaves it
+    as it is): a process that waits for it finds the machine code the first one cached and
+    loads it (numba looks in its disk cache before compiling); a compile of ``advance`` that
+    missed the cache is timed in ``LAST_COMPILE``."""
+    if getattr(dispatcher, "_compiles_alone", False):
+        return
     compile_ = dispatcher.compile
 
     def compile(sig):
-        with _locked(path.with_name(f".{path.stem}.lock")):
+        with _locked(lock):
             misses, t0 = sum(dispatcher.stats.cache_misses.values()), time.perf_counter()
             entry = compile_(sig)
-            if sum(dispatcher.stats.cache_misses.values()) > misses:
-                _note_compile(path.parent, time.perf_counter() - t0)
+            if dispatcher.__name__ == "advance" and sum(dispatcher.stats.cache_misses.values()) > misses:
+                _note_compile(lock.parent, time.perf_counter() - t0)
             return entry
 
     dispatcher.compile = compile
+    dispatcher._compiles_alone = True
 
 
 def _note_compile(folder: Path, seconds: float):
@@ -124,10 +179,11 @@ def compile_estimate() -> float:
 def make_advance(effects, parallel: bool = False):
     """The compiled ``advance`` of the step for ``effects``, threaded (``parallel``) or serial
     (compiled, or loaded from the disk cache, at its first call)."""
-    return load_copy(copy_path(effects, parallel), copy_source(effects, parallel)).advance
+    values = switches(effects, parallel)
+    return with_stages(load_copy(copy_path(values), copy_source(values)), values)
 
 
 def on_disk(effects, parallel: bool = False) -> bool:
     """Whether the machine code of the step for ``effects`` (threaded or not) is on disk."""
-    path = copy_path(effects, parallel)
+    path = copy_path(switches(effects, parallel))
     return any((path.parent / "__pycache__").glob(f"{path.stem}.advance-*.nbi"))

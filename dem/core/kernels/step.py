@@ -1,10 +1,13 @@
-"""The step, written once for every effect; ``dem.core.kernels.compiled`` makes one copy of this
-module per set of effects with the switches below frozen, so the code of a switched-off
-effect is compiled away (no neighbour grid without particle–particle contacts, no tangential
-spring without friction, no orientation without clumps), and numba caches each copy's machine code
-on disk. Imports are absolute, so that a copy outside the package imports the same kernels.
+"""The step, written once for every effect; ``dem.core.kernels.compiled`` makes copies of this
+module with the switches below frozen, so the code of a switched-off effect is compiled away
+(no neighbour grid without particle–particle contacts, no tangential spring without friction,
+no orientation without clumps), and numba caches each copy's machine code on disk. Imports are
+absolute, so that a copy outside the package imports the same kernels.
 
-One step (velocity Verlet) is a sequence of stages, each a function of its own: ``move``
+One step (velocity Verlet) is a sequence of stages, each a function compiled on its own (not
+inlined into ``advance``: each stage is compiled once per set of the switches it reads, and
+shared by the sets of effects that agree on them; a call costs a few tens of nanoseconds a
+step): ``move``
 (first half kick, drift, rotation, removal), ``place_spheres``, ``release`` (the feed),
 ``neighbour_list`` (with ``split_pairs`` after a rebuild), ``clear_forces``, ``pair_forces``,
 ``body_forces`` (planes and wires) and ``final_kick``. The normal damping of each contact is
@@ -64,8 +67,11 @@ SWITCHES = {"PAIRS": "pairs", "WALLS": "walls", "FRICTION": "friction", "ROLLING
             "CLUMPS": "clumps", "MOVING": "moving_walls", "PERIODIC": "periodic", "CLOSED": "closed",
             "FEED": "feed", "MESH": "mesh"}
 
+#: a stage with parallel loops: compiled on its own, threaded in a PARALLEL copy
+stage = parallel_kernel if PARALLEL else kernel
 
-@inline
+
+@kernel
 def active_lists(bodies, spheres, abody, asph):
     """Write the active bodies and spheres, ascending, to abody and asph; return their counts."""
     na = 0
@@ -241,7 +247,7 @@ def rotate(a0, a1, dt, abody, bstate, bq, binertia, bw, rot, rbody):
         bw[b, 0], bw[b, 1], bw[b, 2] = wx[k], wy[k], wz[k]
 
 
-@inline
+@stage
 def move(t1, dt, gx, gy, gz, mux, muy, muz, bodies, mesh, run, abody, na, nchunks, rot, rbody):
     """Stage 1: first half kick, drift and rotation (``rotate``) of each active body; a body
     outside a closed side of the domain is lost, one below a panel's mesh is undersize, one
@@ -300,7 +306,7 @@ def sphere_at(s, b, bx, bq, soff, sx):
     sx[s, 2] = bx[b, 2] + oz
 
 
-@inline
+@stage
 def place_spheres(bodies, spheres, asph, nsa):
     """Stage 2: spheres follow their body's state and (clumps) its position and orientation
     (a parallel loop)."""
@@ -314,7 +320,7 @@ def place_spheres(bodies, spheres, asph, nsa):
             sphere_at(s, b, bx, bq, soff, sx)
 
 
-@inline
+@kernel
 def release(step, t1, bodies, spheres, run):
     """Stage 3, the feed: release the bodies due by t1 (s), in order, each only where none of
     its spheres overlaps an active sphere; a blocked release is retried every FEED_RETRY
@@ -357,7 +363,7 @@ def release(step, t1, bodies, spheres, run):
     return changed
 
 
-@inline
+@stage
 def neighbour_list(skin, bodies, spheres, pairs, run, asph, nsa):
     """Stage 4: rebuild the pair list when asked (a body joined) or when a sphere has moved
     more than half the skin (m) since the last rebuild; periodic bodies are wrapped into the
@@ -418,7 +424,7 @@ def neighbour_list(skin, bodies, spheres, pairs, run, asph, nsa):
     return OK, 0
 
 
-@inline
+@kernel
 def split_pairs(sbody, pstart, pj, nb, nchunks, cfirst, low, pside, powner, bstart, bentry):
     """After each rebuild: the rows of the pair list in ``nchunks`` chunks of about equal pair
     counts (chunk c: the pairs of spheres cfirst[c]:cfirst[c + 1]), and who sums what.
@@ -470,7 +476,7 @@ def split_pairs(sbody, pstart, pj, nb, nchunks, cfirst, low, pside, powner, bsta
             fill[b] += 1
 
 
-@inline
+@stage
 def clear_forces(bodies, abody, na):
     """Stage 5: keep the active bodies' last contact force as ``prev_force`` and zero their
     force, torque and rolling capacity (a parallel loop)."""
@@ -576,7 +582,7 @@ def add_to_body(b, fx, fy, fz, tx, ty, tz, roll, bforce, btorque, broll):
         broll[b] += roll
 
 
-@inline
+@stage
 def pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph, nsa, nchunks, cfirst,
                 pside, ptouch, pslot, cmax, cover):
     """Stage 6: Hertz–Mindlin forces of the listed sphere pairs in contact, chunk by chunk (a
@@ -675,7 +681,7 @@ def wall_place(walls, w, t1):
     return px, py, pz, uvx, uvy, uvz, awx, awy, awz
 
 
-@inline
+@kernel
 def wall_places(walls, t1, place):
     """place[w]: plane w at time t1 (s), its point (m), velocity (m/s) and acceleration (m/s²)
     (``wall_place``)."""
@@ -724,7 +730,7 @@ def wire_slot(i, wire, mids):
     return slot
 
 
-@inline
+@stage
 def body_forces(t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls, mesh, materials,
                 abody, na, nchunks, bstart, bentry, powner, ptouch, pslot, place, cid, cgeo):
     """Stage 7, per body (a parallel loop over ``nchunks`` runs of the active bodies): added in
@@ -824,7 +830,7 @@ def body_forces(t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, sphere
     return wtop, mtop
 
 
-@inline
+@kernel
 def first_wall_over(limit, spheres, place, wn, asph, nsa):
     """The first active sphere, plane by plane and sphere by sphere (the order of the serial
     sums), whose overlap with a plane exceeds ``limit`` of its radius, and that ratio."""
@@ -838,7 +844,7 @@ def first_wall_over(limit, spheres, place, wn, asph, nsa):
     return -1, 0.0
 
 
-@inline
+@kernel
 def first_wire_over(limit, mux, muy, muz, spheres, mesh, asph, nsa, ids, geo):
     """The first active sphere (contact by contact) whose overlap with a wire of the screen
     displaced by mu exceeds ``limit`` of its radius, and that ratio; ids, geo: scratch (row 0)."""
@@ -855,7 +861,7 @@ def first_wire_over(limit, mux, muy, muz, spheres, mesh, asph, nsa, ids, geo):
     return -1, 0.0
 
 
-@inline
+@stage
 def final_kick(dt, gx, gy, gz, bodies, abody, na, finite):
     """Stage 8: second half kick of the active bodies (a parallel loop; ``finite``: scratch
     per body). Returns (NAN, body) for the first body whose velocity or angular velocity is
@@ -880,11 +886,7 @@ def final_kick(dt, gx, gy, gz, bodies, abody, na, finite):
     return OK, -1
 
 
-#: the decorator of ``advance``: parallel loops on numba's threads in a PARALLEL copy
-step_kernel = parallel_kernel if PARALLEL else kernel
-
-
-@step_kernel
+@kernel
 def advance(nsteps, t0, dt, resume, skin, overlap_limit, threads, bodies, spheres, pairs, walls, mesh,
             materials, run):
     """Advance ``nsteps`` steps of ``dt`` (s) from time ``t0`` (s) on ``threads`` threads (the

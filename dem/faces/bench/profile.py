@@ -16,7 +16,6 @@ import argparse
 import ast
 import hashlib
 import time
-from pathlib import Path
 
 import numba
 import numpy as np
@@ -25,12 +24,11 @@ from numba.core import cgutils, types
 from numba.extending import intrinsic
 
 from dem.core.engine import Engine
-from dem.core.kernels import compiled, step
+from dem.core.kernels import compiled
 from dem.core.kernels.records import OK
 
-#: the functions of dem.core.kernels.step: each statement of ``advance`` that calls one is timed
-STAGES = tuple(f.name for f in ast.parse(Path(step.__file__).read_text()).body
-               if isinstance(f, ast.FunctionDef) and f.name != "advance")
+#: the stages of dem.core.kernels.step: each statement of ``advance`` that calls one is timed
+STAGES = compiled.STAGES
 
 
 @intrinsic
@@ -75,14 +73,15 @@ class _TimeStages(ast.NodeTransformer):
 def profiled_advance(effects, parallel: bool):
     """The step's ``advance`` for ``effects`` with one more argument, prof (float64[len(STAGES)]),
     to which each stage call adds its cycles."""
-    tree = ast.parse(compiled.copy_source(effects, parallel))
+    values = compiled.switches(effects, parallel)
+    tree = ast.parse(compiled.copy_source(values))
     for f in tree.body:
         if isinstance(f, ast.FunctionDef) and f.name == "advance":
             f.args.args.append(ast.arg("prof"))
             _TimeStages().visit(f)
     text = "from dem.faces.bench.profile import cycles\n" + ast.unparse(tree)
     name = f"profile_{hashlib.sha256(text.encode() + numba.__version__.encode()).hexdigest()[:16]}.py"
-    return compiled.load_copy(compiled.CACHE / name, text).advance
+    return compiled.with_stages(compiled.load_copy(compiled.CACHE / name, text), values)
 
 
 def cycles_per_second() -> float:
