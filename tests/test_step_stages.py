@@ -147,7 +147,7 @@ def test_the_forces_are_the_same_bits_in_any_number_of_chunks():
         assert (cover == -1).all()
         stages.body_forces(t1, e.dt, *run.gravity, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, bodies, spheres, walls, mesh, materials,
                            abody, abody.size, nchunks, bstart, bentry, powner, ptouch, pslot, place,
-                           np.empty((nchunks, 8), np.int64), np.empty((nchunks, 8, 5)))
+                           np.empty((nchunks, 8), np.int64), np.empty((nchunks, 8, 5)), np.empty((nchunks, 2)))
         results[nchunks] = (np.concatenate([e.bforce.ravel(), e.btorque.ravel(), e.broll, e.phist.ravel(),
                                             e.whist.ravel()]), ptouch[bentry[:bstart[-1]] >> 1].sum())
     one, _ = results[1]

@@ -81,24 +81,58 @@ def _own_functions(module=template) -> dict:
             if isinstance(f, Dispatcher) and f.py_func.__module__ == module.__name__}
 
 
-#: the stages of ``advance``: the step's functions compiled on their own (not inlined)
-STAGES = tuple(name for name, f in _own_functions().items()
-               if name != "advance" and f.targetoptions.get("inline", "never") != "always")
+@lru_cache(maxsize=None)
+def _calls(name: str, module=template) -> frozenset:
+    """The functions of the step copy ``module`` compiled on their own (not inlined there) that
+    its ``name`` calls, itself or through the inlined helpers it calls."""
+    own = _own_functions(module)
+    found = set()
+    for callee in set(own[name].py_func.__code__.co_names) & set(own) - {name}:
+        inlined = own[callee].targetoptions.get("inline", "never") == "always"
+        found |= _calls(callee, module) if inlined else {callee}
+    return frozenset(found)
+
+
+#: the stages of ``advance``: the step's functions compiled on their own that it calls
+STAGES = tuple(name for name in _own_functions() if name in _calls("advance"))
 
 
 @lru_cache(maxsize=None)
 def reads(name: str) -> frozenset:
-    """The switches the step's function ``name`` reads, itself or through the step's inlined
-    helpers it calls (from their code's global names); PARALLEL for a function with parallel
-    loops (its decorator is chosen by it)."""
+    """The switches the step's function ``name`` reads, itself or through the step's functions
+    it calls (from their code's global names); PARALLEL for a function with parallel loops
+    (its decorator is chosen by it)."""
     own = _own_functions()
     names = set(own[name].py_func.__code__.co_names)
-    found = names & set(template.SWITCHES) | {"PARALLEL"} & names
+    found = names & ({"PARALLEL"} | set(template.SWITCHES))
     if own[name].targetoptions.get("parallel"):
         found.add("PARALLEL")
     for callee in names & set(own) - {name}:
         found |= reads(callee)
     return frozenset(found)
+
+
+def _key(name: str, values: dict) -> tuple:
+    return tuple(sorted((k, v) for k, v in values.items() if k in reads(name)))
+
+
+@lru_cache(maxsize=None)
+def _bound(name: str, key: tuple):
+    """The step's function ``name`` from the copy keyed by the switches it reads (``key``:
+    (name, value) pairs), calling its own compiled callees from theirs, compiled (or loaded)
+    under its own lock."""
+    values = dict(key)
+    path = copy_path(values, "stage")
+    module = load_copy(path, copy_source(values))
+    _bind_callees(module, name, values)
+    f = getattr(module, name)
+    _compile_alone(f, path.with_name(f".{path.stem}.{name}.lock"))
+    return f
+
+
+def _bind_callees(module, name: str, values: dict):
+    for callee in _calls(name, module):
+        setattr(module, callee, _bound(callee, _key(callee, values)))
 
 
 @lru_cache(maxsize=None)
@@ -119,14 +153,10 @@ def load_copy(path: Path, text: str):
 
 
 def with_stages(module, values: dict):
-    """The ``advance`` of the step copy ``module`` (switches ``values``) calling each stage from the copy keyed by the switches that stage reads, each compiled (or loaded)
-    under its own lock, ``advance`` under its copy's."""
-    for name in STAGES:
-        own = {k: v for k, v in values.items() if k in reads(name)}
-        path = copy_path(own, "stage")
-        stage = getattr(load_copy(path, copy_source(own)), name)
-        _compile_alone(stage, path.with_name(f".{path.stem}.{name}.lock"))
-        setattr(module, name, stage)
+    """The ``advance`` of the step copy ``module`` (switches ``values``) calling each stage, and
+    each stage each function of its own, from the copy keyed by the switches it reads; it
+    compiles (or loads) under its copy's lock."""
+    _bind_callees(module, "advance", values)
     _compile_alone(module.advance, Path(module.__file__).with_name(f".{Path(module.__file__).stem}.lock"))
     return module.advance
 

@@ -26,7 +26,11 @@ os.environ.setdefault("GOMP_SPINCOUNT", str(SPIN_COUNT))
 
 #: a compiled kernel
 kernel = partial(njit, error_model="numpy", cache=True)
+#: a compiled kernel without reference counts, for one called at every step with the records:
+#: numba would count a reference to each of their arrays at each call (tens of atomic
+#: operations a call, where its pruning gives up on a large function); it allocates nothing
+lean_kernel = partial(njit, error_model="numpy", cache=True, _nrt=False)
 #: the compiled step of a multi-threaded run: its prange loops run on numba's threads
-parallel_kernel = partial(njit, error_model="numpy", cache=True, parallel=True)
+parallel_kernel = partial(njit, error_model="numpy", cache=True, parallel=dict(comprehension=False, setitem=False, numpy=False, stencil=False, fusion=False, inplace_binop=False))
 #: a small function inlined into its caller at compile time
 inline = partial(njit, inline="always", error_model="numpy", cache=True)

@@ -9,7 +9,7 @@ inlined into ``advance``: each stage is compiled once per set of the switches it
 shared by the sets of effects that agree on them; a call costs a few tens of nanoseconds a
 step): ``move``
 (first half kick, drift, rotation, removal), ``place_spheres``, ``release`` (the feed),
-``neighbour_list`` (with ``split_pairs`` after a rebuild), ``clear_forces``, ``pair_forces``,
+``list_stale`` and, where it is, ``neighbour_list`` and ``split_pairs``, ``clear_forces``, ``pair_forces``,
 ``body_forces`` (planes and wires) and ``final_kick``. The normal damping of each contact is
 implicit in the end-of-step normal velocity, which keeps the restitution of short, strongly
 damped contacts accurate; the other forces on the two bodies enter that velocity from the last
@@ -39,7 +39,7 @@ import numpy as np
 from numba import prange
 
 from dem.core.kernels.contact import hertz_mindlin
-from dem.core.kernels.jit import inline, kernel, parallel_kernel
+from dem.core.kernels.jit import inline, kernel, lean_kernel, parallel_kernel
 from dem.core.kernels.mesh import DISCHARGE, MAX_WIRE_CONTACTS, WIRE_R, classify, near_deck, wire_contacts
 from dem.core.kernels.neighbours import build_pairs, min_image
 from dem.core.kernels.records import (ACTIVE, FEED_BLOCKED, FEED_NEXT, FEED_RETRY, LOST, MOTION_OMEGA,
@@ -68,10 +68,10 @@ SWITCHES = {"PAIRS": "pairs", "WALLS": "walls", "FRICTION": "friction", "ROLLING
             "FEED": "feed", "MESH": "mesh"}
 
 #: a stage with parallel loops: compiled on its own, threaded in a PARALLEL copy
-stage = parallel_kernel if PARALLEL else kernel
+stage = parallel_kernel if PARALLEL else lean_kernel
 
 
-@kernel
+@lean_kernel
 def active_lists(bodies, spheres, abody, asph):
     """Write the active bodies and spheres, ascending, to abody and asph; return their counts."""
     na = 0
@@ -247,13 +247,9 @@ def rotate(a0, a1, dt, abody, bstate, bq, binertia, bw, rot, rbody):
         bw[b, 0], bw[b, 1], bw[b, 2] = wx[k], wy[k], wz[k]
 
 
-@stage
-def move(t1, dt, gx, gy, gz, mux, muy, muz, bodies, mesh, run, abody, na, nchunks, rot, rbody):
-    """Stage 1: first half kick, drift and rotation (``rotate``) of each active body; a body
-    outside a closed side of the domain is lost, one below a panel's mesh is undersize, one
-    past the discharge end oversize (``classify``). Returns whether a body left. Bodies are
-    independent: a parallel loop over ``nchunks`` runs of them (rot, rbody: ``rotate``'s
-    scratch)."""
+@lean_kernel
+def move_chunk(a0, a1, t1, dt, gx, gy, gz, mux, muy, muz, bodies, mesh, run, abody, rot, rbody):
+    """``move`` for the active bodies abody[a0:a1]; returns how many of them left."""
     h = 0.5 * dt
     bx, bv, bw, bq, bstate, bmass, binertia = (bodies.x, bodies.v, bodies.w, bodies.q, bodies.state,
                                                bodies.mass, bodies.inertia)
@@ -263,37 +259,50 @@ def move(t1, dt, gx, gy, gz, mux, muy, muz, bodies, mesh, run, abody, na, nchunk
     org, tan, nrm, length = mesh.origin, mesh.tangent, mesh.normal, mesh.length
     discharge, wire_r = mesh.par[DISCHARGE], mesh.par[WIRE_R]
     left = 0
-    for c in prange(nchunks):
-        a0, a1 = (c * na) // nchunks, ((c + 1) * na) // nchunks
+    for ia in range(a0, a1):
+        b = abody[ia]
+        if bstate[b] != ACTIVE:
+            continue
+        kick(b, h, gx, gy, gz, bv, bw, bq, bmass, binertia, bforce, btorque, broll)
+        bx[b, 0] += dt * bv[b, 0]
+        bx[b, 1] += dt * bv[b, 1]
+        bx[b, 2] += dt * bv[b, 2]
+    if CLUMPS:
+        rotate(a0, a1, dt, abody, bstate, bq, binertia, bw, rot, rbody)
+    if CLOSED or MESH:
         for ia in range(a0, a1):
             b = abody[ia]
             if bstate[b] != ACTIVE:
                 continue
-            kick(b, h, gx, gy, gz, bv, bw, bq, bmass, binertia, bforce, btorque, broll)
-            bx[b, 0] += dt * bv[b, 0]
-            bx[b, 1] += dt * bv[b, 1]
-            bx[b, 2] += dt * bv[b, 2]
-        if CLUMPS:
-            rotate(a0, a1, dt, abody, bstate, bq, binertia, bw, rot, rbody)
-        if CLOSED or MESH:
-            for ia in range(a0, a1):
-                b = abody[ia]
-                if bstate[b] != ACTIVE:
-                    continue
-                if CLOSED:
-                    for k in range(3):
-                        if not periodic[k] and (bx[b, k] < lo[k] or bx[b, k] > hi[k]):
-                            leave(b, t1, LOST, bx, bstate, bexit_t, bfate, bexit_x)
-                            left += 1
-                if MESH and bstate[b] == ACTIVE:
-                    fate, panel = classify(bx[b, 0] - mux, bx[b, 1] - muy, bx[b, 2] - muz, bbound[b],
-                                           org, tan, nrm, length, discharge, wire_r)
-                    if fate != 0:
-                        if math.isnan(bland[b]):
-                            bland[b] = t1
-                        leave(b, t1, fate, bx, bstate, bexit_t, bfate, bexit_x)
-                        bpanel[b] = panel
+            if CLOSED:
+                for k in range(3):
+                    if not periodic[k] and (bx[b, k] < lo[k] or bx[b, k] > hi[k]):
+                        leave(b, t1, LOST, bx, bstate, bexit_t, bfate, bexit_x)
                         left += 1
+            if MESH and bstate[b] == ACTIVE:
+                fate, panel = classify(bx[b, 0] - mux, bx[b, 1] - muy, bx[b, 2] - muz, bbound[b],
+                                       org, tan, nrm, length, discharge, wire_r)
+                if fate != 0:
+                    if math.isnan(bland[b]):
+                        bland[b] = t1
+                    leave(b, t1, fate, bx, bstate, bexit_t, bfate, bexit_x)
+                    bpanel[b] = panel
+                    left += 1
+    return left
+
+
+@stage
+def move(t1, dt, gx, gy, gz, mux, muy, muz, bodies, mesh, run, abody, na, nchunks, rot, rbody):
+    """Stage 1: first half kick, drift and rotation (``rotate``) of each active body; a body
+    outside a closed side of the domain is lost, one below a panel's mesh is undersize, one
+    past the discharge end oversize (``classify``). Returns whether a body left. Bodies are
+    independent: a parallel loop over ``nchunks`` runs of them (``move_chunk``; rot, rbody:
+    ``rotate``'s scratch)."""
+    left = 0
+    for c in prange(nchunks):                       # an int64 c: one compiled chunk for any loop
+        k = np.int64(c)
+        left += move_chunk((k * na) // nchunks, ((k + 1) * na) // nchunks, t1, dt, gx, gy, gz, mux, muy, muz,
+                           bodies, mesh, run, abody, rot, rbody)
     return left > 0
 
 
@@ -320,7 +329,7 @@ def place_spheres(bodies, spheres, asph, nsa):
             sphere_at(s, b, bx, bq, soff, sx)
 
 
-@kernel
+@lean_kernel
 def release(step, t1, bodies, spheres, run):
     """Stage 3, the feed: release the bodies due by t1 (s), in order, each only where none of
     its spheres overlaps an active sphere; a blocked release is retried every FEED_RETRY
@@ -364,27 +373,32 @@ def release(step, t1, bodies, spheres, run):
 
 
 @stage
-def neighbour_list(skin, bodies, spheres, pairs, run, asph, nsa):
-    """Stage 4: rebuild the pair list when asked (a body joined) or when a sphere has moved
-    more than half the skin (m) since the last rebuild; periodic bodies are wrapped into the
-    domain first. Returns (OK, 0), or (OVERFLOW, the pair capacity needed)."""
+def list_stale(skin, spheres, run, asph, nsa):
+    """Stage 4a: whether the pair list must be rebuilt: asked for (a body joined), or a sphere
+    has moved more than half the skin (m) since the last rebuild."""
+    sx, sx0, sactive = spheres.x, spheres.x0, spheres.active
+    if run.counters[REBUILD] != 0:
+        return True
+    half_skin2 = 0.25 * skin * skin
+    moved = 0
+    for ia in prange(nsa):
+        s = asph[ia]
+        if sactive[s]:
+            dx = sx[s, 0] - sx0[s, 0]
+            dy = sx[s, 1] - sx0[s, 1]
+            dz = sx[s, 2] - sx0[s, 2]
+            if dx * dx + dy * dy + dz * dz > half_skin2:
+                moved += 1
+    return moved > 0
+
+
+@kernel
+def neighbour_list(skin, bodies, spheres, pairs, run):
+    """Stage 4b, where ``list_stale``: periodic bodies wrapped into the domain, the pair list
+    built anew (``build_pairs``, skin in m). Returns (OK, 0), or (OVERFLOW, the pair capacity
+    needed)."""
     sx, sx0, sactive, counters = spheres.x, spheres.x0, spheres.active, run.counters
     lo, hi, periodic = run.lo, run.hi, run.periodic
-    half_skin2 = 0.25 * skin * skin
-    rebuild = counters[REBUILD] != 0
-    if not rebuild:
-        moved = 0
-        for ia in prange(nsa):
-            s = asph[ia]
-            if sactive[s]:
-                dx = sx[s, 0] - sx0[s, 0]
-                dy = sx[s, 1] - sx0[s, 1]
-                dz = sx[s, 2] - sx0[s, 2]
-                if dx * dx + dy * dy + dz * dz > half_skin2:
-                    moved += 1
-        rebuild = moved > 0
-    if not rebuild:
-        return OK, 0
     ns = sx.shape[0]
     if PERIODIC:
         bx = bodies.x
@@ -397,8 +411,9 @@ def neighbour_list(skin, bodies, spheres, pairs, run, asph, nsa):
             for s in range(ns):
                 if sactive[s]:
                     sphere_at(s, spheres.body[s], bodies.x, bodies.q, spheres.offset, sx)
-    glo = lo.copy()
-    ghi = hi.copy()
+    glo, ghi = np.empty(3), np.empty(3)
+    for k in range(3):
+        glo[k], ghi[k] = lo[k], hi[k]
     if not (PERIODIC or CLOSED):           # an open domain: the grid spans the spheres
         for k in range(3):
             glo[k], ghi[k] = math.inf, -math.inf
@@ -413,9 +428,12 @@ def neighbour_list(skin, bodies, spheres, pairs, run, asph, nsa):
                         pairs.start, pairs.j, pairs.history, pairs.new_start, pairs.new_j, pairs.new_history)
     if count > pairs.new_j.shape[0]:
         return OVERFLOW, count
-    pairs.start[:] = pairs.new_start
-    pairs.j[:count] = pairs.new_j[:count]
-    pairs.history[:count] = pairs.new_history[:count]
+    for i in range(pairs.start.shape[0]):
+        pairs.start[i] = pairs.new_start[i]
+    for p in range(count):
+        pairs.j[p] = pairs.new_j[p]
+        for k in range(pairs.history.shape[1]):
+            pairs.history[p, k] = pairs.new_history[p, k]
     counters[PAIR_COUNT] = count
     counters[REBUILD] = 0
     counters[REBUILDS] += 1
@@ -582,17 +600,10 @@ def add_to_body(b, fx, fy, fz, tx, ty, tz, roll, bforce, btorque, broll):
         broll[b] += roll
 
 
-@stage
-def pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph, nsa, nchunks, cfirst,
-                pside, ptouch, pslot, cmax, cover):
-    """Stage 6: Hertz–Mindlin forces of the listed sphere pairs in contact, chunk by chunk (a
-    parallel loop over the chunks of ``split_pairs``, each through its active spheres): added in
-    place to the bodies the chunk sums, the other sides written to the pair's slot (ptouch[p];
-    pslot[p]: force on the first sphere, its torque, the torque to subtract from the second's
-    body, both rolling capacities); the spring of a pair apart is reset; sphere i's numbers are
-    read once for all its pairs. cmax[c]: the largest overlap / smaller radius in chunk c;
-    cover[c]: the first sphere of chunk c whose overlap exceeds ``overlap_limit`` (the chunk
-    stops there), else −1."""
+@lean_kernel
+def pair_forces_chunk(c, dt, overlap_limit, bodies, spheres, pairs, materials, run, asph, nsa, cfirst, pside,
+                      ptouch, pslot, cmax, cover):
+    """``pair_forces`` for chunk c."""
     bx, bv, bw, bmass, bprev = bodies.x, bodies.v, bodies.w, bodies.mass, bodies.prev_force
     bforce, btorque, broll = bodies.force, bodies.torque, bodies.roll
     sx, srad, sbody, smat, sactive = spheres.x, spheres.radius, spheres.body, spheres.material, spheres.active
@@ -600,59 +611,74 @@ def pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph,
     estar, gstar, damp, mu, mur = materials.estar, materials.gstar, materials.damp, materials.mu, materials.mur
     length0, length1, length2 = run.hi[0] - run.lo[0], run.hi[1] - run.lo[1], run.hi[2] - run.lo[2]
     per0, per1, per2 = run.periodic[0], run.periodic[1], run.periodic[2]
-    for c in prange(nchunks):
-        m = 0.0
-        over = -1
-        active = asph[:nsa]
-        for ia in range(np.searchsorted(active, cfirst[c]), np.searchsorted(active, cfirst[c + 1])):
-            i = asph[ia]
-            if over >= 0:
-                break
-            if not sactive[i]:
+    m = 0.0
+    over = -1
+    active = asph[:nsa]
+    for ia in range(np.searchsorted(active, cfirst[c]), np.searchsorted(active, cfirst[c + 1])):
+        i = asph[ia]
+        if over >= 0:
+            break
+        if not sactive[i]:
+            continue
+        bi = body_of(sbody, i)
+        si = sphere_state(i, bx, bv, bw, bmass, bprev, sx, srad, sbody, smat)
+        for p in range(pstart[i], pstart[i + 1]):
+            j = pj[p]
+            side = pside[p]                          # one chunk: every side in place (0)
+            if side != 0:
+                ptouch[p] = False
+            if not sactive[j]:
                 continue
-            bi = body_of(sbody, i)
-            si = sphere_state(i, bx, bv, bw, bmass, bprev, sx, srad, sbody, smat)
-            for p in range(pstart[i], pstart[i + 1]):
-                j = pj[p]
-                side = pside[p] if PARALLEL else 0       # one chunk: every side in place
-                if side != 0:
-                    ptouch[p] = False
-                if not sactive[j]:
-                    continue
-                dx, dy, dz, r2, rs = separation(si[0], si[1], si[2], si[3], j, sx, srad, length0, length1,
-                                                length2, per0, per1, per2)
-                if r2 >= rs * rs:
-                    if FRICTION:
-                        phist[p, 0], phist[p, 1], phist[p, 2] = 0.0, 0.0, 0.0
-                    phist[p, NORMAL_FORCE] = 0.0
-                    continue
-                h0, h1, h2 = 0.0, 0.0, 0.0
+            dx, dy, dz, r2, rs = separation(si[0], si[1], si[2], si[3], j, sx, srad, length0, length1,
+                                            length2, per0, per1, per2)
+            if r2 >= rs * rs:
                 if FRICTION:
-                    h0, h1, h2 = phist[p, 0], phist[p, 1], phist[p, 2]
-                sj = sphere_state(j, bx, bv, bw, bmass, bprev, sx, srad, sbody, smat)
-                delta, rmin, fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, roll_i, roll_j, hx, hy, hz, fnt = pair_contact(
-                    si, sj, dx, dy, dz, r2, dt, estar, gstar, damp, mu, mur, h0, h1, h2, phist[p, NORMAL_FORCE])
-                if delta > m * rmin:             # the division only for a new largest ratio
-                    m = delta / rmin
-                    if m > overlap_limit:
-                        over = i
-                        break
-                if FRICTION:
-                    phist[p, 0], phist[p, 1], phist[p, 2] = hx, hy, hz
-                phist[p, NORMAL_FORCE] = fnt
-                if side & 1 == 0:
-                    add_to_body(bi, fx, fy, fz, tix, tiy, tiz, roll_i, bforce, btorque, broll)
-                if side & 2 == 0:                # a − b is a + (−b): the same bits
-                    add_to_body(body_of(sbody, j), -fx, -fy, -fz, -tjx, -tjy, -tjz, roll_j, bforce, btorque,
-                                broll)
-                if side != 0:
-                    ptouch[p] = True
-                    pslot[p, 0], pslot[p, 1], pslot[p, 2] = fx, fy, fz
-                    pslot[p, 3], pslot[p, 4], pslot[p, 5] = tix, tiy, tiz
-                    pslot[p, 6], pslot[p, 7], pslot[p, 8] = tjx, tjy, tjz
-                    pslot[p, 9], pslot[p, 10] = roll_i, roll_j
-        cmax[c] = m
-        cover[c] = over
+                    phist[p, 0], phist[p, 1], phist[p, 2] = 0.0, 0.0, 0.0
+                phist[p, NORMAL_FORCE] = 0.0
+                continue
+            h0, h1, h2 = 0.0, 0.0, 0.0
+            if FRICTION:
+                h0, h1, h2 = phist[p, 0], phist[p, 1], phist[p, 2]
+            sj = sphere_state(j, bx, bv, bw, bmass, bprev, sx, srad, sbody, smat)
+            delta, rmin, fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, roll_i, roll_j, hx, hy, hz, fnt = pair_contact(
+                si, sj, dx, dy, dz, r2, dt, estar, gstar, damp, mu, mur, h0, h1, h2, phist[p, NORMAL_FORCE])
+            if delta > m * rmin:             # the division only for a new largest ratio
+                m = delta / rmin
+                if m > overlap_limit:
+                    over = i
+                    break
+            if FRICTION:
+                phist[p, 0], phist[p, 1], phist[p, 2] = hx, hy, hz
+            phist[p, NORMAL_FORCE] = fnt
+            if side & 1 == 0:
+                add_to_body(bi, fx, fy, fz, tix, tiy, tiz, roll_i, bforce, btorque, broll)
+            if side & 2 == 0:                # a − b is a + (−b): the same bits
+                add_to_body(body_of(sbody, j), -fx, -fy, -fz, -tjx, -tjy, -tjz, roll_j, bforce, btorque,
+                            broll)
+            if side != 0:
+                ptouch[p] = True
+                pslot[p, 0], pslot[p, 1], pslot[p, 2] = fx, fy, fz
+                pslot[p, 3], pslot[p, 4], pslot[p, 5] = tix, tiy, tiz
+                pslot[p, 6], pslot[p, 7], pslot[p, 8] = tjx, tjy, tjz
+                pslot[p, 9], pslot[p, 10] = roll_i, roll_j
+    cmax[c] = m
+    cover[c] = over
+
+
+@stage
+def pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph, nsa, nchunks, cfirst,
+                pside, ptouch, pslot, cmax, cover):
+    """Stage 6: Hertz–Mindlin forces of the listed sphere pairs in contact, chunk by chunk (a
+    parallel loop of ``pair_forces_chunk`` over the chunks of ``split_pairs``, each through its
+    active spheres): added in place to the bodies the chunk sums, the other sides written to the pair's slot (ptouch[p];
+    pslot[p]: force on the first sphere, its torque, the torque to subtract from the second's
+    body, both rolling capacities); the spring of a pair apart is reset; sphere i's numbers are
+    read once for all its pairs. cmax[c]: the largest overlap / smaller radius in chunk c;
+    cover[c]: the first sphere of chunk c whose overlap exceeds ``overlap_limit`` (the chunk
+    stops there), else −1."""
+    for c in prange(nchunks):                       # an int64 c: one compiled chunk for any loop
+        pair_forces_chunk(np.int64(c), dt, overlap_limit, bodies, spheres, pairs, materials, run, asph, nsa, cfirst, pside,
+                          ptouch, pslot, cmax, cover)
 
 
 @inline
@@ -681,7 +707,7 @@ def wall_place(walls, w, t1):
     return px, py, pz, uvx, uvy, uvz, awx, awy, awz
 
 
-@kernel
+@lean_kernel
 def wall_places(walls, t1, place):
     """place[w]: plane w at time t1 (s), its point (m), velocity (m/s) and acceleration (m/s²)
     (``wall_place``)."""
@@ -730,17 +756,12 @@ def wire_slot(i, wire, mids):
     return slot
 
 
-@stage
-def body_forces(t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls, mesh, materials,
-                abody, na, nchunks, bstart, bentry, powner, ptouch, pslot, place, cid, cgeo):
-    """Stage 7, per body (a parallel loop over ``nchunks`` runs of the active bodies): added in
-    place to the pair forces the chunks added, the pair sides in slots (ascending pair order,
-    ``split_pairs``), then the planes' forces (at ``place``; plane by plane, sphere by sphere),
-    then the wires' (the screen displaced by mu, moving at mv; sphere by sphere, contact by
-    contact): every force in the order of one chunk and one thread. The first touch of a wire
-    sets the body's landing time; the history of a plane or wire no longer touched is reset or
-    freed. g: gravity (m/s²). Returns the largest overlap / radius on a plane and on a wire;
-    cid, cgeo: scratch, a row per run."""
+@lean_kernel
+def body_forces_chunk(c, t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls, mesh,
+                      materials, abody, na, nchunks, bstart, bentry, powner, ptouch, pslot, place, cid, cgeo,
+                      ctop):
+    """``body_forces`` for the c-th of ``nchunks`` runs of the active bodies (scratch row c of
+    cid, cgeo); ctop[c]: its largest overlap / radius on a plane and on a wire."""
     bx, bv, bw, bmass, bstate, bland = bodies.x, bodies.v, bodies.w, bodies.mass, bodies.state, bodies.landing
     bprev, bbound = bodies.prev_force, bodies.bound
     bforce, btorque, broll = bodies.force, bodies.torque, bodies.roll
@@ -755,82 +776,102 @@ def body_forces(t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, sphere
     screen = (mvx, mvy, mvz, gx + om2 * mux, gy + om2 * muy, gz + om2 * muz)
     wtop = 0.0
     mtop = 0.0
-    for c in prange(nchunks):                        # scratch row c: one per chunk
-        for ia in range((c * na) // nchunks, ((c + 1) * na) // nchunks):
-            b = abody[ia]
-            if bstate[b] != ACTIVE:
-                continue
-            s0, s1 = spheres_of(first, b)
-            if PAIRS and PARALLEL:
-                for e in range(bstart[b], bstart[b + 1]):
-                    p = bentry[e] >> 1
-                    if not (ptouch[p] and sactive[powner[p]]):
-                        continue
-                    if bentry[e] & 1 == 0:
-                        add_to_body(b, pslot[p, 0], pslot[p, 1], pslot[p, 2], pslot[p, 3], pslot[p, 4],
-                                    pslot[p, 5], pslot[p, 9], bforce, btorque, broll)
-                    else:                                # a − b is a + (−b): the same bits
-                        add_to_body(b, -pslot[p, 0], -pslot[p, 1], -pslot[p, 2], -pslot[p, 6], -pslot[p, 7],
-                                    -pslot[p, 8], pslot[p, 10], bforce, btorque, broll)
-            if WALLS:
-                for w in range(nw):
-                    for s in range(s0, s1):
-                        if not sactive[s]:
-                            continue
-                        rad = srad[s]
-                        d = wall_gap(s, w, sx, place, wn)
-                        if d >= rad or d <= -rad:
-                            if FRICTION:
-                                whist[s, w, 0], whist[s, w, 1], whist[s, w, 2] = 0.0, 0.0, 0.0
-                            whist[s, w, NORMAL_FORCE] = 0.0
-                            continue
-                        delta = rad - d
-                        wtop = max(wtop, delta / rad)
-                        h0, h1, h2 = 0.0, 0.0, 0.0
-                        if FRICTION:
-                            h0, h1, h2 = whist[s, w, 0], whist[s, w, 1], whist[s, w, 2]
-                        fx, fy, fz, tx, ty, tz, roll, hx, hy, hz, fnt = flat_force(
-                            s, wn[w, 0], wn[w, 1], wn[w, 2], delta, d,
-                            (place[w, 3], place[w, 4], place[w, 5], gx - place[w, 6], gy - place[w, 7],
-                             gz - place[w, 8]), wmat[w], h0, h1, h2, whist[s, w, NORMAL_FORCE], dt, bx, bv, bw,
-                            bmass, bprev, sx, sbody, smat, estar, gstar, damp, mu, mur)
-                        if FRICTION:
-                            whist[s, w, 0], whist[s, w, 1], whist[s, w, 2] = hx, hy, hz
-                        whist[s, w, NORMAL_FORCE] = fnt
-                        add_to_body(b, fx, fy, fz, tx, ty, tz, roll, bforce, btorque, broll)
-            if MESH:
-                # a clump far from the deck: no sphere of it can touch a wire (``near_deck``)
-                near = not CLUMPS or near_deck(bx[b, 0] - mux, bx[b, 1] - muy, bx[b, 2] - muz,
-                                               bbound[b] + par[WIRE_R], org, tan, nrm, length)
+    for ia in range((c * na) // nchunks, ((c + 1) * na) // nchunks):
+        b = abody[ia]
+        if bstate[b] != ACTIVE:
+            continue
+        s0, s1 = spheres_of(first, b)
+        if PAIRS:                                    # no pair side in a slot in one chunk
+            for e in range(bstart[b], bstart[b + 1]):
+                p = bentry[e] >> 1
+                if not (ptouch[p] and sactive[powner[p]]):
+                    continue
+                if bentry[e] & 1 == 0:
+                    add_to_body(b, pslot[p, 0], pslot[p, 1], pslot[p, 2], pslot[p, 3], pslot[p, 4],
+                                pslot[p, 5], pslot[p, 9], bforce, btorque, broll)
+                else:                                # a − b is a + (−b): the same bits
+                    add_to_body(b, -pslot[p, 0], -pslot[p, 1], -pslot[p, 2], -pslot[p, 6], -pslot[p, 7],
+                                -pslot[p, 8], pslot[p, 10], bforce, btorque, broll)
+        if WALLS:
+            for w in range(nw):
                 for s in range(s0, s1):
                     if not sactive[s]:
                         continue
-                    nc = 0
-                    if near:
-                        nc = wire_contacts(sx[s, 0] - mux, sx[s, 1] - muy, sx[s, 2] - muz, srad[s], org, tan,
-                                           nrm, length, par, cid, cgeo, c)
-                    if nc > 0 and math.isnan(bland[b]):
-                        bland[b] = t1
-                    free_wire_slots(s, cid, c, nc, mids, mhist)
-                    for k in range(nc):
-                        delta = cgeo[c, k, 3]
-                        mtop = max(mtop, delta / srad[s])
-                        sl_ = wire_slot(s, cid[c, k], mids)
-                        h0, h1, h2 = 0.0, 0.0, 0.0
+                    rad = srad[s]
+                    d = wall_gap(s, w, sx, place, wn)
+                    if d >= rad or d <= -rad:
                         if FRICTION:
-                            h0, h1, h2 = mhist[s, sl_, 0], mhist[s, sl_, 1], mhist[s, sl_, 2]
-                        fx, fy, fz, tx, ty, tz, roll, hx, hy, hz, fnt = flat_force(
-                            s, cgeo[c, k, 0], cgeo[c, k, 1], cgeo[c, k, 2], delta, cgeo[c, k, 4], screen, mmat,
-                            h0, h1, h2, mhist[s, sl_, NORMAL_FORCE], dt, bx, bv, bw, bmass, bprev, sx, sbody,
-                            smat, estar, gstar, damp, mu, mur)
-                        if FRICTION:
-                            mhist[s, sl_, 0], mhist[s, sl_, 1], mhist[s, sl_, 2] = hx, hy, hz
-                        mhist[s, sl_, NORMAL_FORCE] = fnt
-                        add_to_body(b, fx, fy, fz, tx, ty, tz, roll, bforce, btorque, broll)
+                            whist[s, w, 0], whist[s, w, 1], whist[s, w, 2] = 0.0, 0.0, 0.0
+                        whist[s, w, NORMAL_FORCE] = 0.0
+                        continue
+                    delta = rad - d
+                    wtop = max(wtop, delta / rad)
+                    h0, h1, h2 = 0.0, 0.0, 0.0
+                    if FRICTION:
+                        h0, h1, h2 = whist[s, w, 0], whist[s, w, 1], whist[s, w, 2]
+                    fx, fy, fz, tx, ty, tz, roll, hx, hy, hz, fnt = flat_force(
+                        s, wn[w, 0], wn[w, 1], wn[w, 2], delta, d,
+                        (place[w, 3], place[w, 4], place[w, 5], gx - place[w, 6], gy - place[w, 7],
+                         gz - place[w, 8]), wmat[w], h0, h1, h2, whist[s, w, NORMAL_FORCE], dt, bx, bv, bw,
+                        bmass, bprev, sx, sbody, smat, estar, gstar, damp, mu, mur)
+                    if FRICTION:
+                        whist[s, w, 0], whist[s, w, 1], whist[s, w, 2] = hx, hy, hz
+                    whist[s, w, NORMAL_FORCE] = fnt
+                    add_to_body(b, fx, fy, fz, tx, ty, tz, roll, bforce, btorque, broll)
+        if MESH:
+            # a clump far from the deck: no sphere of it can touch a wire (``near_deck``)
+            near = not CLUMPS or near_deck(bx[b, 0] - mux, bx[b, 1] - muy, bx[b, 2] - muz,
+                                           bbound[b] + par[WIRE_R], org, tan, nrm, length)
+            for s in range(s0, s1):
+                if not sactive[s]:
+                    continue
+                nc = 0
+                if near:
+                    nc = wire_contacts(sx[s, 0] - mux, sx[s, 1] - muy, sx[s, 2] - muz, srad[s], org, tan,
+                                       nrm, length, par, cid, cgeo, c)
+                if nc > 0 and math.isnan(bland[b]):
+                    bland[b] = t1
+                free_wire_slots(s, cid, c, nc, mids, mhist)
+                for k in range(nc):
+                    delta = cgeo[c, k, 3]
+                    mtop = max(mtop, delta / srad[s])
+                    sl_ = wire_slot(s, cid[c, k], mids)
+                    h0, h1, h2 = 0.0, 0.0, 0.0
+                    if FRICTION:
+                        h0, h1, h2 = mhist[s, sl_, 0], mhist[s, sl_, 1], mhist[s, sl_, 2]
+                    fx, fy, fz, tx, ty, tz, roll, hx, hy, hz, fnt = flat_force(
+                        s, cgeo[c, k, 0], cgeo[c, k, 1], cgeo[c, k, 2], delta, cgeo[c, k, 4], screen, mmat,
+                        h0, h1, h2, mhist[s, sl_, NORMAL_FORCE], dt, bx, bv, bw, bmass, bprev, sx, sbody,
+                        smat, estar, gstar, damp, mu, mur)
+                    if FRICTION:
+                        mhist[s, sl_, 0], mhist[s, sl_, 1], mhist[s, sl_, 2] = hx, hy, hz
+                    mhist[s, sl_, NORMAL_FORCE] = fnt
+                    add_to_body(b, fx, fy, fz, tx, ty, tz, roll, bforce, btorque, broll)
+    ctop[c, 0], ctop[c, 1] = wtop, mtop
+
+
+@stage
+def body_forces(t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls, mesh, materials,
+                abody, na, nchunks, bstart, bentry, powner, ptouch, pslot, place, cid, cgeo, ctop):
+    """Stage 7, per body (a parallel loop of ``body_forces_chunk`` over ``nchunks`` runs of the
+    active bodies): added in place to the pair forces the chunks added, the pair sides in slots
+    (ascending pair order, ``split_pairs``), then the planes' forces (at ``place``; plane by plane, sphere by sphere),
+    then the wires' (the screen displaced by mu, moving at mv; sphere by sphere, contact by
+    contact): every force in the order of one chunk and one thread. The first touch of a wire
+    sets the body's landing time; the history of a plane or wire no longer touched is reset or
+    freed. g: gravity (m/s²). Returns the largest overlap / radius on a plane and on a wire;
+    cid, cgeo, ctop: scratch, a row per run."""
+    for c in prange(nchunks):                       # an int64 c: one compiled chunk for any loop
+        body_forces_chunk(np.int64(c), t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls,
+                          mesh, materials, abody, na, nchunks, bstart, bentry, powner, ptouch, pslot, place, cid,
+                          cgeo, ctop)
+    wtop = mtop = 0.0
+    for c in range(nchunks):
+        wtop, mtop = max(wtop, ctop[c, 0]), max(mtop, ctop[c, 1])
     return wtop, mtop
 
 
-@kernel
+@lean_kernel
 def first_wall_over(limit, spheres, place, wn, asph, nsa):
     """The first active sphere, plane by plane and sphere by sphere (the order of the serial
     sums), whose overlap with a plane exceeds ``limit`` of its radius, and that ratio."""
@@ -844,7 +885,7 @@ def first_wall_over(limit, spheres, place, wn, asph, nsa):
     return -1, 0.0
 
 
-@kernel
+@lean_kernel
 def first_wire_over(limit, mux, muy, muz, spheres, mesh, asph, nsa, ids, geo):
     """The first active sphere (contact by contact) whose overlap with a wire of the screen
     displaced by mu exceeds ``limit`` of its radius, and that ratio; ids, geo: scratch (row 0)."""
@@ -911,6 +952,7 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, threads, bodies, sphere
     place = np.empty((nw, 9))
     rot, rbody = np.empty((ROT_ROWS, nb if CLUMPS else 0)), np.empty(nb if CLUMPS else 0, np.int64)
     cid, cgeo = np.empty((nchunks, MAX_WIRE_CONTACTS), np.int64), np.empty((nchunks, MAX_WIRE_CONTACTS, 5))
+    ctop = np.empty((nchunks, 2))
     split_pairs(spheres.body, pairs.start, pairs.j, nb, nchunks, cfirst, low, pside, powner, bstart, bentry)
     for step in range(nsteps):
         t1 = t0 + (step + 1) * dt
@@ -925,11 +967,11 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, threads, bodies, sphere
             if changed:                  # bodies left or joined: the active lists again
                 na, nsa = active_lists(bodies, spheres, abody, asph)
         if PAIRS:
-            rebuilds = run.counters[REBUILDS]
-            status, needed = neighbour_list(skin, bodies, spheres, pairs, run, asph, nsa)
-            if status != OK:
-                return status, needed, step, max_ratio
-            if run.counters[REBUILDS] != rebuilds:
+            stale = list_stale(skin, spheres, run, asph, nsa)
+            if stale:
+                status, needed = neighbour_list(skin, bodies, spheres, pairs, run)
+                if status != OK:
+                    return status, needed, step, max_ratio
                 split_pairs(spheres.body, pairs.start, pairs.j, nb, nchunks, cfirst, low, pside, powner,
                             bstart, bentry)
         clear_forces(bodies, abody, na)
@@ -944,7 +986,7 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, threads, bodies, sphere
             wall_places(walls, t1, place)
         wtop, mtop = body_forces(t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls, mesh,
                                  materials, abody, na, nchunks, bstart, bentry, powner, ptouch, pslot, place,
-                                 cid, cgeo)
+                                 cid, cgeo, ctop)
         if WALLS:
             if wtop > overlap_limit:
                 i, r = first_wall_over(overlap_limit, spheres, place, walls.normal, asph, nsa)
