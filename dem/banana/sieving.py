@@ -71,14 +71,13 @@ def sieving_times(mass, release_time, landing_time, exit_time, end_time: float, 
       pegged one; with a long feed it is nearly the feed's duration in every run."""
     if outcome == "unfinished":
         return {r: float("nan") for r in READINGS}
-    m, exit_time = np.asarray(mass, float), np.asarray(exit_time, float)
+    exit_time = np.asarray(exit_time, float)
     if outcome == "pegged":
         left = np.isfinite(exit_time)
-        residence = float(np.sum(m[left] * residences(np.asarray(landing_time)[left], exit_time[left], end_time))
-                          / np.sum(m[left]))
-        return {"residence": residence, "process": float(exit_time[left].max() - np.min(release_time))}
-    residence = float(np.sum(m * residences(landing_time, exit_time, end_time)) / np.sum(m))
-    return {"residence": residence, "process": float(end_time - np.min(release_time))}
+        return {"residence": mean_residence(mass, landing_time, exit_time, end_time, left),
+                "process": float(exit_time[left].max() - np.min(release_time))}
+    return {"residence": mean_residence(mass, landing_time, exit_time, end_time),
+            "process": float(end_time - np.min(release_time))}
 
 
 def retained_share(mass, exit_time) -> float:
@@ -94,6 +93,15 @@ def residences(landing_time, exit_time, end_time: float) -> np.ndarray:
     that never landed counts 0."""
     left = np.where(np.isfinite(exit_time), exit_time, end_time)
     return left - np.where(np.isfinite(landing_time), landing_time, left)
+
+
+def mean_residence(mass, landing_time, exit_time, end_time: float, among=None) -> float:
+    """The mass-weighted mean (s) of the per-particle ``residences`` (``mass`` in kg), over the
+    particles of the mask ``among`` (None: all)."""
+    m, each = np.asarray(mass, float), residences(landing_time, exit_time, end_time)
+    if among is not None:
+        m, each = m[among], each[among]
+    return float(np.sum(m * each) / np.sum(m))
 
 
 def outcome(run) -> str:

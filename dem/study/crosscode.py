@@ -23,7 +23,7 @@ import pandas as pd
 
 from dem.banana import liggghts as screen_liggghts
 from dem.banana.presets import banana_screen
-from dem.banana.sieving import CUT_SIZES, UNDERSIZE, efficiency, residences
+from dem.banana.sieving import CUT_SIZES, UNDERSIZE, efficiency, mean_residence
 from dem.core import liggghts
 from dem.core.io import write_run
 from dem.core.kernels.records import ON_SCREEN
@@ -396,10 +396,8 @@ def unpegged_residence(ds, pegging_max: float) -> float:
     """The mass-weighted mean time (s) from first contact with the deck to leaving the screen of
     a run's particles coarser than ``pegging_max`` (m), which peg on no wires; one still on the
     screen counts to the run's end."""
-    coarse = ds["diameter"].values.astype(float) > pegging_max
-    m = ds["mass"].values[coarse]
-    each = residences(ds["landing_time"].values, ds["exit_time"].values, float(ds["time"][-1]))
-    return float(np.sum(m * each[coarse]) / np.sum(m))
+    return mean_residence(ds["mass"].values, ds["landing_time"].values, ds["exit_time"].values,
+                          float(ds["time"][-1]), ds["diameter"].values.astype(float) > pegging_max)
 
 
 def friction_check(engine: dict, other: dict) -> pd.DataFrame:
