@@ -13,6 +13,10 @@ from dem.study import campaign, crosscode
 
 #: the family-wise level of the cross-code claims "within noise" over many comparisons
 FAMILY_ALPHA = 0.05
+#: the cross-code run sets the tests read (``crosscode.RUN_SETS``), and the keywords of the
+#: friction check's runs with both
+ENGINE, BRACKET, FINER, FRICTION = (crosscode.run_set(n) for n in ("engine", "bracket", "finer", "friction"))
+BOTH = crosscode.run_set("friction-both").variants[0].keywords
 
 
 def test_the_three_sweeps_give_18_distinct_settings_the_centre_first():
@@ -23,7 +27,27 @@ def test_the_three_sweeps_give_18_distinct_settings_the_centre_first():
     lg = crosscode.liggghts_runs()
     assert lg[0] == crosscode.LiggghtsRun(*crosscode.CENTRE, 0)
     assert sorted(r.seed for r in lg if (r.frequency_hz, r.amplitude_mm, r.angle_deg) == crosscode.CENTRE) == [0, 1, 2]
-    assert len(crosscode.engine_runs()) == 18 * len(crosscode.ENGINE_SEEDS)
+    assert len(crosscode.engine_runs()) == 18 * len(ENGINE.seeds)
+
+
+def test_the_run_sets_declare_every_shipped_run_of_the_campaign_once():
+    """Every run of every set of ``RUN_SETS`` is one of this engine's or of ``make crosscode``'s
+    LIGGGHTS runs, and each of those is in a set; each one's file is shipped; a set is found by
+    its name, and an unknown name is refused with the names allowed."""
+    declared = {r for rs in crosscode.RUN_SETS for r in rs.runs()}
+    ligg = crosscode.campaign_runs()
+    assert len(ligg) == len(set(ligg)) and declared == set(crosscode.engine_runs()) | set(ligg)
+    assert all(r.path().exists() for r in declared), [r for r in declared if not r.path().exists()][:2]
+    assert [crosscode.run_set(rs.name) for rs in crosscode.RUN_SETS] == list(crosscode.RUN_SETS)
+    with pytest.raises(KeyError, match="no cross-code run set 'fricton'; allowed: engine, liggghts, centre"):
+        crosscode.run_set("fricton")
+
+
+def test_the_cross_code_page_lists_the_run_sets_from_the_table():
+    from dem.faces.figures import FIGURES, markdown
+    page = (FIGURES / "crosscode.md").read_text()
+    assert f"<!-- BEGIN crosscode-runs -->\n{markdown(crosscode.run_sets_table())}\n<!-- END" in page
+    assert "| finer | prisms nearer the cylinders there | 20 Hz, 4 mm, 45° | LIGGGHTS 3.8: 16-faced" in page
 
 
 def _rayleigh_step(scene, fraction):
@@ -99,18 +123,18 @@ def test_the_facet_bracket_holds_what_the_wires_shape_decides_at_every_bracketed
     chance allows for so many comparisons: ``_bonferroni`` of their number (the distance to
     the nearer prism; family-wise 5 %, valid for correlated quantities). Where one
     lies more than 2 noise units outside, the 16-faced prisms (nearer the cylinders) were run
-    (``FINER_AT``) and hold every quantity within 2 noise units, each such one nearer this
+    (``FINER``) and hold every quantity within 2 noise units, each such one nearer this
     engine than the 8-faced, and all of them nearer in sum: what the codes' wires part in is
     their faceting."""
     found, _ = _bracket_and_table()
     deck = _decided_by_the_deck(found)
-    coarse, fine = deck[deck.facets == crosscode.FACETS], deck[deck.facets == crosscode.FINER_FACETS]
-    assert coarse.condition.nunique() == len(crosscode.BRACKETED) and coarse.notna().all().all(), "shipped"
+    coarse, fine = deck[deck.facets == crosscode.FACETS], deck[deck.facets == FINER.variants[0].facets]
+    assert coarse.condition.nunique() == len(BRACKET.conditions) and coarse.notna().all().all(), "shipped"
     bound = _bonferroni(len(coarse))
     assert (coarse.outside_in_noise <= bound).all(), coarse[coarse.outside_in_noise > bound]
     missed = {c for c, rows in coarse.groupby("condition") if (rows.outside_in_noise > 2.0).any()}
-    assert missed <= {crosscode.label(c) for c in crosscode.FINER_AT}, coarse[coarse.outside_in_noise > 2.0]
-    assert fine.condition.nunique() == len(crosscode.FINER_AT) and fine.notna().all().all(), "shipped"
+    assert missed <= {crosscode.label(c) for c in FINER.conditions}, coarse[coarse.outside_in_noise > 2.0]
+    assert fine.condition.nunique() == len(FINER.conditions) and fine.notna().all().all(), "shipped"
     assert (fine.outside_in_noise <= 2.0).all(), fine
     for c, rows in fine.groupby("condition"):
         eight = coarse[coarse.condition == c]
@@ -147,12 +171,12 @@ def test_where_this_engines_efficiency_leaves_the_facet_bracket_the_residence_ti
     found, tab = _bracket_and_table()
     found = found[found.facets == crosscode.FACETS]
     eta = found[found.quantity.str.startswith("eta_")]
-    assert len(eta) == 2 * len(crosscode.BRACKETED) and eta.notna().all().all(), "the bracket's runs are shipped"
+    assert len(eta) == 2 * len(BRACKET.conditions) and eta.notna().all().all(), "the bracket's runs are shipped"
     assert (eta.outside_in_noise <= _bonferroni(len(eta))).all(), eta
     longer = {c for c, sign in _parted(tab, "residence_s", 2.0).items() if sign > 0}
     for _, row in eta[eta.outside_in_noise > 2.0].iterrows():
         at = found[found.condition == row.condition].set_index("quantity")
-        setting = next(c for c in crosscode.BRACKETED if crosscode.label(c) == row.condition)
+        setting = next(c for c in BRACKET.conditions if crosscode.label(c) == row.condition)
         assert setting in longer, row
         t = at.loc["residence_s"]
         assert t.outside_in_noise > 2.0 and (t[list(crosscode.PRISMS)] > t.engine).all(), t
@@ -186,7 +210,7 @@ def _pooled_engine_sd(found):
 
 
 def test_the_friction_check_puts_this_engine_between_liggghts_too_dissipative_and_not_enough():
-    """At every setting of ``crosscode.FRICTION_AT`` the spheres that peg on no wires stay
+    """At every setting of ``FRICTION`` the spheres that peg on no wires stay
     longer on LIGGGHTS' deck (its default model) than on this engine's, by more than 3 of this
     engine's seed sd (at 1.5 mm on both prisms, so no facet explains it). LIGGGHTS' residence
     falls with its law's dissipation: the default (friction impulse up to about twice
@@ -201,22 +225,22 @@ def test_the_friction_check_puts_this_engine_between_liggghts_too_dissipative_an
     lie below limitForce on by more than σ√2 × 2 at each setting where they were run."""
     found = crosscode.friction_check(crosscode.shipped(crosscode.engine_runs()),
                                      crosscode.shipped(crosscode.campaign_runs()))
-    assert found.condition.nunique() == len(crosscode.FRICTION_AT)
+    assert found.condition.nunique() == len(FRICTION.conditions)
     sigma = _pooled_engine_sd(found)
     steps = []
     for condition, rows in found.groupby("condition", sort=False):
         ours = rows[rows.code == "engine"]
         theirs = rows[rows.code != "engine"].set_index(["prism", "keywords"]).residence_s
-        assert len(ours) == len(crosscode.ENGINE_SEEDS), condition
-        assert set(crosscode.FRICTION_KEYWORDS) | {"(default)"} <= set(theirs.index.get_level_values("keywords")), condition
+        assert len(ours) == len(ENGINE.seeds), condition
+        assert {v.keywords for v in FRICTION.variants} | {"(default)"} <= set(theirs.index.get_level_values("keywords")), condition
         assert (rows[rows.keywords == "(default)"].in_engine_sd > 3.0).all(), rows
         circ = lambda k: theirs["circumscribed", k]  # noqa: E731
         steps.append([circ("(default)") - circ("tangential_damping off"),
                       circ("tangential_damping off") - ours.residence_s.mean(),
                       ours.residence_s.mean() - circ("limitForce on")])
-        if crosscode.FRICTION_BOTH in theirs.index.get_level_values("keywords"):
-            assert circ("limitForce on") - circ(crosscode.FRICTION_BOTH) > 2.0 * sigma * math.sqrt(2.0), rows
-    assert (found.keywords == crosscode.FRICTION_BOTH).sum() == len(crosscode.FRICTION_BOTH_AT)
+        if BOTH in theirs.index.get_level_values("keywords"):
+            assert circ("limitForce on") - circ(BOTH) > 2.0 * sigma * math.sqrt(2.0), rows
+    assert (found.keywords == BOTH).sum() == len(crosscode.run_set("friction-both").conditions)
     steps, unit = np.array(steps), sigma * np.array([math.sqrt(2.0), math.sqrt(4.0 / 3.0), math.sqrt(4.0 / 3.0)])
     assert (steps.mean(axis=0) > 2.0 * unit / math.sqrt(len(steps))).all(), (steps, unit)
     assert (steps > -2.0 * unit).all(), (steps, unit)
@@ -225,15 +249,15 @@ def test_the_friction_check_puts_this_engine_between_liggghts_too_dissipative_an
 def test_the_friction_check_is_run_wherever_the_codes_residence_times_part_beyond_noise():
     """The shipped runs: every setting of the cross-code table whose mean residence differs by
     more than chance allows over its settings (``_bonferroni`` of their number) is
-    one of ``FRICTION_AT``, LIGGGHTS' the longer there, so the friction check explains every
-    one of them; and every setting of ``FRICTION_AT`` differs beyond the table's 2 noise units
+    one of ``FRICTION``, LIGGGHTS' the longer there, so the friction check explains every
+    one of them; and every setting of ``FRICTION`` differs beyond the table's 2 noise units
     (``crosscode.beyond_noise``), LIGGGHTS' the longer."""
     tab = crosscode.table(crosscode.shipped(crosscode.engine_runs()), crosscode.shipped(crosscode.liggghts_runs()))
     t = tab[tab.quantity == "residence_s"].dropna(subset=["difference_in_noise"])
     beyond = _parted(tab, "residence_s", _bonferroni(len(t)))
-    assert beyond and set(beyond) <= set(crosscode.FRICTION_AT) and set(beyond.values()) == {1.0}, beyond
+    assert beyond and set(beyond) <= set(FRICTION.conditions) and set(beyond.values()) == {1.0}, beyond
     parted = _parted(tab, "residence_s", 2.0)
-    assert all(parted.get(c) == 1.0 for c in crosscode.FRICTION_AT), parted
+    assert all(parted.get(c) == 1.0 for c in FRICTION.conditions), parted
 
 
 # ------------------------------------------------------------------ known answers on synthetic runs
@@ -327,11 +351,11 @@ def test_bracket_puts_the_engine_between_the_prisms_or_measures_its_distance_wor
 
 
 def test_friction_check_measures_the_unpegged_residence_in_engine_sd_worked_by_hand():
-    """At the first of ``FRICTION_AT`` only the 1.2 mm particle is coarser than the round
+    """At the first setting of ``FRICTION`` only the 1.2 mm particle is coarser than the round
     wires' locking range (p√(1 + μ²) − w = 1.4 √1.25 − 0.7 = 0.8652 mm): its residence 4 ×
     scale s. This engine 4.0, 4.4, 4.8 (mean 4.4, sd 0.4); LIGGGHTS' default 6.0 (+4.0 sd),
     tangential_damping off 5.2 (+2.0), limitForce on 4.0 (−1.0); this engine's first."""
-    setting = crosscode.FRICTION_AT[0]
+    setting = FRICTION.conditions[0]
     theirs = {crosscode.LiggghtsRun(*setting, 0): _run(1.5),
               crosscode.LiggghtsRun(*setting, 0, keywords="tangential_damping off"): _run(1.3),
               crosscode.LiggghtsRun(*setting, 0, keywords="limitForce on"): _run(1.0)}

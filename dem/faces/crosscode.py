@@ -11,8 +11,10 @@ from dem.study import campaign, crosscode, seedset
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m dem.faces.crosscode", description=__doc__)
     ap.add_argument("--code", choices=("liggghts", "engine", "both"), default="both")
-    ap.add_argument("--liggghts-seeds", nargs="+", default=[str(s) for s in crosscode.LIGGGHTS_SEEDS])
-    ap.add_argument("--engine-seeds", nargs="+", default=[str(s) for s in crosscode.ENGINE_SEEDS])
+    ap.add_argument("--liggghts-seeds", nargs="+", default=[str(s) for s in crosscode.run_set("liggghts").seeds],
+                    help="the seeds of the run set 'liggghts' (default: %(default)s)")
+    ap.add_argument("--engine-seeds", nargs="+", default=[str(s) for s in crosscode.run_set("engine").seeds],
+                    help="the seeds of the run set 'engine' (default: %(default)s)")
     ap.add_argument("--centre-only", action="store_true", help="only the centre condition")
     ap.add_argument("--nice", type=int, default=19, help="niceness of the LIGGGHTS process")
     ap.add_argument("--keep-work", action="store_true", help="keep each LIGGGHTS run's folder in build/liggghts/")

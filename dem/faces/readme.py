@@ -16,7 +16,7 @@ from dem.core.io import atomic_write
 from dem.faces import plot
 from dem.faces.figures import FIGURES, markdown, save_figure
 from dem.paths import ROOT
-from dem.study import accuracy, campaign, reproduction, robustness
+from dem.study import accuracy, campaign, crosscode, reproduction, robustness
 
 README = ROOT / "README.md"
 
@@ -139,6 +139,7 @@ def update(path=README, with_pictures: bool = True, pages=tuple(FIGURES / p for 
     blocks = {"presets": presets_block, "headline": headline_block, "accuracy": accuracy_block,
               "timings": timings_block, "bench": lambda: file_block("bench.md"), "limit": lambda: file_block("limit.md"),
               "crosscode": lambda: file_block("crosscode_summary.md"),
+              "crosscode-runs": lambda: markdown(crosscode.run_sets_table()),
               "robustness": lambda: file_block("robustness_summary.md"),
               "optimum": lambda: file_block("optimum_summary.md"), "throw": lambda: file_block("throw_models.md"),
               "versions": lambda: file_block("versions_summary.md"),

@@ -10,6 +10,8 @@ hashing the scene, the seed, LIGGGHTS' version, the deck's facets and prism and 
 keywords (not MODEL_VERSION: LIGGGHTS' results do not change with it). A LIGGGHTS run is computed in
 build/liggghts/<key>/ by the process holding the run's lock (``campaign``'s), written
 atomically, and its folder removed: a killed campaign resumes with the runs not yet written.
+The runs are declared in one table, ``RUN_SETS``: each set's purpose, conditions, variants
+(this engine's wires, LIGGGHTS' prisms and model keywords) and seeds.
 """
 from __future__ import annotations
 
@@ -35,11 +37,10 @@ from dem.study import campaign
 DT_FRACTION = 0.16
 OVERRIDES = dict(spheres_only=True, dt_fraction=DT_FRACTION)
 FIDELITY = "standard"
-ENGINE_SEEDS = (0, 1, 2)
-LIGGGHTS_SEEDS = (0,)
-#: the centre of the sweeps (the one condition all three share), computed with more seeds
+#: the centre of the sweeps (the one condition all three share), and the condition computed
+#: right after it: the highest frequency, where the codes are most likely to part
 CENTRE = (20.0, 2.0, 45.0)
-CENTRE_SEEDS = (0, 1, 2)
+NEXT = (40.0, 2.0, 45.0)
 #: the LIGGGHTS that computes (and whose version keys) the shipped runs: Debian's package
 VERSION = "LIGGGHTS-PUBLIC 3.8.0"
 #: its name in figures and tables
@@ -50,27 +51,6 @@ FACETS, PRISMS = screen_liggghts.FACETS, screen_liggghts.PRISMS
 WORK = ROOT / "build" / "liggghts"
 #: size classes (m) of the passage table: edges of d_v
 SIZE_EDGES = (0.3e-3, 0.5e-3, 0.6e-3, 0.7e-3, 0.8e-3, 1.0e-3, 1.4e-3)
-
-
-#: computed right after the centre: the highest frequency, where the codes are most likely to part
-NEXT = (40.0, 2.0, 45.0)
-
-
-def conditions() -> list:
-    """The 18 distinct (frequency Hz, amplitude mm, angle °) of the three sweeps, the centre
-    first, then ``NEXT``."""
-    found = []
-    for factor, (levels, f, a, ang) in campaign.SWEEPS.items():
-        for x in levels:
-            vals = {"frequency": f, "amplitude": a, "angle": ang, factor: x}
-            found.append((vals["frequency"], vals["amplitude"], vals["angle"]))
-    found = list(dict.fromkeys(found))
-    return [CENTRE, NEXT] + [c for c in found if c not in (CENTRE, NEXT)]
-
-
-def engine_runs(seeds=ENGINE_SEEDS) -> list:
-    """This engine's campaign runs of every condition."""
-    return [campaign.spec(*c, FIDELITY, s, **OVERRIDES) for s in seeds for c in conditions()]
 
 
 @dataclass(frozen=True)
@@ -109,77 +89,163 @@ def _key_of(run: LiggghtsRun) -> str:
     return digest(key)[:16]
 
 
-def liggghts_seeds(c: tuple, seeds=LIGGGHTS_SEEDS, centre_seeds=CENTRE_SEEDS) -> list:
-    """LIGGGHTS' seeds at condition ``c`` on the campaign's deck: ``seeds``, and
-    ``centre_seeds`` at the centre, ``REPLICATED_SEEDS`` at each of ``REPLICATED``."""
-    extra = centre_seeds if c == CENTRE else REPLICATED_SEEDS if c in REPLICATED else ()
-    return sorted(set(seeds) | set(extra))
+@dataclass(frozen=True)
+class Variant:
+    """How a run set computes its conditions: ``code`` "engine" (this engine's round wires,
+    ``prism`` "cylinder") or "liggghts" on ``facets``-faced prisms ``prism`` (circumscribed
+    about the wires or inscribed in them) with the contact model's ``keywords`` (none: its
+    defaults)."""
+
+    code: str = "liggghts"
+    facets: int | None = FACETS
+    prism: str = "circumscribed"
+    keywords: str = ""
+
+    def run(self, c: tuple, seed: int):
+        """The run of condition ``c`` (Hz, mm, °) with ``seed``: a campaign RunSpec or a LiggghtsRun."""
+        if self.code == "engine":
+            return campaign.spec(*c, FIDELITY, seed, **OVERRIDES)
+        return LiggghtsRun(*c, seed, facets=self.facets, prism=self.prism, keywords=self.keywords)
+
+    def __str__(self) -> str:
+        if self.code == "engine":
+            return "this engine's round wires"
+        return f"{self.facets}-faced {self.prism} prisms" + (f", `{self.keywords}`" if self.keywords else "")
 
 
-def liggghts_runs(seeds=LIGGGHTS_SEEDS, centre_seeds=CENTRE_SEEDS) -> list:
-    """LIGGGHTS' runs: every condition with its ``liggghts_seeds``; by seed, then in the order
-    of ``conditions`` (the order they are computed in)."""
+#: this engine's wires, and LIGGGHTS' campaign deck (its defaults) and the prisms inscribed in it
+ROUND_WIRES = Variant("engine", None, "cylinder")
+DECK, INSCRIBED = Variant(), Variant(prism="inscribed")
+
+
+@dataclass(frozen=True)
+class RunSet:
+    """A set of cross-code runs: each of ``conditions`` (Hz, mm, °) in each of ``variants``
+    with each of ``seeds``; ``purpose`` says why."""
+
+    name: str
+    purpose: str
+    conditions: tuple
+    variants: tuple
+    seeds: tuple
+
+    def runs(self, seeds=None) -> list:
+        """Its runs (with ``seeds`` instead of its own), seed by seed, condition by condition,
+        variant by variant."""
+        return [v.run(c, s) for s in (self.seeds if seeds is None else seeds) for c in self.conditions
+                for v in self.variants]
+
+
+def _swept() -> tuple:
+    """The 18 distinct (frequency Hz, amplitude mm, angle °) of the three sweeps, the centre
+    first, then ``NEXT``."""
+    found = []
+    for factor, (levels, f, a, ang) in campaign.SWEEPS.items():
+        for x in levels:
+            vals = {"frequency": f, "amplitude": a, "angle": ang, factor: x}
+            found.append((vals["frequency"], vals["amplitude"], vals["angle"]))
+    found = list(dict.fromkeys(found))
+    return tuple([CENTRE, NEXT] + [c for c in found if c not in (CENTRE, NEXT)])
+
+
+#: every cross-code run, set by set (``run_set`` finds one by name). "bracket": every setting but
+#: the lowest frequency, where this engine's runs peg (the centre, ``NEXT`` and the lowest
+#: amplitude first, computed first). "replicated" and "finer": 4 mm, where with the centre's
+#: pooled sd this engine's η at 0.7 mm lay 2.8 noise units outside the 8-faced bracket, and E
+#: and a size class's passage lay beyond noise outside it. "friction": every setting where
+#: LIGGGHTS' mean residence exceeds this engine's by more than 2 of their noise units with no
+#: facet to explain it (the lowest amplitude and every angle but 45°), with each of the model
+#: keywords that move its friction law across this engine's (``tests/test_liggghts.py``):
+#: ``tangential_damping off`` (friction impulse nearer Coulomb's, e unchanged) and ``limitForce
+#: on`` (no pull at a contact's end, so a restitution above e); "friction-both": the two where
+#: the codes part most, the lowest amplitude and the flattest angle
+RUN_SETS = (
+    RunSet("engine", "Table 1's three sweeps, this engine", _swept(), (ROUND_WIRES,), (0, 1, 2)),
+    RunSet("liggghts", "the same in LIGGGHTS", _swept(), (DECK,), (0,)),
+    RunSet("centre", "LIGGGHTS' seed noise at the centre of the sweeps", (CENTRE,), (DECK,), (0, 1, 2)),
+    RunSet("bracket", "the facet bracket: prisms inscribed in the wires and circumscribed about them "
+           "bracket this engine's cylinders", tuple(dict.fromkeys(
+               c for c in [CENTRE, NEXT, (20.0, 1.5, 45.0), *_swept()] if c[0] != 15.0)), (DECK, INSCRIBED), (0,)),
+    RunSet("replicated", "the bracket's own noise where this engine lay outside it", ((20.0, 4.0, 45.0),),
+           (DECK, INSCRIBED), (0, 1, 2)),
+    RunSet("finer", "prisms nearer the cylinders there", ((20.0, 4.0, 45.0),),
+           (Variant(facets=16), Variant(facets=16, prism="inscribed")), (0, 1, 2)),
+    RunSet("friction", "LIGGGHTS' friction law where the codes' residence times part beyond noise",
+           ((20.0, 1.5, 45.0), (20.0, 2.0, 25.0), (20.0, 2.0, 30.0), (20.0, 2.0, 35.0), (20.0, 2.0, 40.0),
+            (20.0, 2.0, 50.0), (20.0, 2.0, 55.0)),
+           (Variant(keywords="tangential_damping off"), Variant(keywords="limitForce on")), (0,)),
+    RunSet("friction-both", "both keywords where the codes part most", ((20.0, 1.5, 45.0), (20.0, 2.0, 25.0)),
+           (Variant(keywords="limitForce on tangential_damping off"),), (0,)),
+)
+
+
+def run_set(name: str) -> RunSet:
+    """The run set of ``RUN_SETS`` named ``name``."""
+    for found in RUN_SETS:
+        if found.name == name:
+            return found
+    raise KeyError(f"no cross-code run set {name!r}; allowed: {', '.join(s.name for s in RUN_SETS)}")
+
+
+def conditions() -> list:
+    """The 18 distinct (frequency Hz, amplitude mm, angle °) of the three sweeps, the centre
+    first, then ``NEXT``."""
+    return list(run_set("engine").conditions)
+
+
+def engine_runs(seeds=None) -> list:
+    """This engine's campaign runs of every condition (with ``seeds`` instead of its set's)."""
+    return run_set("engine").runs(seeds)
+
+
+def seeds_of(c: tuple, variant: Variant) -> tuple:
+    """Every seed the run sets compute condition ``c`` with in ``variant``."""
+    return tuple(sorted({s for rs in RUN_SETS if c in rs.conditions and variant in rs.variants for s in rs.seeds}))
+
+
+def liggghts_runs(seeds=None) -> list:
+    """LIGGGHTS' runs on the campaign's deck: every run set's (the "liggghts" set with ``seeds``
+    instead of its own); by seed, then in the order of ``conditions`` (the order they are
+    computed in)."""
     order = {c: i for i, c in enumerate(conditions())}
-    runs = [LiggghtsRun(*c, s) for c in conditions() for s in liggghts_seeds(c, seeds, centre_seeds)]
+    runs = {DECK.run(c, s) for rs in RUN_SETS if DECK in rs.variants for c in rs.conditions
+            for s in (seeds if seeds is not None and rs.name == "liggghts" else rs.seeds)}
     return sorted(runs, key=lambda r: (r.seed, order[condition(r)]))
 
 
-#: the conditions computed by LIGGGHTS on inscribed prisms too: every setting of the sweeps but
-#: the lowest frequency, where this engine's runs peg and have no η (the centre, ``NEXT`` and
-#: the lowest amplitude first, computed first)
-BRACKETED = tuple(dict.fromkeys(c for c in [CENTRE, NEXT, (20.0, 1.5, 45.0)] + conditions() if c[0] != 15.0))
+def bracket_decks() -> list:
+    """The facet bracket: (condition, facets) wherever a run set computes inscribed prisms, in
+    the table's order."""
+    return list(dict.fromkeys((c, v.facets) for rs in RUN_SETS for v in rs.variants if v.prism == "inscribed"
+                              for c in rs.conditions))
 
 
-#: the bracketed settings LIGGGHTS computes with ``REPLICATED_SEEDS`` on both prisms, so that
-#: its noise there is its own, not the pooled sd of the centre's seeds: 4 mm, where with the
-#: pooled noise this engine's η 0.7 lay 2.8 noise units outside the bracket
-REPLICATED = ((20.0, 4.0, 45.0),)
-REPLICATED_SEEDS = (0, 1, 2)
-#: the bracketed settings where this engine's E or a size class's passage lies beyond noise
-#: outside the bracket of ``FACETS``-faced prisms, computed on ``FINER_FACETS``-faced prisms too
-#: (both fits, ``bracket_seeds``): prisms nearer the cylinders
-FINER_AT = ((20.0, 4.0, 45.0),)
-FINER_FACETS = 16
-
-
-def bracket_seeds(c: tuple) -> tuple:
-    """The seeds LIGGGHTS computes at bracketed setting ``c`` on each prism."""
-    return REPLICATED_SEEDS if c in REPLICATED else (0,)
+def bracket_seeds(c: tuple, facets: int) -> tuple:
+    """The seeds LIGGGHTS computes at condition ``c`` on both ``facets``-faced prisms."""
+    return tuple(sorted(set.intersection(*(set(seeds_of(c, Variant(facets=facets, prism=p))) for p in PRISMS))))
 
 
 def bracket_runs() -> list:
-    """The facet bracket: each of ``BRACKETED`` with its ``bracket_seeds``, on ``FACETS``-faced
+    """The facet bracket's runs: at each of ``bracket_decks`` with its ``bracket_seeds``, on
     prisms circumscribed about the wires (the campaign's) and inscribed in them, which bracket
-    this engine's analytic cylinders; then each of ``FINER_AT`` on ``FINER_FACETS``-faced ones.
-    Condition by condition, seed by seed."""
-    return [LiggghtsRun(*c, s, facets=f, prism=p) for f, at in ((FACETS, BRACKETED), (FINER_FACETS, FINER_AT))
-            for c in at for s in bracket_seeds(c) for p in PRISMS]
+    this engine's analytic cylinders. Condition by condition, seed by seed."""
+    return [LiggghtsRun(*c, s, facets=f, prism=p) for c, f in bracket_decks() for s in bracket_seeds(c, f)
+            for p in PRISMS]
 
 
-#: the friction check: every setting where LIGGGHTS' mean residence exceeds this engine's by more
-#: than 2 of their noise units with no facet to explain it (the lowest amplitude and every angle
-#: but 45°), run by LIGGGHTS with each of the model keywords that move its friction law across
-#: this engine's (``tests/test_liggghts.py``): ``tangential_damping off`` (friction impulse nearer
-#: Coulomb's, e unchanged) and ``limitForce on`` (no pull at a contact's end, so a restitution
-#: above e); at the two where the codes part most, the lowest amplitude and the flattest angle,
-#: also with both (``FRICTION_BOTH``)
-FRICTION_AT = ((20.0, 1.5, 45.0), (20.0, 2.0, 25.0), (20.0, 2.0, 30.0), (20.0, 2.0, 35.0),
-               (20.0, 2.0, 40.0), (20.0, 2.0, 50.0), (20.0, 2.0, 55.0))
-FRICTION_KEYWORDS = ("tangential_damping off", "limitForce on")
-FRICTION_BOTH = "limitForce on tangential_damping off"
-FRICTION_BOTH_AT = FRICTION_AT[:2]
+def _friction_sets() -> list:
+    """The run sets that change LIGGGHTS' contact model (the friction check)."""
+    return [rs for rs in RUN_SETS if any(v.keywords for v in rs.variants)]
 
 
 def friction_runs() -> list:
-    """LIGGGHTS, seed 0, circumscribed prisms: at each of ``FRICTION_AT`` with each of
-    ``FRICTION_KEYWORDS``, then at each of ``FRICTION_BOTH_AT`` with ``FRICTION_BOTH``."""
-    return ([LiggghtsRun(*c, 0, keywords=k) for c in FRICTION_AT for k in FRICTION_KEYWORDS]
-            + [LiggghtsRun(*c, 0, keywords=FRICTION_BOTH) for c in FRICTION_BOTH_AT])
+    """The friction check's runs: LIGGGHTS with the model keywords of its run sets."""
+    return [r for rs in _friction_sets() for r in rs.runs()]
 
 
-def campaign_runs(seeds=LIGGGHTS_SEEDS) -> list:
+def campaign_runs(seeds=None) -> list:
     """What ``make crosscode`` computes in LIGGGHTS, in order: ``bracket_runs``,
-    ``friction_runs``, then the rest of ``liggghts_runs``."""
+    ``friction_runs``, then the rest of ``liggghts_runs`` (``seeds``: the "liggghts" set's)."""
     first = bracket_runs() + friction_runs()
     return first + [r for r in liggghts_runs(seeds) if r not in first]
 
@@ -230,16 +296,14 @@ def _cached(path: Path) -> bool:
 
 def sweep_runs(factor: str, code: str) -> list:
     """The runs of Table 1's sweep of ``factor`` in ``code`` ("engine" or "liggghts"): every
-    level with that code's seeds (LIGGGHTS' ``liggghts_seeds``)."""
+    level with every seed the run sets give it on that code's wires (``ROUND_WIRES``, ``DECK``)."""
     levels, f, a, ang = campaign.SWEEPS[factor]
+    wires = ROUND_WIRES if code == "engine" else DECK
     out = []
     for x in levels:
         vals = {"frequency": f, "amplitude": a, "angle": ang, factor: x}
         c = (vals["frequency"], vals["amplitude"], vals["angle"])
-        if code == "engine":
-            out += [campaign.spec(*c, FIDELITY, s, **OVERRIDES) for s in ENGINE_SEEDS]
-        else:
-            out += [LiggghtsRun(*c, s) for s in liggghts_seeds(c)]
+        out += [wires.run(c, s) for s in seeds_of(c, wires)]
     return out
 
 
@@ -321,20 +385,45 @@ def label(c: tuple) -> str:
     return "{:g} Hz, {:g} mm, {:g}°".format(*c)
 
 
+def _from_centre(c: tuple) -> str:
+    """Condition ``c`` in short: "the centre", else its settings that differ from the centre's
+    (e.g. "4 mm")."""
+    if c == CENTRE:
+        return "the centre"
+    return ", ".join(f"{x:g}{unit}" for x, x0, unit in zip(c, CENTRE, (" Hz", " mm", "°")) if x != x0)
+
+
+def _conditions_text(cs: tuple) -> str:
+    """A run set's conditions in words: the sweeps' settings, those but a few, or each one."""
+    swept = conditions()
+    rest = [c for c in swept if c not in cs]
+    if set(cs) <= set(swept) and len(rest) < len(cs):
+        return f"the sweeps' {len(swept)}" + (f" but {'; '.join(map(label, rest))}" if rest else "")
+    return "; ".join(map(label, cs))
+
+
+def run_sets_table() -> pd.DataFrame:
+    """``RUN_SETS`` as a table, by name: purpose, conditions, variants, seeds and runs (their count)."""
+    rows = {rs.name: {"purpose": rs.purpose, "conditions": _conditions_text(rs.conditions),
+                      "variants": "; ".join(map(str, rs.variants)) if rs.variants[0].code == "engine"
+                      else f"{CODE}: " + "; ".join(map(str, rs.variants)),
+                      "seeds": " ".join(map(str, rs.seeds)), "runs": len(rs.runs())} for rs in RUN_SETS}
+    return pd.DataFrame(rows).T.rename_axis("run set")
+
+
 def bracket(engine: dict, other: dict, tab: pd.DataFrame | None = None) -> pd.DataFrame:
-    """The facet bracket at each of ``BRACKETED`` (``FACETS``-faced prisms) and of ``FINER_AT``
-    (``FINER_FACETS``-faced): per condition, facet count and quantity of ``summary``, this
-    engine's cylinders (the mean over its shipped seeds) and LIGGGHTS' circumscribed and
-    inscribed prisms (each the mean over the shipped runs of its ``bracket_seeds``; the fewer
-    counted in ``liggghts_seeds``), and whether the engine lies between the two prisms
-    (``inside``; NaN where a side is missing). With the cross-code ``tab`` (``table``), also
+    """The facet bracket at each of ``bracket_decks``: per condition, facet count and quantity
+    of ``summary``, this engine's cylinders (the mean over its shipped seeds) and LIGGGHTS'
+    circumscribed and inscribed prisms (each the mean over the shipped runs of its
+    ``bracket_seeds``; the fewer counted in ``liggghts_seeds``), and whether the engine lies
+    between the two prisms (``inside``; NaN where a side is missing). With the cross-code ``tab`` (``table``), also
     ``outside_in_noise``: 0 inside, else how far the engine lies from the nearer prism in units
     of √(noise_E² + noise_P²), noise_E the engine's from ``tab`` and noise_P the sd over that
     prism's seeds where it has two or more, else LIGGGHTS' noise from ``tab``."""
     rows = []
-    for facets, c in [(FACETS, c) for c in BRACKETED] + [(FINER_FACETS, c) for c in FINER_AT]:
+    for c, facets in bracket_decks():
         ours = pd.DataFrame([summary(ds) for r, ds in engine.items() if condition(r) == c])
-        prisms = {p: pd.DataFrame([summary(other[r]) for r in (LiggghtsRun(*c, s, facets, p) for s in bracket_seeds(c))
+        prisms = {p: pd.DataFrame([summary(other[r]) for r in (LiggghtsRun(*c, s, facets, p) for s in bracket_seeds(c, facets))
                                    if r in other]) for p in PRISMS}
         if ours.empty and all(f.empty for f in prisms.values()):
             continue
@@ -401,13 +490,14 @@ def unpegged_residence(ds, pegging_max: float) -> float:
 
 
 def friction_check(engine: dict, other: dict) -> pd.DataFrame:
-    """At each of ``FRICTION_AT``, per shipped run there (this engine's seeds; LIGGGHTS' with its
+    """At each condition of the friction check's run sets (``friction_runs``), per shipped run there (this engine's seeds; LIGGGHTS' with its
     default model on the prisms it was run on and with the keywords of ``friction_runs``): the
     residence of the particles too coarse to peg on either code's wires
     (``unpegged_residence`` above the round wires' locking range, which holds the prisms'), in
     s and against this engine's mean there in units of its seed sd (``in_engine_sd``)."""
     frames = []
-    for c in FRICTION_AT:
+    keywords = [v.keywords for rs in _friction_sets() for v in rs.variants]
+    for c in dict.fromkeys(c for rs in _friction_sets() for c in rs.conditions):
         scene = LiggghtsRun(*c).scene()
         cap = screen_liggghts.locking_diameters(scene.screen, scene.interaction("sand", "steel").friction, "round")[1]
         rows = [{"code": "engine", "prism": "cylinder", "keywords": "", "seed": r.seed,
@@ -415,7 +505,7 @@ def friction_check(engine: dict, other: dict) -> pd.DataFrame:
         rows += [{"code": CODE, "prism": r.prism, "keywords": r.keywords or "(default)", "seed": r.seed,
                   "residence_s": unpegged_residence(ds, cap)} for r, ds in other.items() if condition(r) == c]
         frame = pd.DataFrame(rows, columns=["code", "prism", "keywords", "seed", "residence_s"])
-        rank = {k: i for i, k in enumerate(("", "(default)") + FRICTION_KEYWORDS + (FRICTION_BOTH,))}   # this engine first
+        rank = {k: i for i, k in enumerate(["", "(default)", *keywords])}   # this engine first
         frame = (frame.assign(_r=frame.keywords.map(rank)).sort_values(["_r", "prism", "seed"], kind="stable")
                  .drop(columns="_r").reset_index(drop=True))
         ours = frame.residence_s[frame.code == "engine"]
@@ -430,9 +520,10 @@ def method_note(reading: str) -> str:
     """How the cross-code runs were made, for the line under a figure's title."""
     def seeds(ss):
         return ", ".join(map(str, ss))
-    more = [f"the centre {seeds(CENTRE_SEEDS)}"] + [f"{a:g} mm {seeds(REPLICATED_SEEDS)}" for _, a, _ in REPLICATED]
-    return (f"{FIDELITY} fidelity, spheres, dt = {DT_FRACTION:g} T_R; this engine seeds {seeds(ENGINE_SEEDS)}, "
-            f"{CODE} seed {seeds(LIGGGHTS_SEEDS)} ({'; '.join(more)}), its wires {FACETS}-faced "
+    base = run_set("liggghts").seeds
+    more = [f"{_from_centre(c)} {seeds(seeds_of(c, DECK))}" for c in conditions() if seeds_of(c, DECK) != base]
+    return (f"{FIDELITY} fidelity, spheres, dt = {DT_FRACTION:g} T_R; this engine seeds {seeds(run_set('engine').seeds)}, "
+            f"{CODE} seed {seeds(base)} ({'; '.join(more)}), its wires {FACETS}-faced "
             f"circumscribed prisms; t of Eq. 10: {reading}")
 
 
