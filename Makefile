@@ -52,9 +52,11 @@ timings: setup
 status: setup
 	@$(PY) -m dem.faces.status
 
-# the project's root served (README, figures/, data/ browsable), its notebooks/ opened
+# the project's root served (README, figures/, data/ browsable), its notebooks/ opened; a
+# notebook of notebooks/ saved there is written without its outputs (dem.faces.lab), as git tracks it
 lab: setup
-	.venv/bin/jupyter lab --ServerApp.root_dir=$(CURDIR) --LabApp.default_url=/lab/tree/notebooks $(ROOT_ARG) $(LAB_ARGS)
+	.venv/bin/jupyter lab --ServerApp.root_dir=$(CURDIR) --LabApp.default_url=/lab/tree/notebooks \
+		--ContentsManager.pre_save_hook=dem.faces.lab.strip $(ROOT_ARG) $(LAB_ARGS)
 
 clean:
 	rm -rf build .pytest_cache
