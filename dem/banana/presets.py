@@ -10,7 +10,7 @@ from dem.banana.feed import Feed, SizeDistribution
 from dem.banana.sieving import CUT_SIZES, check_cut_size
 from dem.core.scene import Scene
 from dem.errors import StepTooLargeError, check_range
-from dem.model.deck import PAPER_SLOPES_DEG, Screen, vibration_direction
+from dem.model.deck import PAPER_SLOPES_DEG, SLOPE_RANGE_DEG, Screen, vibration_direction
 from dem.model.geometry import Box, Plane, Vibration
 from dem.model.materials import Interaction, Material
 from dem.model.particles import Particles
@@ -25,24 +25,49 @@ PAPER_COUNT, PAPER_RATE, PAPER_WIDTH = 10_000, 1666.0, 30e-3
 #: below this peak screen acceleration (in g) a scene refuses a vibration that lifts nothing
 #: (unless told ``allow_weak_vibration=True``)
 LIFT_WARNING = 0.5
+#: the feed's release box spans these heights (m) above the deck built under it
+FEED_DROP = (4e-3, 14e-3)
+#: the knobs of a screen of your own (the README's "Your own screen", ``python -m dem run
+#: --help``): ScreenSetup field → (unit, what it sets)
+KNOBS = {
+    "slopes_deg": ("°", "each panel's slope, from the feed end; their count is the panel count"),
+    "panel_length": ("m", "each panel's horizontal length: one for all panels, or one per panel"),
+    "aperture": ("m", "the square mesh's aperture"),
+    "wire_diameter": ("m", "the mesh's wire diameter"),
+    "reference_slope_deg": ("°", "the slope of the deck the vibration angle is measured from (0: the horizontal)"),
+    "width": ("m", "of the screen, or of its periodic slice (then a whole number of the pitch)"),
+    "periodic": ("", "a periodic slice across the width, else the full width between side walls"),
+    "count": ("", "particles fed in all"),
+    "rate": ("1/s", "particles fed per second"),
+    "size_means": ("m", "the means of the feed's equal-count size populations"),
+    "size_sd": ("m", "the standard deviation of each size population"),
+    "cut_sizes": ("m", "the cut sizes of Eq. 10 the run's η is computed at (its dataset's cut_size)"),
+}
 
 
 @dataclass(frozen=True)
 class ScreenSetup:
-    """Every knob of the screen scene; a fidelity preset is one ScreenSetup.
+    """Every knob of the screen scene; a fidelity preset is one ScreenSetup. Each is checked
+    where the scene is built, a bad one refused by its name with the range allowed.
 
-    width (m) of the screen or of its periodic slice; count of particles and rate
-    (particles/s), by default the paper's 10 000 and 1666/s scaled by width / 30 mm (the same
-    feed per unit width and the same 6 s of feeding); shear_modulus_scale multiplies the
-    particle's G; spheres_only replaces the clumps by spheres of the same d_v; rolling: keep
-    rolling friction; time_limit (s); output_interval (s) of the time series;
-    reference_slope_deg: the deck the vibration angle is measured from; size_means (m): the
-    means of the feed's equal-count size populations (one mean: a feed of that one only);
-    size_sd (m): the standard deviation of each population; left_fraction: the run ends when
-    this share of the fed mass has left the screen. The deck: slopes_deg (°) of its panels
-    from the feed end (their count is the panel count), panel_length (m) of each in
-    horizontal projection, aperture and wire_diameter (m) of its square mesh; a periodic width
-    must be a whole number of the pitch, aperture + wire_diameter."""
+    width (m, (0, 10)) of the screen or of its periodic slice; count of particles (a whole
+    number >= 1) and rate (particles/s, (0, 1e7), the first released before time_limit), by
+    default the paper's 10 000 and 1666/s scaled by width / 30 mm (the same feed per unit
+    width and the same 6 s of feeding); shear_modulus_scale multiplies the particle's G;
+    spheres_only replaces the clumps by spheres of the same d_v; rolling: keep rolling
+    friction; time_limit (s); output_interval (s) of the time series; reference_slope_deg (°,
+    [-60, 60]): the slope of the deck the vibration angle is measured from (the paper's 14°,
+    its middle panel; 0: from the horizontal); size_means (m, each [0.3e-3, 0.1)): the means of
+    the feed's equal-count size populations (one mean: a feed of that one only); size_sd (m,
+    [0, 0.1)): the standard deviation of each population, truncated at 3 sd; cut_sizes (m,
+    increasing, each in (0, 0.1) and inside the drawn feed's size range): the target sizes of
+    Eq. 10 the run's dataset computes η at (its ``cut_size`` coordinate); left_fraction ([0.5,
+    1]): the run ends when this share of the fed mass has left the screen. The deck:
+    slopes_deg (°, each [-60, 60]) of its panels from the feed end (their count, at least
+    one, is the panel count), panel_length (m, (0, 10)) of each in horizontal projection, one
+    for all or a tuple of one per panel, aperture and wire_diameter (m, each (0, 0.1)) of its
+    square mesh; a periodic width must be a whole number of the pitch, aperture +
+    wire_diameter. The feed is released ``FEED_DROP`` above the deck built."""
 
     width: float = PAPER_WIDTH
     periodic: bool = False
@@ -59,8 +84,9 @@ class ScreenSetup:
     size_means: tuple = SizeDistribution.means
     size_sd: float = SizeDistribution.sd
     left_fraction: float = 0.99
+    cut_sizes: tuple = CUT_SIZES
     slopes_deg: tuple = PAPER_SLOPES_DEG
-    panel_length: float = Screen.panel_length
+    panel_length: float | tuple = Screen.panel_length
     aperture: float = Screen.aperture
     wire_diameter: float = Screen.wire_diameter
 
@@ -112,6 +138,7 @@ def banana_screen(frequency_hz: float, amplitude_mm: float, angle_deg: float,
     if not allow_weak_vibration:
         _refuse_without_lift(frequency_hz, amplitude_mm)
     s = setup_for(fidelity, **overrides)
+    _check_knobs(s)
     sand = Material("sand", density=PARTICLE["density"], poisson=PARTICLE["poisson"],
                     shear_modulus=PARTICLE["shear_modulus"] * s.shear_modulus_scale)
     steel = Material("steel", **DECK)
@@ -120,7 +147,7 @@ def banana_screen(frequency_hz: float, amplitude_mm: float, angle_deg: float,
                     ("sand", "steel"): Interaction(**roll(PARTICLE_DECK))}
     motion = Vibration(frequency_hz, amplitude_mm * 1e-3,
                        vibration_direction(angle_deg, s.reference_slope_deg))
-    sizes = SizeDistribution(means=s.size_means, sd=s.size_sd)
+    sizes = _in_setup_words(lambda: SizeDistribution(means=s.size_means, sd=s.size_sd))
     screen = _deck(s, motion, sizes)
     walls = [Plane((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), "steel", motion=motion)]       # back wall
     if not s.periodic:
@@ -131,9 +158,9 @@ def banana_screen(frequency_hz: float, amplitude_mm: float, angle_deg: float,
     x_lo = motion.amplitude * abs(motion.direction[0]) + r_max + 1e-3   # clear of the back wall's stroke
     x_hi = min(x_lo + 20e-3, screen.discharge_x - r_max)
     top = _feed_base(screen, x_lo, x_hi)
-    feed = Feed(s.feed_count, s.feed_rate, lower=(x_lo, y_lo, top + 4e-3),
-                upper=(x_hi, y_hi, top + 14e-3), sizes=sizes,
-                shapes=("sphere",) if s.spheres_only else SHAPE_NAMES)
+    feed = _in_setup_words(lambda: Feed(s.feed_count, s.feed_rate, lower=(x_lo, y_lo, top + FEED_DROP[0]),
+                                        upper=(x_hi, y_hi, top + FEED_DROP[1]), sizes=sizes,
+                                        shapes=("sphere",) if s.spheres_only else SHAPE_NAMES))
     check_range("left_fraction", s.left_fraction, 0.5, 1.0, "", closed_low=True, closed_high=True)
     _check_feed_time(s)
     rng = np.random.default_rng(seed)
@@ -173,11 +200,9 @@ def _deck(s: ScreenSetup, motion: Vibration, sizes: SizeDistribution) -> Screen:
     """The woven-wire deck of ``s``; a periodic width that is not a whole number of the mesh's
     pitch is refused here, in the setup's own words, with the nearest widths allowed (wider
     than twice the largest particle of ``sizes``, as a periodic slice must be)."""
-    try:
-        screen = Screen("steel", s.slopes_deg, panel_length=s.panel_length, wire_diameter=s.wire_diameter,
-                        aperture=s.aperture, width=s.width, motion=motion)
-    except ValueError as err:
-        raise ValueError(f"banana_screen: {str(err).replace('Screen.', '')}") from None
+    screen = _in_setup_words(lambda: Screen("steel", s.slopes_deg, panel_length=s.panel_length,
+                                            wire_diameter=s.wire_diameter, aperture=s.aperture,
+                                            width=s.width, motion=motion))
     n = s.width / screen.pitch
     if s.periodic and (abs(n - round(n)) > 1e-6 or round(n) < 1):
         p, d_max = screen.pitch, sizes.range[1]
@@ -190,6 +215,35 @@ def _deck(s: ScreenSetup, motion: Vibration, sizes: SizeDistribution) -> Screen:
             f"than twice the largest particle's {d_max * 1e3:.3g} mm), the nearest {k * p * 1e3:.4g} or "
             f"{(k + 1) * p * 1e3:.4g} mm")
     return screen
+
+
+#: the names of the setup's parts' fields in its own (ScreenSetup's) words
+SETUP_WORDS = {"Screen.": "", "Feed.": "", "SizeDistribution.means": "size_means", "SizeDistribution.sd": "size_sd"}
+
+
+def _in_setup_words(build):
+    """``build()``; a ValueError from it raised again in ScreenSetup's words (``SETUP_WORDS``)."""
+    try:
+        return build()
+    except ValueError as err:
+        message = str(err)
+        for part, field in SETUP_WORDS.items():
+            message = message.replace(part, field)
+        raise ValueError(f"banana_screen: {message}") from None
+
+
+def _check_knobs(s: ScreenSetup):
+    """Refuse a reference slope or cut sizes out of their ranges, by the knob's name."""
+    def check():
+        check_range("reference_slope_deg", s.reference_slope_deg, *SLOPE_RANGE_DEG, "°", closed_low=True,
+                    closed_high=True)
+        cuts = tuple(s.cut_sizes) if isinstance(s.cut_sizes, (tuple, list)) else ()
+        for k, cut in enumerate(cuts):
+            check_range(f"cut_sizes[{k}]", cut, 0.0, 0.1, "m")
+        if not cuts or any(b <= a for a, b in zip(cuts, cuts[1:])):
+            raise ValueError(f"cut_sizes = {s.cut_sizes!r}: expected one cut size (m) or more, increasing, "
+                             "e.g. (0.6e-3, 0.7e-3)")
+    _in_setup_words(check)
 
 
 def _feed_base(screen: Screen, x_lo: float, x_hi: float) -> float:
@@ -217,11 +271,11 @@ def _refuse_without_lift(frequency_hz: float, amplitude_mm: float):
 
 def _check_feed_sizes(diameter, sizes: SizeDistribution, s: ScreenSetup, seed: int):
     """Refuse a drawn feed (diameters in m) without particles on both sides of a cut size."""
-    cuts = ", ".join(f"{c * 1e3:g}" for c in CUT_SIZES)
-    for cut in CUT_SIZES:
+    cuts = ", ".join(f"{c * 1e3:g}" for c in s.cut_sizes)
+    for cut in s.cut_sizes:
         check_cut_size(cut, diameter, f"Eq. 10 needs particles finer and coarser than every cut size "
-                       f"({cuts} mm): change size_means = {sizes.means} m, size_sd = {sizes.sd:g} m or count = {s.feed_count} "
-                       f"(seed = {seed})")
+                       f"(cut_sizes: {cuts} mm): change cut_sizes, size_means = {sizes.means} m, "
+                       f"size_sd = {sizes.sd:g} m or count = {s.feed_count} (seed = {seed})")
 
 
 def _check_feed_time(s: ScreenSetup):

@@ -18,6 +18,7 @@ from dem.core.kernels.compiled import CACHE as KERNEL_CACHE, compile_estimate
 from dem.core.io import CHECKPOINT_SECONDS, read_checkpoint, write_checkpoint
 from dem.core.progress import bar as progress_bar
 from dem.core.provenance import digest, run_attrs
+from dem.model.deck import Screen
 from dem.version import MODEL_VERSION
 
 LEFT_FRACTION = 0.99   # the run ends when this share of the fed mass has left the screen (default)
@@ -191,6 +192,11 @@ def _sample(e, series, n_panels):
     series["ratio"].append(e.max_overlap_ratio)
 
 
+def _cut_sizes(scene) -> tuple:
+    """The cut sizes (m) of Eq. 10 the run's η is computed at (the scene's setup's, else the paper's)."""
+    return tuple(getattr(getattr(scene, "setup", None), "cut_sizes", CUT_SIZES))
+
+
 def _left_fraction(scene) -> float:
     """The share of the fed mass whose leaving ends the run (the scene's preset, else LEFT_FRACTION)."""
     return getattr(getattr(scene, "setup", None), "left_fraction", LEFT_FRACTION)
@@ -262,7 +268,7 @@ def screen_dataset(scene, bodies: dict, series: dict, snaps: dict, end_time: flo
     times = sieving_times(bodies["mass"], bodies["release_time"], bodies["landing_time"],
                           bodies["exit_time"], end_time, end)
     eff = {r: [efficiency_parts(scene.all_particles("diameter"), bodies["mass"], under, times[r], c)
-               for c in CUT_SIZES] for r in READINGS}
+               for c in _cut_sizes(scene)] for r in READINGS}
     vars_ = {
         "diameter": ("particle", scene.all_particles("diameter").astype(f32),
                      {"units": "m", "long_name": "virtual diameter (Eq. 9)"}),
@@ -306,10 +312,29 @@ def screen_dataset(scene, bodies: dict, series: dict, snaps: dict, end_time: flo
         "panel": ("panel", np.arange(n_panels), LABEL_ATTRS["panel"]),
         "time": ("time", np.array(series["time"]), {"units": "s", "long_name": "simulated time"}),
         "snapshot": ("snapshot", np.array(snaps["time"]), {"units": "s", "long_name": "snapshot time"}),
-        "cut_size": ("cut_size", np.array(CUT_SIZES),
+        "cut_size": ("cut_size", np.array(_cut_sizes(scene)),
                      {"units": "m", "long_name": "target (cut) size, in m like every length here: "
                                                  "0.6 mm is .sel(cut_size=0.6e-3)"}),
         "reading": ("reading", list(READINGS), LABEL_ATTRS["reading"])},
         attrs={"scene": json.dumps(scene.to_dict()),
                "seed": int(scene.origin["kwargs"]["seed"]) if scene.origin else -1, **attrs, "outcome": end})
+    return with_deck(ds)
+
+
+def with_deck(ds: xr.Dataset) -> xr.Dataset:
+    """``ds`` (in place) with the deck it ran on as attrs, from its scene (the ``scene`` attr),
+    so that a reader of the file sees them without the scene's JSON: deck_slopes_deg (° of each
+    panel, from the feed end), deck_panel_lengths_m (each panel's horizontal length),
+    deck_aperture_m, deck_wire_diameter_m, deck_width_m (of the screen or its periodic slice)
+    and vibration_angle_from_horizontal_deg (a vibrating deck's). Set on writing and again on reading (a file written
+    before they were has them too; netCDF reads a one-value attr back as a number). The cut
+    sizes are the ``cut_size`` coordinate."""
+    deck = json.loads(ds.attrs["scene"])["screen"]
+    screen = Screen(**{k: v for k, v in deck.items() if k not in ("type", "motion")})
+    ds.attrs.update(deck_slopes_deg=np.array(screen.slopes_deg), deck_panel_lengths_m=np.array(screen.panel_lengths),
+                    deck_aperture_m=screen.aperture, deck_wire_diameter_m=screen.wire_diameter,
+                    deck_width_m=screen.width)
+    if deck["motion"] is not None:
+        ex, _, ez = deck["motion"]["direction"]
+        ds.attrs["vibration_angle_from_horizontal_deg"] = float(np.degrees(np.arctan2(ez, ex)))
     return ds

@@ -65,5 +65,6 @@ def run_attrs() -> dict:
 
 
 def result_attrs(ds) -> dict:
-    """The attrs of run dataset ``ds`` that two runs of the same scene and seed must share."""
-    return {k: v for k, v in ds.attrs.items() if k not in SESSION_ATTRS}
+    """The attrs of run dataset ``ds`` that two runs of the same scene and seed must share (an
+    array's as a list, so that two such dicts compare with ==)."""
+    return {k: v.tolist() if hasattr(v, "tolist") else v for k, v in ds.attrs.items() if k not in SESSION_ATTRS}

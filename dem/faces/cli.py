@@ -7,29 +7,29 @@ import re
 import sys
 import warnings
 
-from dem.banana.presets import FIDELITY, banana_screen
+from dem.banana.presets import FIDELITY, KNOBS, banana_screen
 from dem.banana.screen_run import BAR_WORDS, run_screen
-from dem.banana.sieving import CUT_SIZES, READINGS, unfinished
+from dem.banana.sieving import READINGS, unfinished
 from dem.core.io import write_run
 
 #: exit status of a run that ended at its time limit (without --keep-unfinished)
 UNFINISHED = 3
 REQUIRED = ("--frequency", "--amplitude", "--angle", "--output")
 #: the options of your own screen: flag → (ScreenSetup field, factor to its SI unit, type of
-#: one value, several values, metavar, help)
+#: one value, several values, metavar); their help is ``KNOBS``'. Of "--panel-length", one
+#: value stands for every panel
 SCREEN_OPTIONS = {
-    "--aperture": ("aperture", 1e-3, float, False, "MM", "the square mesh's aperture"),
-    "--wire-diameter": ("wire_diameter", 1e-3, float, False, "MM", "the mesh's wire diameter"),
-    "--slopes": ("slopes_deg", 1.0, float, True, "DEG", "each panel's slope from the feed end; their count is "
-                 "the panel count (e.g. --slopes 25 17 9 3)"),
-    "--panel-length": ("panel_length", 1e-3, float, False, "MM", "each panel's horizontal length"),
-    "--reference-slope": ("reference_slope_deg", 1.0, float, False, "DEG",
-                          "the slope of the deck the vibration angle is measured from"),
-    "--width": ("width", 1e-3, float, False, "MM", "of the screen or its periodic slice (a whole number of the pitch)"),
-    "--count": ("count", 1, int, False, "N", "particles fed in all"),
-    "--rate": ("rate", 1.0, float, False, "PER_S", "particles fed per second"),
-    "--size-means": ("size_means", 1e-3, float, True, "MM", "the means of the feed's equal-count size populations"),
-    "--size-sd": ("size_sd", 1e-3, float, False, "MM", "the standard deviation of each size population"),
+    "--aperture": ("aperture", 1e-3, float, False, "MM"),
+    "--wire-diameter": ("wire_diameter", 1e-3, float, False, "MM"),
+    "--slopes": ("slopes_deg", 1.0, float, True, "DEG"),
+    "--panel-length": ("panel_length", 1e-3, float, True, "MM"),
+    "--reference-slope": ("reference_slope_deg", 1.0, float, False, "DEG"),
+    "--width": ("width", 1e-3, float, False, "MM"),
+    "--count": ("count", 1, int, False, "N"),
+    "--rate": ("rate", 1.0, float, False, "PER_S"),
+    "--size-means": ("size_means", 1e-3, float, True, "MM"),
+    "--size-sd": ("size_sd", 1e-3, float, False, "MM"),
+    "--cut-sizes": ("cut_sizes", 1e-3, float, True, "MM"),
 }
 #: the scene's names of what the options set, as the errors from the scene put them
 OPTION_OF = {"allow_weak_vibration=True (--allow-weak-vibration on the command line)": "--allow-weak-vibration",
@@ -73,9 +73,9 @@ def parser() -> tuple:
                    help="s of simulated time before the run stops unfinished (default: the preset's)")
     r.add_argument("-o", "--output", help="netCDF file to write (required)")
     deck = r.add_argument_group("your own screen (default: the preset's; only those given change it)")
-    for flag, (field, _, kind, several, metavar, what) in SCREEN_OPTIONS.items():
+    for flag, (field, _, kind, several, metavar) in SCREEN_OPTIONS.items():
         deck.add_argument(flag, dest=field, type=kind, nargs="+" if several else None, metavar=metavar,
-                          help=what)
+                          help=KNOBS[field][1])
     r.add_argument("--allow-weak-vibration", action="store_true",
                    help="run a vibration too weak to lift a particle (Γ = Aω²/g well below 1), "
                         "refused otherwise")
@@ -105,10 +105,14 @@ def _arguments(ap, r, argv):
 def overrides(a) -> dict:
     """The ScreenSetup overrides the options ``a`` give, in SI units (none given: none)."""
     out = {} if a.time_limit is None else {"time_limit": a.time_limit}
-    for field, scale, _, several, *_ in SCREEN_OPTIONS.values():
+    for flag, (field, scale, _, several, _) in SCREEN_OPTIONS.items():
         value = getattr(a, field)
-        if value is not None:
-            out[field] = tuple(v * scale for v in value) if several else value * scale
+        if value is None:
+            continue
+        if several and not (flag == "--panel-length" and len(value) == 1):
+            out[field] = tuple(v * scale for v in value)
+        else:
+            out[field] = (value[0] if several else value) * scale
     return out
 
 
@@ -136,8 +140,8 @@ def _main(argv) -> int:
         print(f"{a.output}: UNFINISHED: {note}. Written all the same; a longer "
               "--time-limit lets it finish.", file=sys.stderr)
         return 0 if a.keep_unfinished else UNFINISHED
-    eta = ds["efficiency"].sel(reading=READINGS[0]).values
-    eta = ", ".join(f"η({c * 1e3:.1f} mm) = {v:.2f} %/s" for c, v in zip(CUT_SIZES, eta))
+    eta = ds["efficiency"].sel(reading=READINGS[0])
+    eta = ", ".join(f"η({c * 1e3:.1f} mm) = {v:.2f} %/s" for c, v in zip(eta.cut_size.values, eta.values))
     print(f"{a.output}: {eta}; mean residence time {float(ds.sieving_time.sel(reading=READINGS[0])):.2f} s; "
           f"wall {ds.attrs['wall_seconds']:.1f} s", file=sys.stderr)
     return 0

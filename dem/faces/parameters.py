@@ -53,7 +53,8 @@ def seeds(value) -> list:
 def screen(value) -> dict:
     """Your own screen: ScreenSetup overrides by field name, in SI units (``{}``: the paper's
     screen), as a dict or as its text ("{'aperture': 0.8e-3, 'width': 3e-3}"); a list value
-    becomes a tuple. The values are checked where the first scene is built."""
+    becomes a tuple. The values are checked where the first scene is built; here only that
+    ``cut_sizes``, if given, holds the paper's, at which the notebooks draw η."""
     allowed = f"allowed: a dict of ScreenSetup fields ({', '.join(f.name for f in fields(ScreenSetup))})"
     if isinstance(value, str):
         try:
@@ -68,7 +69,13 @@ def screen(value) -> dict:
     for name in value:
         if name not in names:
             raise ValueError(f"screen: {name!r} is not a knob of the screen{_did_you_mean(name, names)}; {allowed}")
-    return {k: tuple(v) if isinstance(v, list) else v for k, v in sorted(value.items())}
+    value = {k: tuple(v) if isinstance(v, list) else v for k, v in sorted(value.items())}
+    cuts = value.get("cut_sizes", CUT_SIZES)
+    if not (isinstance(cuts, tuple) and set(CUT_SIZES) <= set(cuts)):
+        paper = ", ".join(f"{c!r}" for c in CUT_SIZES)
+        raise ValueError(f"screen: cut_sizes = {cuts!r} lacks the paper's cut sizes, at which the notebooks draw "
+                         f"η; allowed: a tuple (m) that holds {paper}, e.g. ({paper}, 0.0008)")
+    return value
 
 
 #: the parameters that change what a notebook writes, at ``make reproduce``'s defaults: the

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from dem.banana.presets import FIDELITY, PAPER_WIDTH, describe
+from dem.banana.presets import FEED_DROP, FIDELITY, KNOBS, PAPER_WIDTH, describe
 from dem.core.io import atomic_write
 from dem.faces import plot
 from dem.faces.figures import FIGURES, markdown, save_figure
@@ -35,6 +35,21 @@ def presets_block() -> str:
     df = pd.DataFrame(rows).T
     df.index.name = "preset"
     return markdown(df) + f"\n\n(The paper's screen is {PAPER_WIDTH * 1e3:g} mm wide.)"
+
+
+def screen_knobs_block() -> str:
+    """The knobs of a screen of your own (``KNOBS``): unit, what each sets, its value in each
+    preset; and the feed's drop (``FEED_DROP``)."""
+    def shown(s, field):
+        value = {"count": s.feed_count, "rate": round(s.feed_rate)}.get(field, getattr(s, field))
+        if isinstance(value, bool):
+            return "yes" if value else "no"
+        return ", ".join(f"{v:g}" for v in value) if isinstance(value, tuple) else f"{value:g}"
+    rows = {f"`{field}`": {"unit": unit, "what": what, **{name: shown(s, field) for name, s in FIDELITY.items()}}
+            for field, (unit, what) in KNOBS.items()}
+    lo, hi = (x * 1e3 for x in FEED_DROP)
+    return (markdown(pd.DataFrame(rows).T.rename_axis("knob")) + f"\n\nThe feed is released {lo:g}–{hi:g} mm "
+            "above the deck built under it, and the time step's impact speed is that fall's.")
 
 
 def accuracy_block() -> str:
@@ -136,7 +151,7 @@ def update(path=README, with_pictures: bool = True, pages=tuple(FIGURES / p for 
     """Rewrite every generated block of the README and of its ``pages`` in place."""
     if with_pictures:
         pictures()
-    blocks = {"presets": presets_block, "headline": headline_block, "accuracy": accuracy_block,
+    blocks = {"presets": presets_block, "screen-knobs": screen_knobs_block, "headline": headline_block, "accuracy": accuracy_block,
               "timings": timings_block, "bench": lambda: file_block("bench.md"), "limit": lambda: file_block("limit.md"),
               "crosscode": lambda: file_block("crosscode_summary.md"),
               "crosscode-runs": lambda: markdown(crosscode.run_sets_table()),

@@ -16,19 +16,21 @@ from dem.errors import check_range
 from dem.model.geometry import Vibration
 
 PAPER_SLOPES_DEG = (25.0, 19.5, 14.0, 8.5, 3.0)
+#: the slopes (°) a panel may have, both ends allowed
+SLOPE_RANGE_DEG = (-60.0, 60.0)
 
 
 @dataclass(frozen=True)
 class Screen:
     """A multi-panel woven-wire deck. Lengths in m, angles in degrees.
 
-    slopes_deg: panel slopes from the feed end; panel_length: horizontal projection of each;
-    wire_diameter, aperture: the square mesh (pitch = wire + aperture); width across y;
-    motion: the rigid vibration of the whole screen (or None)."""
+    slopes_deg: panel slopes from the feed end; panel_length: horizontal projection of each,
+    one for all or a tuple of one per panel; wire_diameter, aperture: the square mesh (pitch =
+    wire + aperture); width across y; motion: the rigid vibration of the whole screen (or None)."""
 
     material: str
     slopes_deg: tuple = PAPER_SLOPES_DEG
-    panel_length: float = 32e-3
+    panel_length: float | tuple = 32e-3
     wire_diameter: float = 0.7e-3
     aperture: float = 0.7e-3
     width: float = 30e-3
@@ -44,8 +46,16 @@ class Screen:
                              "from the feed end, at least one, e.g. (25, 17, 9, 3)")
         object.__setattr__(self, "slopes_deg", slopes)
         for k, s in enumerate(self.slopes_deg):
-            check_range(f"Screen.slopes_deg[{k}]", s, -60.0, 60.0, "°", closed_low=True, closed_high=True)
-        check_range("Screen.panel_length", self.panel_length, 0.0, 10.0, "m")
+            check_range(f"Screen.slopes_deg[{k}]", s, *SLOPE_RANGE_DEG, "°", closed_low=True, closed_high=True)
+        if isinstance(self.panel_length, (tuple, list, np.ndarray)):
+            lengths = tuple(self.panel_length)
+            if len(lengths) != len(slopes):
+                raise ValueError(f"Screen.panel_length = {self.panel_length!r}: expected one length (m) for all "
+                                 f"panels or one per panel ({len(slopes)}, as slopes_deg has)")
+            object.__setattr__(self, "panel_length", tuple(
+                check_range(f"Screen.panel_length[{k}]", x, 0.0, 10.0, "m") for k, x in enumerate(lengths)))
+        else:
+            check_range("Screen.panel_length", self.panel_length, 0.0, 10.0, "m")
         check_range("Screen.wire_diameter", self.wire_diameter, 0.0, 0.1, "m")
         check_range("Screen.aperture", self.aperture, 0.0, 0.1, "m")
         check_range("Screen.width", self.width, 0.0, 10.0, "m")
@@ -59,10 +69,22 @@ class Screen:
     def n_panels(self) -> int:
         return len(self.slopes_deg)
 
+    @property
+    def panel_lengths(self) -> np.ndarray:
+        """(n_panels,) m: each panel's horizontal projection."""
+        return np.broadcast_to(np.asarray(self.panel_length, float), (self.n_panels,))
+
+    def _ends_x(self) -> np.ndarray:
+        """(n_panels + 1,) m: the x of the panels' ends, from the feed end (one length for all:
+        k × length, as before per-panel lengths were)."""
+        if isinstance(self.panel_length, tuple):
+            return np.concatenate([[0.0], np.cumsum(self.panel_length)])
+        return self.panel_length * np.arange(self.n_panels + 1)
+
     def vertices(self) -> np.ndarray:
         """(n_panels + 1, 3) m: panel end points in the x–z plane at rest (y = 0)."""
-        x = self.panel_length * np.arange(self.n_panels + 1)
-        drops = self.panel_length * np.tan(np.radians(self.slopes_deg))
+        x = self._ends_x()
+        drops = self.panel_lengths * np.tan(np.radians(self.slopes_deg))
         z = np.concatenate([np.cumsum(drops[::-1])[::-1], [0.0]])
         return np.column_stack([x, np.zeros_like(x), z])
 
@@ -81,7 +103,7 @@ class Screen:
     @property
     def discharge_x(self) -> float:
         """x (m) of the discharge end at rest."""
-        return self.panel_length * self.n_panels
+        return float(self._ends_x()[-1])
 
     def surface_z(self, x) -> np.ndarray:
         """z (m) of the mesh plane at horizontal position x (m), at rest."""

@@ -224,7 +224,7 @@ def read_whole(path: Path):
     the caller gets its own deep copy."""
     import netCDF4  # noqa: F401  (a missing library is not a damaged file: let it raise)
 
-    from dem.banana.screen_run import with_units
+    from dem.banana.screen_run import with_deck, with_units
     from dem.banana.sieving import with_outcome
     path = Path(path)
     try:
@@ -243,7 +243,7 @@ def read_whole(path: Path):
               [f"attr {a}" for a in RUN_ATTRS if a not in ds.attrs]
     if missing:
         raise DamagedRunError(path, f"not a run dataset: no {', '.join(missing)}")
-    _READ[seen] = with_outcome(with_units(ds))
+    _READ[seen] = with_outcome(with_deck(with_units(ds)))
     while len(_READ) > _READ_KEPT:
         _READ.popitem(last=False)
     return ds.copy(deep=True)
