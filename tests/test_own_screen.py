@@ -123,10 +123,13 @@ def test_the_feed_stands_on_the_deck_built(slopes):
 
 def test_the_feed_lands_on_a_four_panel_deck_and_its_file_says_the_deck_and_the_cut_sizes(tmp_path):
     """Panels of 32, 32, 24 and 24 mm, η at 0.6, 0.7 and 0.8 mm: the run's file, read back as
-    any netCDF reader reads it, holds those cut sizes and that deck."""
-    s = _quick(**FOUR, panel_length=(32e-3, 32e-3, 24e-3, 24e-3), cut_sizes=(0.6e-3, 0.7e-3, 0.8e-3),
-               count=12, rate=100.0, time_limit=0.25)
-    ds = dem.run(s, threads=1)
+    any netCDF reader reads it, holds those cut sizes and that deck; the cut sizes change what
+    is computed of the run, not the run (the paper's two alone: the same fates and Eq. 10 parts)."""
+    knobs = dict(**FOUR, panel_length=(32e-3, 32e-3, 24e-3, 24e-3), count=12, rate=100.0, time_limit=0.25)
+    ds = dem.run(_quick(**knobs, cut_sizes=(0.6e-3, 0.7e-3, 0.8e-3)), threads=1)
+    paper = dem.run(_quick(**knobs), threads=1)
+    assert paper.cut_size.values.tolist() == [0.6e-3, 0.7e-3] and (ds.fate.values == paper.fate.values).all()
+    xr.testing.assert_identical(ds.m_s1.sel(cut_size=paper.cut_size), paper.m_s1)
     assert np.isfinite(ds.landing_time.values).all()                     # each one met the deck
     assert (ds.landing_time.values < ds.release_time.values + 0.1).all()  # after a drop of at most ~25 mm
     write_run(ds, tmp_path / "own.nc")

@@ -23,12 +23,13 @@ import dem
 
 deck = dict(slopes_deg=(25.0, 17.0, 9.0, 3.0),   # four panels (°, from the feed end)
             aperture=0.8e-3,                    # m; the pitch is 0.8 + 0.7 mm of wire
-            width=3.0e-3)                       # m: the periodic slice, two pitches
+            width=3.0e-3,                       # m: the periodic slice, two pitches
+            cut_sizes=(0.6e-3, 0.7e-3, 0.8e-3)) # m: η at the paper's cut sizes and the aperture
 runs = [dem.campaign.spec(f, 2.0, 45.0, "quick", 0, **deck) for f in (15.0, 25.0, 35.0)]
 dem.campaign.ensure(runs, root="build/runs")    # computed once, then read from build/runs/
 for run, ds in zip(runs, dem.campaign.load(runs, root="build/runs")):
-    eta = ds.efficiency.sel(reading="residence", cut_size=0.7e-3).item()
-    print(f"{run.frequency_hz:g} Hz: η(0.7 mm) = {eta:.1f} %/s")
+    eta = ds.efficiency.sel(reading="residence", cut_size=0.8e-3).item()
+    print(f"{run.frequency_hz:g} Hz: η(0.8 mm) = {eta:.1f} %/s")
 '''
 
 
@@ -52,7 +53,7 @@ def main():
     exec(compile(EXAMPLE, "README: your own screen", "exec"), scope)
     df = table(scope["runs"], campaign.load(scope["runs"], root=ROOT / "build" / "runs"))
     save_table(df, NAME, FIGURES, caption=f"```python\n{EXAMPLE}```\n\nIts runs (a four-panel deck, 25°, 17°, "
-                                          "9°, 3°, with 0.8 mm apertures; quick fidelity, 2 mm, 45°, seed 0):")
+                                          "9°, 3°, with 0.8 mm apertures, η also at 0.8 mm; quick fidelity, 2 mm, 45°, seed 0):")
     readme.update_block("own-screen", lambda: readme.file_block(f"{NAME}.md"))
 
 
