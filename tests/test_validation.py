@@ -135,14 +135,14 @@ def test_periodic_screen_width_must_hold_whole_wire_pitches():
 
 
 @pytest.mark.parametrize("overrides,pattern", [
-    (dict(size_means=(0.1e-3,)), r"SizeDistribution.means\[0\] = 0.0001 is outside the allowed range "
+    (dict(size_means=(0.1e-3,)), r"banana_screen: size_means\[0\] = 0.0001 is outside the allowed range "
                                  r"\[0.0003, 0.1\) m"),
-    (dict(size_means=()), r"SizeDistribution.means: expected at least one mean"),
+    (dict(size_means=()), r"banana_screen: size_means: expected at least one mean"),
     (dict(rate=0.1, time_limit=4.0), r"rate = 0.1 particles/s releases the first particle at 10 s, not before "
                      r"time_limit = 4 s; allowed: rate > 0.25 particles/s"),
-    (dict(rate=1e7), r"Feed.rate = 10000000.0 is outside the allowed range \(0, 1e\+07\) particles/s"),
+    (dict(rate=1e7), r"banana_screen: rate = 10000000.0 is outside the allowed range \(0, 1e\+07\) particles/s"),
     (dict(count=1), r"cut_size = 0.6 mm is outside the feed's size range \(0.513, 0.513\) mm; Eq. 10 needs"),
-    (dict(count=0), r"Feed.count = 0: expected a whole number >= 1"),
+    (dict(count=0), r"banana_screen: count = 0: expected a whole number >= 1"),
     (dict(time_limit=0.008), r"Scene.output_interval = 0.01 is outside the allowed range \(0, 0.008\] s"),
 ])
 def test_feed_and_run_overrides(overrides, pattern):

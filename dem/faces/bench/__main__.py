@@ -25,7 +25,7 @@ from dem.faces import plot
 from dem.faces import readme
 from dem.faces.figures import save_figure, save_text
 from . import limit, liggghts
-from .compile import compile_times
+from .compile import compile_table
 from .waiting import spin_rates
 from .beds import DT, SKIN, TABLE1, Interaction, bed_scene, settled_bed
 
@@ -363,7 +363,16 @@ def main(argv=None):
                     help="only the screen in both codes (a check; writes no bench.md)")
     ap.add_argument("--only-limit", action="store_true",
                     help=f"only the limit table ({LIMIT_SIZE} spheres, one core; writes figures/limit.md)")
+    ap.add_argument("--only-compile", action="store_true",
+                    help="only the compile table (writes figures/compile.md)")
+    ap.add_argument("--first-test", action="store_true",
+                    help="the compile table with the first make test on an empty kernel cache (about 10 min)")
     a = ap.parse_args(argv)
+    if a.only_compile:
+        text = compile_table(a.first_test)
+        print(text)
+        save_text(text, "compile.md")
+        return
     with_l = not a.no_liggghts and shutil.which("liggghts") is not None
     if a.only_screen_codes:
         screen_codes(a.screen_seconds, with_l)
@@ -418,11 +427,7 @@ def main(argv=None):
     out("|---:|---|---:|")
     for spins, rate in rates.items():
         out(f"| {spins} | {'sleeps at once' if spins == 0 else 'spins, then sleeps (default)'} | {rate / 1e6:.2f} |")
-    out("\nThe step's compile, the quick screen scene's effects, in new processes (s)\n")
-    out("| kernel cache | state | compile wall | compile CPU | process start to first step |")
-    out("|---|---|---:|---:|---:|")
-    for name, c in zip(("empty (cold)", "filled by the first (warm)"), compile_times()):
-        out(f"| {name} | {c['state']} | {c['wall']:.2f} | {c['cpu']:.2f} | {c['process']:.2f} |")
+    save_text(compile_table(a.first_test), "compile.md")     # its own page block (figures/speed.md)
     out("\nOne screen run at 22 Hz, 2.2 mm, 39° (wall time includes the compile)\n")
     out("| fidelity | threads | wall s | compile s | M sphere-steps/s | mean residence t (s) | η at 0.6, 0.7 mm (%/s) |")
     out("|---|---:|---:|---:|---:|---:|---|")
