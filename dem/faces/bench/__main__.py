@@ -27,7 +27,7 @@ from dem.faces.figures import save_figure, save_text
 from . import limit, liggghts
 from .compile import compile_table
 from .waiting import spin_rates
-from .beds import DT, SKIN, TABLE1, Interaction, bed_scene, settled_bed
+from .beds import DT, SKIN, TABLE1, Interaction, bed_scene, settled_bed, shuffled
 
 SETTLE_SPHERE_STEPS = 10_000_000   # sphere-steps of each code on the prepared bed before timing
 LIMIT_SIZE = 8000                  # the bed of the limit table
@@ -156,6 +156,57 @@ def settle_table(sizes, settle_budget, step_budget, with_liggghts):
         rows.append(row)
         print_row(row, with_liggghts)
     return rows
+
+
+def order_table(n: int, settle: int, steps: int, with_liggghts: bool) -> str:
+    """The settle bed of n spheres stored in the lattice's (spatial) order and in a random one:
+    this engine on 1 and 2 threads (taking turns, ``timed``), LIGGGHTS on 1 and 2 ranks (which
+    sorts its atoms in space itself), and where the threaded step's time goes (``make
+    profile``'s stages, µs per step). Markdown."""
+    from .profile import profile
+    d0, p0, lo, hi = settled_bed(n)
+    lines = [f"The bed's storage order ({n} spheres settled, the same packing; M sphere-steps/s; "
+             "the lattice stores a layer's rows one after the other, a random insertion or another "
+             "code's file in no order)\n",
+             "| order | 1 thread | 2 threads | ×2 threads | pair sides summed in slots | "
+             "2 threads: pair_forces µs/step | body_forces µs/step |"
+             + (" LIGGGHTS 1 rank | LIGGGHTS 2 ranks | ratio per core | ratio per machine |" if with_liggghts else ""),
+             "|---|" + "---:|" * (6 + 4 * with_liggghts)]
+    for name, (d, p) in (("lattice", (d0, p0)), ("random", shuffled(d0, p0))):
+        e = Engine(bed_scene(d, p, lo, hi))
+        e.advance(settle)
+        threaded = twin(e, 2)
+        threaded.advance(1)
+        one, two = timed(e, threaded, steps=steps)
+        stages = profile(threaded, max(200, steps // 10))["stages"]
+        per_step = 1e6 / max(200, steps // 10)
+        line = (f"| {name} | {one / 1e6:.2f} | {two / 1e6:.2f} | {two / one:.2f} | "
+                f"{slotted_share(threaded):.0%} | {stages['pair_forces'] * per_step:.0f} | "
+                f"{stages['body_forces'] * per_step:.0f} |")
+        if with_liggghts:
+            rates = []
+            for ranks in (1, 2):
+                work = tempfile.mkdtemp(prefix="liggghts-")
+                try:
+                    rates.append(liggghts.run_settle(d, p, lo, (hi[0], hi[1], hi[2] + 0.02), DT, settle, steps, SKIN,
+                                                     work, processes=ranks, rounds=ROUNDS)["sphere_steps_per_s"])
+                finally:
+                    shutil.rmtree(work, ignore_errors=True)
+            line += f" {rates[0] / 1e6:.2f} | {rates[1] / 1e6:.2f} | {one / rates[0]:.2f} | {two / rates[1]:.2f} |"
+        lines.append(line)
+    return "\n".join(lines)
+
+
+def slotted_share(e: Engine) -> float:
+    """The share of the pair sides of e's list that a step on e's threads sums through slots
+    (``dem.core.kernels.step.split_pairs``: those of a body whose pairs span two chunks)."""
+    from dem.core.kernels.step import split_pairs
+    nb, cap = e.bstate.size, e.pj.size
+    cfirst, low = np.empty(e.threads + 1, np.int64), np.empty(nb, np.int64)
+    pside, powner = np.empty(cap, np.int64), np.empty(cap, np.int64)
+    bstart, bentry = np.empty(nb + 1, np.int64), np.empty(2 * cap, np.int64)
+    split_pairs(e.sbody, e.pstart, e.pj, nb, e.threads, cfirst, low, pside, powner, bstart, bentry)
+    return bstart[-1] / (2 * e.pstart[-1])
 
 
 LINES: list = []
@@ -367,7 +418,16 @@ def main(argv=None):
                     help="only the compile table (writes figures/compile.md)")
     ap.add_argument("--first-test", action="store_true",
                     help="the compile table with the first make test on an empty kernel cache (about 10 min)")
+    ap.add_argument("--only-order", action="store_true",
+                    help="only the storage-order table (8000 spheres; writes figures/order.md)")
     a = ap.parse_args(argv)
+    if a.only_order:
+        n = LIMIT_SIZE
+        text = order_table(n, steps_for(n, a.settle_sphere_steps), steps_for(n, a.sphere_steps),
+                           not a.no_liggghts and shutil.which("liggghts") is not None)
+        print(text)
+        save_text(text, "order.md")
+        return
     if a.only_compile:
         text = compile_table(a.first_test)
         print(text)
@@ -428,6 +488,8 @@ def main(argv=None):
     for spins, rate in rates.items():
         out(f"| {spins} | {'sleeps at once' if spins == 0 else 'spins, then sleeps (default)'} | {rate / 1e6:.2f} |")
     save_text(compile_table(a.first_test), "compile.md")     # its own page block (figures/speed.md)
+    n = LIMIT_SIZE
+    save_text(order_table(n, steps_for(n, a.settle_sphere_steps), steps_for(n, a.sphere_steps), with_l), "order.md")
     out("\nOne screen run at 22 Hz, 2.2 mm, 39° (wall time includes the compile)\n")
     out("| fidelity | threads | wall s | compile s | M sphere-steps/s | mean residence t (s) | η at 0.6, 0.7 mm (%/s) |")
     out("|---|---:|---:|---:|---:|---:|---|")

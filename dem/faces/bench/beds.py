@@ -73,6 +73,14 @@ def settled_bed(n: int, seed: int = 0):
     return d, p, lo, tuple(hi)
 
 
+def shuffled(diameter, position, seed: int = 0):
+    """The same bed with its spheres stored in a random order, as a random insertion or another
+    code's file leaves them (the lattice's order is spatial, a layer's rows one after the
+    other): (diameter, position)."""
+    order = np.random.default_rng(seed).permutation(len(diameter))
+    return np.asarray(diameter)[order], np.asarray(position)[order]
+
+
 def bed_scene(diameter, position, lower, upper, velocity=None, angular_velocity=None,
               vibrating=False, interactions=TABLE1, shape=None, duration=1e-3, dt=DT) -> Scene:
     """The settle scene (or, ``vibrating``, the same bed on a plane at 20 Hz, 2 mm, 45°)."""
