@@ -51,7 +51,7 @@ def test_key_depends_on_scene_seed_and_model_version_only():
 
 
 def test_a_time_step_that_differs_in_its_last_bits_keeps_the_key():
-    """Another CPU type computes the masses, and so dt, in other last bits (README): the key
+    """Another CPU type computes the masses, and so dt, in other last bits (figures/usage.md): the key
     hashes the scene's numbers to KEY_DIGITS significant digits, so it stays, while a setting
     that differs in its KEY_DIGITS-th digit does not."""
     scene = _tiny(20.0).scene().to_dict()

@@ -59,9 +59,9 @@ def test_a_misspelt_parameter_stops_the_notebook_with_the_allowed_names(tmp_path
 
 
 def test_a_rerun_at_other_parameters_leaves_the_shipped_figures_and_says_where_it_writes(tmp_path):
-    """The README's papermill example, run from another folder without a figures_dir (and with
-    papermill echoing the notebook's output): it says once where it writes, and the kernel
-    does not warn of its plain TCP on the loopback."""
+    """The usage page's papermill example (figures/usage.md), run from another folder without a
+    figures_dir (and with papermill echoing the notebook's output): it says once where it
+    writes, and the kernel does not warn of its plain TCP on the loopback."""
     shipped = {p.name: p.read_bytes() for p in FIGURES.glob("fig08_sieve_analysis.*")}
     folder = BUILD / "figures" / "quick_seeds-0-1"
     existed = folder.exists()

@@ -1,11 +1,13 @@
 """The README's cost estimate of a campaign: a run's work scales with its spheres and with one
 over its time step; its measured times of the two commands (``make timings``); its generated
-blocks are filled whether empty or not."""
+blocks are filled whether empty or not; its pages are linked from it, and every link resolves."""
+import re
 import sys
 
 import pytest
 
-from dem.faces.readme import fill_block, run_work
+from dem.faces.figures import FIGURES
+from dem.faces.readme import PAGES, README, fill_block, run_work
 from dem.faces.timings import CLOSING, timed
 from dem.study import campaign
 
@@ -36,3 +38,29 @@ def test_a_generated_block_is_filled_whether_empty_or_not(inside):
     text = f"before\n<!-- BEGIN x -->\n{inside}<!-- END x -->\nafter\n"
     assert fill_block(text, "x", lambda: "new") == "before\n<!-- BEGIN x -->\nnew\n<!-- END x -->\nafter\n"
     assert fill_block(text, "y", lambda: "new") == text
+
+
+def _anchor(heading: str) -> str:
+    """A heading's anchor as GitHub writes it: lower case, punctuation dropped, spaces as hyphens."""
+    return re.sub(r"[^\w\- ]", "", heading.strip().lower()).replace(" ", "-")
+
+
+def test_every_page_is_linked_from_the_readme_and_every_relative_link_resolves():
+    """Each page of ``PAGES`` opens with its line back to the README and is linked from the
+    README's "More, a page each"; a relative link of the README or of a page names a file that
+    is there, and a heading of it where it names one."""
+    readme = README.read_text()
+    more = readme.split("## More, a page each\n", 1)[1].split("\n## ", 1)[0]
+    for name in PAGES:
+        page = (FIGURES / name).read_text()
+        assert page.split("\n")[2].startswith("*A page of the banana-screen DEM compendium ([README](../README.md))")
+        assert f"](figures/{name})" in more
+    for path in (README, *(FIGURES / name for name in PAGES)):
+        for target, anchor in re.findall(r"\]\(([^)#\s]*)(?:#([^)\s]*))?\)", path.read_text()):
+            if "://" in target:
+                continue
+            linked = (path.parent / target).resolve() if target else path
+            assert linked.exists(), f"{path.name} links to {target}, which is not there"
+            if anchor:
+                headings = re.findall(r"^#+ (.+)$", linked.read_text(), flags=re.M)
+                assert anchor in {_anchor(h) for h in headings}, f"{path.name} links to {target}#{anchor}"

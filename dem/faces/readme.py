@@ -144,7 +144,7 @@ def pictures():
 
 #: the pages the README links to, each a long section kept beside its figures: their prose
 #: is written there, their generated blocks by ``update``
-PAGES = ("model.md", "accuracy.md", "robustness.md", "crosscode.md", "versions.md", "speed.md")
+PAGES = ("usage.md", "model.md", "accuracy.md", "robustness.md", "crosscode.md", "versions.md", "speed.md")
 
 
 def update(path=README, with_pictures: bool = True, pages=tuple(FIGURES / p for p in PAGES)):
