@@ -85,11 +85,11 @@ def test_the_final_kick_names_the_first_body_whose_velocity_is_not_finite():
 
 def _split(sbody, pstart, pj, nchunks):
     nb, cap = int(sbody.max()) + 1, pj.size
-    cfirst, low, pside, powner = (np.empty(nchunks + 1, np.int64), np.empty(nb, np.int64),
-                                  np.empty(cap, np.int64), np.empty(cap, np.int64))
+    cfirst, low, pside, pentry = (np.empty(nchunks + 1, np.int64), np.empty(nb, np.int64),
+                                  np.empty(cap, np.int64), np.empty((cap, 2), np.int64))
     bstart, bentry = np.empty(nb + 1, np.int64), np.empty(2 * cap, np.int64)
-    step.split_pairs(sbody, pstart, pj, nb, nchunks, cfirst, low, pside, powner, bstart, bentry)
-    return cfirst, pside, powner, bstart, bentry
+    step.split_pairs(sbody, pstart, pj, nb, nchunks, cfirst, low, pside, pentry, bstart, bentry)
+    return cfirst, pside, pentry, bstart, bentry
 
 
 def test_split_pairs_sums_each_side_of_each_pair_once_and_in_pair_order():
@@ -104,13 +104,16 @@ def test_split_pairs_sums_each_side_of_each_pair_once_and_in_pair_order():
     pstart = np.concatenate([[0], np.cumsum([len(r) for r in rows])]).astype(np.int64)
     pj = np.array([j for r in rows for j in r], np.int64)
     for nchunks in (1, 2, 3, 5):
-        cfirst, pside, powner, bstart, bentry = _split(sbody, pstart, pj, nchunks)
+        cfirst, pside, pentry, bstart, bentry = _split(sbody, pstart, pj, nchunks)
         assert cfirst[0] == 0 and cfirst[-1] == ns and np.all(np.diff(cfirst) >= 0)
         sides = {b: [] for b in range(sbody.max() + 1)}       # per body: (pair, in place?) in pair order
         for c in range(nchunks):
             for i in range(cfirst[c], cfirst[c + 1]):
                 for p in range(pstart[i], pstart[i + 1]):
-                    assert powner[p] == i
+                    for k in range(2):           # a side's slot is its entry, or none (in place)
+                        slot = pentry[p, k]
+                        assert (slot >= 0) == bool(pside[p] & (1 << k))
+                        assert slot < 0 or bentry[slot] == 2 * p + k
                     sides[sbody[i]].append((2 * p, pside[p] & 1 == 0))
                     sides[sbody[pj[p]]].append((2 * p + 1, pside[p] & 2 == 0))
         for b, seq in sides.items():
@@ -138,18 +141,18 @@ def test_the_forces_are_the_same_bits_in_any_number_of_chunks():
         t1 = e.time + e.dt
         place = np.empty((walls.point.shape[0], 9))
         stages.wall_places(walls, t1, place)
-        cfirst, pside, powner, bstart, bentry = _split(e.sbody, pairs.start, pairs.j, nchunks)
-        ptouch, pslot = np.zeros(pairs.j.size, np.bool_), np.empty((pairs.j.size, 11))
+        cfirst, pside, pentry, bstart, bentry = _split(e.sbody, pairs.start, pairs.j, nchunks)
+        etouch, eslot = np.zeros(2 * pairs.j.size, np.bool_), np.empty((2 * pairs.j.size, 7))
         cmax, cover = np.empty(nchunks), np.empty(nchunks, np.int64)
         stages.clear_forces(bodies, abody, abody.size)
         stages.pair_forces(e.dt, 0.5, bodies, spheres, pairs, materials, run, asph, asph.size, nchunks,
-                           cfirst, pside, ptouch, pslot, cmax, cover)
+                           cfirst, pside, pentry, etouch, eslot, cmax, cover)
         assert (cover == -1).all()
         stages.body_forces(t1, e.dt, *run.gravity, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, bodies, spheres, walls, mesh, materials,
-                           abody, abody.size, nchunks, bstart, bentry, powner, ptouch, pslot, place,
+                           abody, abody.size, nchunks, bstart, etouch, eslot, place,
                            np.empty((nchunks, 8), np.int64), np.empty((nchunks, 8, 5)), np.empty((nchunks, 2)))
         results[nchunks] = (np.concatenate([e.bforce.ravel(), e.btorque.ravel(), e.broll, e.phist.ravel(),
-                                            e.whist.ravel()]), ptouch[bentry[:bstart[-1]] >> 1].sum())
+                                            e.whist.ravel()]), etouch[:bstart[-1]].sum())
     one, _ = results[1]
     assert (e.bforce != 0).any(axis=1).sum() > 500 and (e.whist != 0).any()
     for nchunks in (2, 3, 5):

@@ -19,8 +19,8 @@ its history), so a contact at rest carries its load by its elastic force alone.
 Every force on a body is summed in one fixed order, whatever the number of threads: its pair
 forces in ascending pair order, then the planes', then the wires'. ``pair_forces`` runs the
 pair list in one chunk per thread and adds a force in place wherever that chunk holds the
-body's first pair; the few other sides (bodies whose pairs span two chunks) wait in per-pair
-slots that ``body_forces`` adds in order. Planes and wires are summed per body. So a run is
+body's first pair; the few other sides (bodies whose pairs span two chunks) wait in slots,
+laid out body by body in pair order, that ``body_forces`` reads one after the other and adds. Planes and wires are summed per body. So a run is
 deterministic and bit-identical on 1 and on any number of threads.
 
 A helper inlined into a loop reads the arrays it is given before its first branch and writes
@@ -443,16 +443,17 @@ def neighbour_list(skin, bodies, spheres, pairs, run):
 
 
 @kernel
-def split_pairs(sbody, pstart, pj, nb, nchunks, cfirst, low, pside, powner, bstart, bentry):
+def split_pairs(sbody, pstart, pj, nb, nchunks, cfirst, low, pside, pentry, bstart, bentry):
     """After each rebuild: the rows of the pair list in ``nchunks`` chunks of about equal pair
     counts (chunk c: the pairs of spheres cfirst[c]:cfirst[c + 1]), and who sums what.
 
     A body's pair forces are summed in ascending pair order. Chunk c adds a pair's force in
     place to a body whose first listed pair is in chunk c (low[b]); every other side of a pair
-    (pside[p]: bit 0 its first sphere's, bit 1 its second's) goes to the pair's slot and is
-    added afterwards, per body in ascending pair order, from the entries 2p (first sphere) or
-    2p + 1 (second) in bentry[bstart[b]:bstart[b + 1]] (``body_forces``). The sums are the same
-    for any number of chunks. powner[p]: the first sphere of pair p."""
+    (pside[p]: bit 0 its first sphere's, bit 1 its second's) goes to a slot and is added
+    afterwards, per body in ascending pair order: the body's entries e in bstart[b]:bstart[b + 1]
+    are its sides 2p (first sphere) or 2p + 1 (second), bentry[e], and the slot of side k of
+    pair p is entry pentry[p, k] (−1: in place), so ``body_forces`` reads a body's slots one
+    after the other. The sums are the same for any number of chunks."""
     ns = pstart.shape[0] - 1
     npairs = pstart[ns]
     cfirst[0] = 0
@@ -466,7 +467,6 @@ def split_pairs(sbody, pstart, pj, nb, nchunks, cfirst, low, pside, powner, bsta
     for c in range(nchunks):
         for i in range(cfirst[c], cfirst[c + 1]):
             for p in range(pstart[i], pstart[i + 1]):
-                powner[p] = i
                 bi, bj = sbody[i], sbody[pj[p]]
                 if low[bi] < 0:
                     low[bi] = c
@@ -483,15 +483,15 @@ def split_pairs(sbody, pstart, pj, nb, nchunks, cfirst, low, pside, powner, bsta
     for b in range(nb):
         bstart[b + 1] += bstart[b]
     fill = bstart[:nb].copy()
-    for p in range(npairs):
-        if pside[p] & 1:
-            b = sbody[powner[p]]
-            bentry[fill[b]] = 2 * p
-            fill[b] += 1
-        if pside[p] & 2:
-            b = sbody[pj[p]]
-            bentry[fill[b]] = 2 * p + 1
-            fill[b] += 1
+    for i in range(ns):                              # ascending p
+        for p in range(pstart[i], pstart[i + 1]):
+            pentry[p, 0] = pentry[p, 1] = -1
+            for k in range(2):
+                if pside[p] & (1 << k):
+                    b = sbody[i] if k == 0 else sbody[pj[p]]
+                    bentry[fill[b]] = 2 * p + k
+                    pentry[p, k] = fill[b]
+                    fill[b] += 1
 
 
 @stage
@@ -602,7 +602,7 @@ def add_to_body(b, fx, fy, fz, tx, ty, tz, roll, bforce, btorque, broll):
 
 @lean_kernel
 def pair_forces_chunk(c, dt, overlap_limit, bodies, spheres, pairs, materials, run, asph, nsa, cfirst, pside,
-                      ptouch, pslot, cmax, cover):
+                      pentry, etouch, eslot, cmax, cover):
     """``pair_forces`` for chunk c."""
     bx, bv, bw, bmass, bprev = bodies.x, bodies.v, bodies.w, bodies.mass, bodies.prev_force
     bforce, btorque, broll = bodies.force, bodies.torque, bodies.roll
@@ -619,14 +619,23 @@ def pair_forces_chunk(c, dt, overlap_limit, bodies, spheres, pairs, materials, r
         if over >= 0:
             break
         if not sactive[i]:
+            for p in range(pstart[i], pstart[i + 1]):      # no force: its slots stay empty
+                for k in range(2):
+                    if pentry[p, k] >= 0:
+                        etouch[pentry[p, k]] = False
             continue
         bi = body_of(sbody, i)
         si = sphere_state(i, bx, bv, bw, bmass, bprev, sx, srad, sbody, smat)
         for p in range(pstart[i], pstart[i + 1]):
             j = pj[p]
             side = pside[p]                          # one chunk: every side in place (0)
+            e1 = e2 = -1
             if side != 0:
-                ptouch[p] = False
+                e1, e2 = pentry[p, 0], pentry[p, 1]
+                if side & 1:
+                    etouch[e1] = False
+                if side & 2:
+                    etouch[e2] = False
             if not sactive[j]:
                 continue
             dx, dy, dz, r2, rs = separation(si[0], si[1], si[2], si[3], j, sx, srad, length0, length1,
@@ -652,33 +661,35 @@ def pair_forces_chunk(c, dt, overlap_limit, bodies, spheres, pairs, materials, r
             phist[p, NORMAL_FORCE] = fnt
             if side & 1 == 0:
                 add_to_body(bi, fx, fy, fz, tix, tiy, tiz, roll_i, bforce, btorque, broll)
+            else:
+                etouch[e1] = True
+                eslot[e1, 0], eslot[e1, 1], eslot[e1, 2], eslot[e1, 3] = fx, fy, fz, tix
+                eslot[e1, 4], eslot[e1, 5], eslot[e1, 6] = tiy, tiz, roll_i
             if side & 2 == 0:                # a − b is a + (−b): the same bits
                 add_to_body(body_of(sbody, j), -fx, -fy, -fz, -tjx, -tjy, -tjz, roll_j, bforce, btorque,
                             broll)
-            if side != 0:
-                ptouch[p] = True
-                pslot[p, 0], pslot[p, 1], pslot[p, 2] = fx, fy, fz
-                pslot[p, 3], pslot[p, 4], pslot[p, 5] = tix, tiy, tiz
-                pslot[p, 6], pslot[p, 7], pslot[p, 8] = tjx, tjy, tjz
-                pslot[p, 9], pslot[p, 10] = roll_i, roll_j
+            else:
+                etouch[e2] = True
+                eslot[e2, 0], eslot[e2, 1], eslot[e2, 2], eslot[e2, 3] = -fx, -fy, -fz, -tjx
+                eslot[e2, 4], eslot[e2, 5], eslot[e2, 6] = -tjy, -tjz, roll_j
     cmax[c] = m
     cover[c] = over
 
 
 @stage
 def pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph, nsa, nchunks, cfirst,
-                pside, ptouch, pslot, cmax, cover):
+                pside, pentry, etouch, eslot, cmax, cover):
     """Stage 6: Hertz–Mindlin forces of the listed sphere pairs in contact, chunk by chunk (a
     parallel loop of ``pair_forces_chunk`` over the chunks of ``split_pairs``, each through its
-    active spheres): added in place to the bodies the chunk sums, the other sides written to the pair's slot (ptouch[p];
-    pslot[p]: force on the first sphere, its torque, the torque to subtract from the second's
-    body, both rolling capacities); the spring of a pair apart is reset; sphere i's numbers are
+    active spheres): added in place to the bodies the chunk sums, the other sides written to
+    their slots (``split_pairs``: etouch[e], whether the side touches; eslot[e]: the force, the
+    torque and the rolling capacity on its body); the spring of a pair apart is reset; sphere i's numbers are
     read once for all its pairs. cmax[c]: the largest overlap / smaller radius in chunk c;
     cover[c]: the first sphere of chunk c whose overlap exceeds ``overlap_limit`` (the chunk
     stops there), else −1."""
     for c in prange(nchunks):                       # an int64 c: one compiled chunk for any loop
-        pair_forces_chunk(np.int64(c), dt, overlap_limit, bodies, spheres, pairs, materials, run, asph, nsa, cfirst, pside,
-                          ptouch, pslot, cmax, cover)
+        pair_forces_chunk(np.int64(c), dt, overlap_limit, bodies, spheres, pairs, materials, run, asph, nsa, cfirst,
+                          pside, pentry, etouch, eslot, cmax, cover)
 
 
 @inline
@@ -758,8 +769,7 @@ def wire_slot(i, wire, mids):
 
 @lean_kernel
 def body_forces_chunk(c, t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls, mesh,
-                      materials, abody, na, nchunks, bstart, bentry, powner, ptouch, pslot, place, cid, cgeo,
-                      ctop):
+                      materials, abody, na, nchunks, bstart, etouch, eslot, place, cid, cgeo, ctop):
     """``body_forces`` for the c-th of ``nchunks`` runs of the active bodies (scratch row c of
     cid, cgeo); ctop[c]: its largest overlap / radius on a plane and on a wire."""
     bx, bv, bw, bmass, bstate, bland = bodies.x, bodies.v, bodies.w, bodies.mass, bodies.state, bodies.landing
@@ -783,15 +793,9 @@ def body_forces_chunk(c, t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodie
         s0, s1 = spheres_of(first, b)
         if PAIRS:                                    # no pair side in a slot in one chunk
             for e in range(bstart[b], bstart[b + 1]):
-                p = bentry[e] >> 1
-                if not (ptouch[p] and sactive[powner[p]]):
-                    continue
-                if bentry[e] & 1 == 0:
-                    add_to_body(b, pslot[p, 0], pslot[p, 1], pslot[p, 2], pslot[p, 3], pslot[p, 4],
-                                pslot[p, 5], pslot[p, 9], bforce, btorque, broll)
-                else:                                # a − b is a + (−b): the same bits
-                    add_to_body(b, -pslot[p, 0], -pslot[p, 1], -pslot[p, 2], -pslot[p, 6], -pslot[p, 7],
-                                -pslot[p, 8], pslot[p, 10], bforce, btorque, broll)
+                if etouch[e]:
+                    add_to_body(b, eslot[e, 0], eslot[e, 1], eslot[e, 2], eslot[e, 3], eslot[e, 4], eslot[e, 5],
+                                eslot[e, 6], bforce, btorque, broll)
         if WALLS:
             for w in range(nw):
                 for s in range(s0, s1):
@@ -852,7 +856,7 @@ def body_forces_chunk(c, t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodie
 
 @stage
 def body_forces(t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls, mesh, materials,
-                abody, na, nchunks, bstart, bentry, powner, ptouch, pslot, place, cid, cgeo, ctop):
+                abody, na, nchunks, bstart, etouch, eslot, place, cid, cgeo, ctop):
     """Stage 7, per body (a parallel loop of ``body_forces_chunk`` over ``nchunks`` runs of the
     active bodies): added in place to the pair forces the chunks added, the pair sides in slots
     (ascending pair order, ``split_pairs``), then the planes' forces (at ``place``; plane by plane, sphere by sphere),
@@ -863,8 +867,7 @@ def body_forces(t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, sphere
     cid, cgeo, ctop: scratch, a row per run."""
     for c in prange(nchunks):                       # an int64 c: one compiled chunk for any loop
         body_forces_chunk(np.int64(c), t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls,
-                          mesh, materials, abody, na, nchunks, bstart, bentry, powner, ptouch, pslot, place, cid,
-                          cgeo, ctop)
+                          mesh, materials, abody, na, nchunks, bstart, etouch, eslot, place, cid, cgeo, ctop)
     wtop = mtop = 0.0
     for c in range(nchunks):
         wtop, mtop = max(wtop, ctop[c, 0]), max(mtop, ctop[c, 1])
@@ -947,13 +950,13 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, threads, bodies, sphere
     nchunks = max(1, threads) if PARALLEL else 1
     cfirst, cmax, cover = np.empty(nchunks + 1, np.int64), np.empty(nchunks), np.empty(nchunks, np.int64)
     low, bstart, bentry = np.empty(nb, np.int64), np.empty(nb + 1, np.int64), np.empty(2 * cap, np.int64)
-    pside, powner, ptouch, pslot = (np.empty(cap, np.int64), np.empty(cap, np.int64), np.zeros(cap, np.bool_),
-                                    np.empty((cap, 11)))
+    pside, pentry = np.empty(cap, np.int64), np.empty((cap, 2), np.int64)
+    etouch, eslot = np.zeros(2 * cap, np.bool_), np.empty((2 * cap, 7))
     place = np.empty((nw, 9))
     rot, rbody = np.empty((ROT_ROWS, nb if CLUMPS else 0)), np.empty(nb if CLUMPS else 0, np.int64)
     cid, cgeo = np.empty((nchunks, MAX_WIRE_CONTACTS), np.int64), np.empty((nchunks, MAX_WIRE_CONTACTS, 5))
     ctop = np.empty((nchunks, 2))
-    split_pairs(spheres.body, pairs.start, pairs.j, nb, nchunks, cfirst, low, pside, powner, bstart, bentry)
+    split_pairs(spheres.body, pairs.start, pairs.j, nb, nchunks, cfirst, low, pside, pentry, bstart, bentry)
     for step in range(nsteps):
         t1 = t0 + (step + 1) * dt
         if MESH:
@@ -972,12 +975,12 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, threads, bodies, sphere
                 status, needed = neighbour_list(skin, bodies, spheres, pairs, run)
                 if status != OK:
                     return status, needed, step, max_ratio
-                split_pairs(spheres.body, pairs.start, pairs.j, nb, nchunks, cfirst, low, pside, powner,
+                split_pairs(spheres.body, pairs.start, pairs.j, nb, nchunks, cfirst, low, pside, pentry,
                             bstart, bentry)
         clear_forces(bodies, abody, na)
         if PAIRS:
             pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph, nsa, nchunks, cfirst,
-                        pside, ptouch, pslot, cmax, cover)
+                        pside, pentry, etouch, eslot, cmax, cover)
             for c in range(nchunks):
                 if cover[c] >= 0:
                     return OVERLAP, cover[c], step, cmax[c]
@@ -985,8 +988,7 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, threads, bodies, sphere
         if WALLS:
             wall_places(walls, t1, place)
         wtop, mtop = body_forces(t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls, mesh,
-                                 materials, abody, na, nchunks, bstart, bentry, powner, ptouch, pslot, place,
-                                 cid, cgeo, ctop)
+                                 materials, abody, na, nchunks, bstart, etouch, eslot, place, cid, cgeo, ctop)
         if WALLS:
             if wtop > overlap_limit:
                 i, r = first_wall_over(overlap_limit, spheres, place, walls.normal, asph, nsa)
