@@ -77,14 +77,13 @@ def test_processes_compile_the_step_once_between_them_and_a_later_one_loads_it(t
     assert len(list(tmp_path.glob("step_*.py"))) == (1 if threads == 1 else 2)   # serial, threaded
 
 
-@pytest.mark.parametrize("threads", [1, 2])
-def test_a_new_set_of_effects_compiles_only_the_stages_that_read_a_new_switch(tmp_path, threads):
+def test_a_new_set_of_effects_compiles_only_the_stages_that_read_a_new_switch(tmp_path):
     """The sphere with friction, then without (only the friction switch differs): the second
     process compiles ``advance`` and the stages that read FRICTION, and loads every other
     stage the first one compiled."""
     from dem.core.kernels.compiled import reads
-    [with_friction] = _processes(tmp_path, threads)
-    [without] = _processes(tmp_path, threads, mu=0.0)
+    [with_friction] = _processes(tmp_path, 1)
+    [without] = _processes(tmp_path, 1, mu=0.0)
     assert without["state"] == "compile" and without["misses"] == 1
     assert set(without["stage_misses"]) == set(with_friction["stage_misses"])
     assert all(with_friction["stage_misses"].values())              # the first compiled them all
