@@ -30,7 +30,11 @@ kernel = partial(njit, error_model="numpy", cache=True)
 #: numba would count a reference to each of their arrays at each call (tens of atomic
 #: operations a call, where its pruning gives up on a large function); it allocates nothing
 lean_kernel = partial(njit, error_model="numpy", cache=True, _nrt=False)
-#: the compiled step of a multi-threaded run: its prange loops run on numba's threads
-parallel_kernel = partial(njit, error_model="numpy", cache=True, parallel=dict(comprehension=False, setitem=False, numpy=False, stencil=False, fusion=False, inplace_binop=False))
+#: a stage of a multi-threaded run: its prange loops run on numba's threads; numba's other
+#: parallel rewrites (array expressions, comprehensions, stencils, fusion) are left off: the
+#: stages have none of them, and their passes cost compile time
+parallel_kernel = partial(njit, error_model="numpy", cache=True,
+                          parallel=dict(comprehension=False, setitem=False, numpy=False, stencil=False, fusion=False,
+                                        inplace_binop=False))
 #: a small function inlined into its caller at compile time
 inline = partial(njit, inline="always", error_model="numpy", cache=True)
