@@ -55,12 +55,13 @@ def switches(effects, parallel: bool) -> dict:
             "PARALLEL": parallel}
 
 
-def copy_path(values: dict, kind: str = "step") -> Path:
-    """Where the copy of the step with switches ``values`` lives (``kind``: step, stage, ...)."""
+def copy_path(values: dict, kind: str = "step", text: str = "") -> Path:
+    """Where the copy of the step with switches ``values`` lives (``kind``: step, stage, ...;
+    ``text``: the copy's own text where it is not the step's with these switches)."""
     h = hashlib.sha256(numba.__version__.encode())
     for f in sorted(KERNELS.glob("*.py")):
         h.update(f.name.encode() + f.read_bytes())
-    h.update(repr(sorted(values.items())).encode())
+    h.update(repr(sorted(values.items())).encode() + text.encode())
     return CACHE / f"{kind}_{h.hexdigest()[:16]}.py"
 
 

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import ast
-import hashlib
 import time
 
 import numba
@@ -80,8 +79,8 @@ def profiled_advance(effects, parallel: bool):
             f.args.args.append(ast.arg("prof"))
             _TimeStages().visit(f)
     text = "from dem.faces.bench.profile import cycles\n" + ast.unparse(tree)
-    name = f"profile_{hashlib.sha256(text.encode() + numba.__version__.encode()).hexdigest()[:16]}.py"
-    return compiled.with_stages(compiled.load_copy(compiled.CACHE / name, text), values)
+    # named, as the step's copies, by every kernel module too: its machine code links theirs
+    return compiled.with_stages(compiled.load_copy(compiled.copy_path(values, "profile", text), text), values)
 
 
 def cycles_per_second() -> float:
