@@ -87,9 +87,16 @@ def _split(sbody, pstart, pj, nchunks):
     nb, cap = int(sbody.max()) + 1, pj.size
     cfirst, low, pside, pentry = (np.empty(nchunks + 1, np.int64), np.empty(nb, np.int64),
                                   np.empty(cap, np.int64), np.empty((cap, 2), np.int64))
-    bstart, bentry = np.empty(nb + 1, np.int64), np.empty(2 * cap, np.int64)
-    step.split_pairs(sbody, pstart, pj, nb, nchunks, cfirst, low, pside, pentry, bstart, bentry)
-    return cfirst, pside, pentry, bstart, bentry
+    bstart = np.empty(nb + 1, np.int64)
+    step.split_pairs(sbody, pstart, pj, nb, nchunks, cfirst, low, pside, pentry, bstart)
+    entries = np.full(bstart[-1], -1)            # each slot's side, 2p + k, from pentry
+    for p in range(pstart[-1]):
+        for k in range(2):
+            if pentry[p, k] >= 0:
+                assert entries[pentry[p, k]] == -1, "two sides in one slot"
+                entries[pentry[p, k]] = 2 * p + k
+    assert (entries >= 0).all(), "a slot no side fills"
+    return cfirst, pside, pentry, bstart, entries
 
 
 def test_split_pairs_sums_each_side_of_each_pair_once_and_in_pair_order():
@@ -104,7 +111,7 @@ def test_split_pairs_sums_each_side_of_each_pair_once_and_in_pair_order():
     pstart = np.concatenate([[0], np.cumsum([len(r) for r in rows])]).astype(np.int64)
     pj = np.array([j for r in rows for j in r], np.int64)
     for nchunks in (1, 2, 3, 5):
-        cfirst, pside, pentry, bstart, bentry = _split(sbody, pstart, pj, nchunks)
+        cfirst, pside, pentry, bstart, entries = _split(sbody, pstart, pj, nchunks)
         assert cfirst[0] == 0 and cfirst[-1] == ns and np.all(np.diff(cfirst) >= 0)
         sides = {b: [] for b in range(sbody.max() + 1)}       # per body: (pair, in place?) in pair order
         for c in range(nchunks):
@@ -113,13 +120,12 @@ def test_split_pairs_sums_each_side_of_each_pair_once_and_in_pair_order():
                     for k in range(2):           # a side's slot is its entry, or none (in place)
                         slot = pentry[p, k]
                         assert (slot >= 0) == bool(pside[p] & (1 << k))
-                        assert slot < 0 or bentry[slot] == 2 * p + k
                     sides[sbody[i]].append((2 * p, pside[p] & 1 == 0))
                     sides[sbody[pj[p]]].append((2 * p + 1, pside[p] & 2 == 0))
         for b, seq in sides.items():
             in_place = [flag for _, flag in seq]
             assert in_place == sorted(in_place, reverse=True), f"{nchunks} chunks, body {b}"
-            assert bentry[bstart[b]:bstart[b + 1]].tolist() == [e for e, flag in seq if not flag]
+            assert entries[bstart[b]:bstart[b + 1]].tolist() == [e for e, flag in seq if not flag]
         if nchunks == 1:
             assert not pside[:pstart[-1]].any()
 
@@ -141,7 +147,7 @@ def test_the_forces_are_the_same_bits_in_any_number_of_chunks():
         t1 = e.time + e.dt
         place = np.empty((walls.point.shape[0], 9))
         stages.wall_places(walls, t1, place)
-        cfirst, pside, pentry, bstart, bentry = _split(e.sbody, pairs.start, pairs.j, nchunks)
+        cfirst, pside, pentry, bstart, _ = _split(e.sbody, pairs.start, pairs.j, nchunks)
         etouch, eslot = np.zeros(2 * pairs.j.size, np.bool_), np.empty((2 * pairs.j.size, 7))
         cmax, cover = np.empty(nchunks), np.empty(nchunks, np.int64)
         stages.clear_forces(bodies, abody, abody.size)

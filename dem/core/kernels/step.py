@@ -9,7 +9,8 @@ inlined into ``advance``: each stage is compiled once per set of the switches it
 shared by the sets of effects that agree on them; a call costs a few tens of nanoseconds a
 step): ``move``
 (first half kick, drift, rotation, removal), ``place_spheres``, ``release`` (the feed),
-``list_stale`` and, where it is, ``neighbour_list`` and ``split_pairs``, ``clear_forces``, ``pair_forces``,
+``list_stale`` and, where it is, ``neighbour_list`` and ``split_pairs``, ``clear_forces``,
+``pair_forces``,
 ``body_forces`` (planes and wires) and ``final_kick``. The normal damping of each contact is
 implicit in the end-of-step normal velocity, which keeps the restitution of short, strongly
 damped contacts accurate; the other forces on the two bodies enter that velocity from the last
@@ -20,7 +21,8 @@ Every force on a body is summed in one fixed order, whatever the number of threa
 forces in ascending pair order, then the planes', then the wires'. ``pair_forces`` runs the
 pair list in one chunk per thread and adds a force in place wherever that chunk holds the
 body's first pair; the few other sides (bodies whose pairs span two chunks) wait in slots,
-laid out body by body in pair order, that ``body_forces`` reads one after the other and adds. Planes and wires are summed per body. So a run is
+laid out body by body in pair order, that ``body_forces`` reads one after the other and adds.
+Planes and wires are summed per body. So a run is
 deterministic and bit-identical on 1 and on any number of threads.
 
 A helper inlined into a loop reads the arrays it is given before its first branch and writes
@@ -443,17 +445,17 @@ def neighbour_list(skin, bodies, spheres, pairs, run):
 
 
 @kernel
-def split_pairs(sbody, pstart, pj, nb, nchunks, cfirst, low, pside, pentry, bstart, bentry):
+def split_pairs(sbody, pstart, pj, nb, nchunks, cfirst, low, pside, pentry, bstart):
     """After each rebuild: the rows of the pair list in ``nchunks`` chunks of about equal pair
     counts (chunk c: the pairs of spheres cfirst[c]:cfirst[c + 1]), and who sums what.
 
     A body's pair forces are summed in ascending pair order. Chunk c adds a pair's force in
     place to a body whose first listed pair is in chunk c (low[b]); every other side of a pair
     (pside[p]: bit 0 its first sphere's, bit 1 its second's) goes to a slot and is added
-    afterwards, per body in ascending pair order: the body's entries e in bstart[b]:bstart[b + 1]
-    are its sides 2p (first sphere) or 2p + 1 (second), bentry[e], and the slot of side k of
-    pair p is entry pentry[p, k] (−1: in place), so ``body_forces`` reads a body's slots one
-    after the other. The sums are the same for any number of chunks."""
+    afterwards, per body in ascending pair order: the body's slots are the entries
+    bstart[b]:bstart[b + 1], its sides in ascending pair order, and side k of pair p (0: its
+    first sphere's, 1: its second's) has entry pentry[p, k] (−1: in place), so ``body_forces``
+    reads a body's slots one after the other. The sums are the same for any number of chunks."""
     ns = pstart.shape[0] - 1
     npairs = pstart[ns]
     cfirst[0] = 0
@@ -489,7 +491,6 @@ def split_pairs(sbody, pstart, pj, nb, nchunks, cfirst, low, pside, pentry, bsta
             for k in range(2):
                 if pside[p] & (1 << k):
                     b = sbody[i] if k == 0 else sbody[pj[p]]
-                    bentry[fill[b]] = 2 * p + k
                     pentry[p, k] = fill[b]
                     fill[b] += 1
 
@@ -949,14 +950,14 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, threads, bodies, sphere
     # the pair list's chunks (split_pairs) and the runs of bodies of body_forces: one per thread
     nchunks = max(1, threads) if PARALLEL else 1
     cfirst, cmax, cover = np.empty(nchunks + 1, np.int64), np.empty(nchunks), np.empty(nchunks, np.int64)
-    low, bstart, bentry = np.empty(nb, np.int64), np.empty(nb + 1, np.int64), np.empty(2 * cap, np.int64)
+    low, bstart = np.empty(nb, np.int64), np.empty(nb + 1, np.int64)
     pside, pentry = np.empty(cap, np.int64), np.empty((cap, 2), np.int64)
     etouch, eslot = np.zeros(2 * cap, np.bool_), np.empty((2 * cap, 7))
     place = np.empty((nw, 9))
     rot, rbody = np.empty((ROT_ROWS, nb if CLUMPS else 0)), np.empty(nb if CLUMPS else 0, np.int64)
     cid, cgeo = np.empty((nchunks, MAX_WIRE_CONTACTS), np.int64), np.empty((nchunks, MAX_WIRE_CONTACTS, 5))
     ctop = np.empty((nchunks, 2))
-    split_pairs(spheres.body, pairs.start, pairs.j, nb, nchunks, cfirst, low, pside, pentry, bstart, bentry)
+    split_pairs(spheres.body, pairs.start, pairs.j, nb, nchunks, cfirst, low, pside, pentry, bstart)
     for step in range(nsteps):
         t1 = t0 + (step + 1) * dt
         if MESH:
@@ -976,7 +977,7 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, threads, bodies, sphere
                 if status != OK:
                     return status, needed, step, max_ratio
                 split_pairs(spheres.body, pairs.start, pairs.j, nb, nchunks, cfirst, low, pside, pentry,
-                            bstart, bentry)
+                            bstart)
         clear_forces(bodies, abody, na)
         if PAIRS:
             pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph, nsa, nchunks, cfirst,
