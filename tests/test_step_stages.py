@@ -67,7 +67,7 @@ def test_a_body_beyond_a_closed_side_is_lost_there():
     abody, _ = _lists(bodies, spheres)
     nb = e.bstate.size
     assert step.move(0.25, 1e-6, 0.0, 0.0, -9.81, 0.0, 0.0, 0.0, bodies, mesh, run, abody, abody.size, 1,
-                     np.empty((step.ROT_ROWS, nb)), np.empty(nb, np.int64))
+                     np.empty((1, step.ROT_ROWS, nb)), np.empty((1, nb), np.int64))
     assert e.bstate[b] == REMOVED and e.bfate[b] == LOST and e.bexit_t[b] == 0.25
     np.testing.assert_array_equal(e.bexit_x[b], e.bx[b])
 

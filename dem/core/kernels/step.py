@@ -195,13 +195,13 @@ ROT_Q, ROT_I, ROT_W, ROT_L, ROT_N, ROT_SIN, ROT_COS, ROT_H, ROT_ROWS = 0, 4, 7, 
 
 
 @inline
-def half_turns(a0, a1, w2, sn, cs, h):
-    """sn[k], cs[k] = sin(a)/|ω|, cos(a) for a = |ω| h/2 and |ω|² = w2[k], k in a0:a1: the
-    series (``turn_series``) in a loop free of calls, then libm for the rare larger angles."""
-    for k in range(a0, a1):
+def half_turns(n, w2, sn, cs, h):
+    """sn[k], cs[k] = sin(a)/|ω|, cos(a) for a = |ω| h/2 and |ω|² = w2[k], k < n: the series
+    (``turn_series``) in a loop free of calls, then libm for the rare larger angles."""
+    for k in range(n):
         sn[k], cs[k] = turn_series(w2[k], h)
     limit = (2.0 * SERIES_ANGLE / h) ** 2
-    for k in range(a0, a1):
+    for k in range(n):
         if w2[k] > limit:
             sn[k], cs[k] = turn_exact(w2[k], h)
 
@@ -210,9 +210,11 @@ def half_turns(a0, a1, w2, sn, cs, h):
 def rotate(a0, a1, dt, abody, bstate, bq, binertia, bw, rot, rbody):
     """Second-order (midpoint) rotation over dt (s) at constant angular momentum of the active
     bodies abody[a0:a1]: L = I ω; q½ = q turned by ω for dt/2; ω½ = I(q½)⁻¹ L; q' = q turned by
-    ω½ for dt; ω' = I(q')⁻¹ L. Computed in passes over the columns a0:a1 of the scratch ``rot``
-    (rows ROT_*; rbody[a0:a1]: their bodies): the arithmetic in loops free of calls, which numba
-    vectorises, the turns by their series (``half_turns``)."""
+    ω½ for dt; ω' = I(q')⁻¹ L. Computed in passes over the scratch ``rot`` (rows ROT_*, a column
+    per body; rbody: their bodies): the arithmetic in loops free of calls, which numba
+    vectorises, the turns by their series (``half_turns``). The passes run from column 0: numba
+    checks an index it cannot prove non-negative at every access, and vectorises no such loop
+    (a run of the passes from column a0 took twice as long)."""
     qw, qx, qy, qz = rot[ROT_Q], rot[ROT_Q + 1], rot[ROT_Q + 2], rot[ROT_Q + 3]
     i0, i1, i2 = rot[ROT_I], rot[ROT_I + 1], rot[ROT_I + 2]
     wx, wy, wz = rot[ROT_W], rot[ROT_W + 1], rot[ROT_W + 2]
@@ -220,30 +222,30 @@ def rotate(a0, a1, dt, abody, bstate, bq, binertia, bw, rot, rbody):
     hx, hy, hz = rot[ROT_H], rot[ROT_H + 1], rot[ROT_H + 2]
     w2, sn, cs = rot[ROT_N], rot[ROT_SIN], rot[ROT_COS]
     h = 0.5 * dt
-    k1 = a0
+    n = 0
     for ia in range(a0, a1):                        # the active bodies' numbers, packed
         b = abody[ia]
         if bstate[b] == ACTIVE:
-            rbody[k1] = b
-            qw[k1], qx[k1], qy[k1], qz[k1] = bq[b, 0], bq[b, 1], bq[b, 2], bq[b, 3]
-            i0[k1], i1[k1], i2[k1] = binertia[b, 0], binertia[b, 1], binertia[b, 2]
-            wx[k1], wy[k1], wz[k1] = bw[b, 0], bw[b, 1], bw[b, 2]
-            k1 += 1
-    for k in range(a0, k1):
+            rbody[n] = b
+            qw[n], qx[n], qy[n], qz[n] = bq[b, 0], bq[b, 1], bq[b, 2], bq[b, 3]
+            i0[n], i1[n], i2[n] = binertia[b, 0], binertia[b, 1], binertia[b, 2]
+            wx[n], wy[n], wz[n] = bw[b, 0], bw[b, 1], bw[b, 2]
+            n += 1
+    for k in range(n):
         lx[k], ly[k], lz[k] = inertia_apply(qw[k], qx[k], qy[k], qz[k], i0[k], i1[k], i2[k], wx[k], wy[k], wz[k])
         w2[k] = wx[k] * wx[k] + wy[k] * wy[k] + wz[k] * wz[k]
-    half_turns(a0, k1, w2, sn, cs, h)
-    for k in range(a0, k1):
+    half_turns(n, w2, sn, cs, h)
+    for k in range(n):
         pw, px, py, pz = spin_by(qw[k], qx[k], qy[k], qz[k], wx[k], wy[k], wz[k], sn[k], cs[k])
         mx, my, mz = inverse_inertia_apply(pw, px, py, pz, i0[k], i1[k], i2[k], lx[k], ly[k], lz[k])
         hx[k], hy[k], hz[k] = mx, my, mz
         w2[k] = mx * mx + my * my + mz * mz
-    half_turns(a0, k1, w2, sn, cs, dt)
-    for k in range(a0, k1):
+    half_turns(n, w2, sn, cs, dt)
+    for k in range(n):
         pw, px, py, pz = spin_by(qw[k], qx[k], qy[k], qz[k], hx[k], hy[k], hz[k], sn[k], cs[k])
         qw[k], qx[k], qy[k], qz[k] = pw, px, py, pz
         wx[k], wy[k], wz[k] = inverse_inertia_apply(pw, px, py, pz, i0[k], i1[k], i2[k], lx[k], ly[k], lz[k])
-    for k in range(a0, k1):
+    for k in range(n):
         b = rbody[k]
         bq[b, 0], bq[b, 1], bq[b, 2], bq[b, 3] = qw[k], qx[k], qy[k], qz[k]
         bw[b, 0], bw[b, 1], bw[b, 2] = wx[k], wy[k], wz[k]
@@ -298,13 +300,13 @@ def move(t1, dt, gx, gy, gz, mux, muy, muz, bodies, mesh, run, abody, na, nchunk
     """Stage 1: first half kick, drift and rotation (``rotate``) of each active body; a body
     outside a closed side of the domain is lost, one below a panel's mesh is undersize, one
     past the discharge end oversize (``classify``). Returns whether a body left. Bodies are
-    independent: a parallel loop over ``nchunks`` runs of them (``move_chunk``; rot, rbody:
-    ``rotate``'s scratch)."""
+    independent: a parallel loop over ``nchunks`` runs of them (``move_chunk``; rot[c], rbody[c]:
+    ``rotate``'s scratch of run c)."""
     left = 0
     for c in prange(nchunks):                       # an int64 c: one compiled chunk for any loop
         k = np.int64(c)
         left += move_chunk((k * na) // nchunks, ((k + 1) * na) // nchunks, t1, dt, gx, gy, gz, mux, muy, muz,
-                           bodies, mesh, run, abody, rot, rbody)
+                           bodies, mesh, run, abody, rot[k], rbody[k])
     return left > 0
 
 
@@ -954,7 +956,8 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, threads, bodies, sphere
     pside, pentry = np.empty(cap, np.int64), np.empty((cap, 2), np.int64)
     etouch, eslot = np.zeros(2 * cap, np.bool_), np.empty((2 * cap, 7))
     place = np.empty((nw, 9))
-    rot, rbody = np.empty((ROT_ROWS, nb if CLUMPS else 0)), np.empty(nb if CLUMPS else 0, np.int64)
+    rot = np.empty((nchunks, ROT_ROWS, nb if CLUMPS else 0))
+    rbody = np.empty((nchunks, nb if CLUMPS else 0), np.int64)
     cid, cgeo = np.empty((nchunks, MAX_WIRE_CONTACTS), np.int64), np.empty((nchunks, MAX_WIRE_CONTACTS, 5))
     ctop = np.empty((nchunks, 2))
     split_pairs(spheres.body, pairs.start, pairs.j, nb, nchunks, cfirst, low, pside, pentry, bstart)
