@@ -1,6 +1,7 @@
 """The stages of the step on their own (dem.core.kernels.step, every effect on), on the arrays of the
 golden scenes: the active lists, the feed's blocked releases, removal through a closed side, the
-non-finite check of the final kick, the midpoint rotation, and the pair list's chunks (one per thread), which must
+forces zeroed and the skin checked by the moves, the non-finite check after the second half kick,
+the midpoint rotation, and the pair list's chunks (one per thread), which must
 leave every force the same bits as one chunk."""
 import math
 import sys
@@ -66,21 +67,59 @@ def test_a_body_beyond_a_closed_side_is_lost_there():
     e.bv[b] = 0.0
     abody, _ = _lists(bodies, spheres)
     nb = e.bstate.size
-    assert step.move(0.25, 1e-6, 0.0, 0.0, -9.81, 0.0, 0.0, 0.0, bodies, mesh, run, abody, abody.size, 1,
-                     np.empty((1, step.ROT_ROWS, nb)), np.empty((1, nb), np.int64))
+    assert step.move(0.25, 1e-6, 0.0, 0.0, -9.81, 0.0, 0.0, 0.0, 3e-4, bodies, spheres, mesh, run, abody,
+                     abody.size, 1, np.empty((1, step.ROT_ROWS, nb)), np.empty((1, nb), np.int64)) == (True, False)
     assert e.bstate[b] == REMOVED and e.bfate[b] == LOST and e.bexit_t[b] == 0.25
+    assert not e.sactive[e.bsph[b]:e.bsph[b + 1]].any(), "its spheres left with it"
     np.testing.assert_array_equal(e.bexit_x[b], e.bx[b])
 
 
-def test_the_final_kick_names_the_first_body_whose_velocity_is_not_finite():
-    e, (bodies, spheres, *_) = _engine()
-    e.bstate[[3, 4]] = ACTIVE
-    e.bforce[4, 2] = math.inf
+def test_move_zeroes_the_forces_keeps_the_last_and_says_when_a_sphere_left_the_skin():
+    """``move`` keeps each active body's contact force as ``prev_force`` and zeroes its force,
+    torque and rolling capacity, and reports a sphere moved more than half the skin since the
+    last rebuild (and none when all stay within it)."""
+    e, (bodies, spheres, pairs, walls, mesh, materials, run) = _engine()
+    b = e.feed_order[0]
+    e.bstate[b] = ACTIVE
+    e.sactive[:] = e.bstate[e.sbody] == ACTIVE
+    e.bv[b] = 0.0
+    e.bw[b] = 0.0
+    e.bforce[b], e.btorque[b], e.broll[b] = [1e-9, 2e-9, 3e-9], [4e-12, 5e-12, 6e-12], 7e-12
     abody, _ = _lists(bodies, spheres)
-    assert step.final_kick(1e-6, 0.0, 0.0, -9.81, bodies, abody, abody.size, np.empty(e.bstate.size, np.bool_)) == (NAN, 4)
-    e.bforce[4, 2] = 0.0
-    e.bv[4] = 0.0
-    assert step.final_kick(1e-6, 0.0, 0.0, -9.81, bodies, abody, abody.size, np.empty(e.bstate.size, np.bool_)) == (OK, -1)
+    nb = e.bstate.size
+    args = (np.empty((1, step.ROT_ROWS, nb)), np.empty((1, nb), np.int64))
+    e.sx0[:] = e.sx
+    assert step.move(1e-6, 1e-6, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 3e-4, bodies, spheres, mesh, run, abody, abody.size,
+                     1, *args) == (False, False)
+    np.testing.assert_array_equal(e.bprev[b], [1e-9, 2e-9, 3e-9])
+    assert not e.bforce[b].any() and not e.btorque[b].any() and e.broll[b] == 0.0
+    s = e.bsph[b]
+    e.sx0[s] -= [2e-4, 0.0, 0.0]                      # 0.2 mm from the last rebuild: beyond half of 0.3 mm
+    assert step.move(2e-6, 1e-6, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 3e-4, bodies, spheres, mesh, run, abody, abody.size,
+                     1, *args) == (False, True)
+
+
+def test_the_body_stage_names_the_first_body_whose_velocity_is_not_finite():
+    """``body_forces`` ends with each body's second half kick; a body whose velocity is no
+    longer finite is flagged, and ``first_not_finite`` names the first in the active list."""
+    e, (bodies, spheres, pairs, walls, mesh, materials, run) = _engine()
+    e.bstate[[3, 4, 6]] = ACTIVE
+    e.sactive[:] = e.bstate[e.sbody] == ACTIVE
+    abody, _ = _lists(bodies, spheres)
+    nb, cap = e.bstate.size, e.pj.size
+    finite = np.empty(nb, np.bool_)
+    for bad_bodies in ([4, 6], []):
+        e.bforce[:] = 0.0
+        e.bv[[3, 4, 6]] = 0.0
+        e.bforce[bad_bodies, 2] = math.inf
+        place = np.empty((walls.point.shape[0], 9))
+        step.wall_places(walls, 0.0, place)
+        out = step.body_forces(1e-6, 1e-6, 0.0, 0.0, -9.81, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, bodies, spheres, walls,
+                               mesh, materials, abody, abody.size, 1, np.zeros(nb + 1, np.int64),
+                               np.zeros(2 * cap, np.bool_), np.empty((2 * cap, 7)), place, np.empty((1, 8), np.int64),
+                               np.empty((1, 8, 5)), np.empty((1, 3)), finite)
+        assert out[2] == bool(bad_bodies)
+        assert step.first_not_finite(abody, abody.size, finite) == (bad_bodies[0] if bad_bodies else -1)
 
 
 def _split(sbody, pstart, pj, nchunks):
@@ -132,8 +171,8 @@ def test_split_pairs_sums_each_side_of_each_pair_once_and_in_pair_order():
 
 def test_the_forces_are_the_same_bits_in_any_number_of_chunks():
     """The bench's settled bed of 2 000 spheres on its vibrating floor: pair forces in 2, 3 and 5
-    chunks, then the per-body stage (the sides in slots, then the floor), equal one chunk's bit
-    for bit; the threaded copy of the step for the scene's effects, its loops called here on
+    chunks, then the per-body stage (the sides in slots, then the floor, then the kick), equal
+    one chunk's bit for bit; the threaded copy of the step for the scene's effects, its loops called here on
     one thread."""
     e = Engine(bed_scene(*settled_bed(2000), vibrating=True))
     e.advance(500)
@@ -150,15 +189,16 @@ def test_the_forces_are_the_same_bits_in_any_number_of_chunks():
         cfirst, pside, pentry, bstart, _ = _split(e.sbody, pairs.start, pairs.j, nchunks)
         etouch, eslot = np.zeros(2 * pairs.j.size, np.bool_), np.empty((2 * pairs.j.size, 7))
         cmax, cover = np.empty(nchunks), np.empty(nchunks, np.int64)
-        stages.clear_forces(bodies, abody, abody.size)
+        e.bforce[:], e.btorque[:], e.broll[:] = 0.0, 0.0, 0.0
         stages.pair_forces(e.dt, 0.5, bodies, spheres, pairs, materials, run, asph, asph.size, nchunks,
                            cfirst, pside, pentry, etouch, eslot, cmax, cover)
         assert (cover == -1).all()
         stages.body_forces(t1, e.dt, *run.gravity, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, bodies, spheres, walls, mesh, materials,
                            abody, abody.size, nchunks, bstart, etouch, eslot, place,
-                           np.empty((nchunks, 8), np.int64), np.empty((nchunks, 8, 5)), np.empty((nchunks, 2)))
+                           np.empty((nchunks, 8), np.int64), np.empty((nchunks, 8, 5)), np.empty((nchunks, 3)),
+                           np.empty(e.bstate.size, np.bool_))
         results[nchunks] = (np.concatenate([e.bforce.ravel(), e.btorque.ravel(), e.broll, e.phist.ravel(),
-                                            e.whist.ravel()]), etouch[:bstart[-1]].sum())
+                                            e.whist.ravel(), e.bv.ravel(), e.bw.ravel()]), etouch[:bstart[-1]].sum())
     one, _ = results[1]
     assert (e.bforce != 0).any(axis=1).sum() > 500 and (e.whist != 0).any()
     for nchunks in (2, 3, 5):

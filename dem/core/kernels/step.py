@@ -7,11 +7,12 @@ absolute, so that a copy outside the package imports the same kernels.
 One step (velocity Verlet) is a sequence of stages, each a function compiled on its own (not
 inlined into ``advance``: each stage is compiled once per set of the switches it reads, and
 shared by the sets of effects that agree on them; a call costs a few tens of nanoseconds a
-step): ``move``
-(first half kick, drift, rotation, removal), ``place_spheres``, ``release`` (the feed),
-``list_stale`` and, where it is, ``neighbour_list`` and ``split_pairs``, ``clear_forces``,
-``pair_forces``,
-``body_forces`` (planes and wires) and ``final_kick``. The normal damping of each contact is
+step): ``move`` (first half kick, drift, rotation, removal, the spheres placed, the forces
+zeroed, the skin checked), ``release`` (the feed), where the list is stale ``neighbour_list``
+and ``split_pairs``, ``pair_forces``, and ``body_forces`` (planes and wires, then the second
+half kick). Three of them loop over the particles in parallel on threads: each such loop costs
+the threads a start and a wait (a few microseconds), so the work of a body is done in as few
+of them as the order of the forces allows. The normal damping of each contact is
 implicit in the end-of-step normal velocity, which keeps the restitution of short, strongly
 damped contacts accurate; the other forces on the two bodies enter that velocity from the last
 step (each body's ``prev_force``, less the contact's own normal force of the last step, kept in
@@ -252,13 +253,18 @@ def rotate(a0, a1, dt, abody, bstate, bq, binertia, bw, rot, rbody):
 
 
 @lean_kernel
-def move_chunk(a0, a1, t1, dt, gx, gy, gz, mux, muy, muz, bodies, mesh, run, abody, rot, rbody):
-    """``move`` for the active bodies abody[a0:a1]; returns how many of them left."""
+def move_chunk(a0, a1, t1, dt, gx, gy, gz, mux, muy, muz, half_skin2, bodies, spheres, mesh, run, abody, rot,
+               rbody):
+    """``move`` for the active bodies abody[a0:a1]; returns how many of them left and how many
+    of their spheres moved more than half the skin (half_skin2: its square, m²) since the last
+    rebuild."""
     h = 0.5 * dt
     bx, bv, bw, bq, bstate, bmass, binertia = (bodies.x, bodies.v, bodies.w, bodies.q, bodies.state,
                                                bodies.mass, bodies.inertia)
     bforce, btorque, broll, bland, bbound = bodies.force, bodies.torque, bodies.roll, bodies.landing, bodies.bound
-    bexit_t, bfate, bexit_x, bpanel = bodies.exit_time, bodies.fate, bodies.exit_position, bodies.panel
+    bexit_t, bfate, bexit_x, bpanel, bprev = (bodies.exit_time, bodies.fate, bodies.exit_position, bodies.panel,
+                                              bodies.prev_force)
+    first, soff, sx, sx0, sactive = spheres.first, spheres.offset, spheres.x, spheres.x0, spheres.active
     lo, hi, periodic = run.lo, run.hi, run.periodic
     org, tan, nrm, length = mesh.origin, mesh.tangent, mesh.normal, mesh.length
     discharge, wire_r = mesh.par[DISCHARGE], mesh.par[WIRE_R]
@@ -292,22 +298,50 @@ def move_chunk(a0, a1, t1, dt, gx, gy, gz, mux, muy, muz, bodies, mesh, run, abo
                     leave(b, t1, fate, bx, bstate, bexit_t, bfate, bexit_x)
                     bpanel[b] = panel
                     left += 1
-    return left
+    moved = 0
+    for ia in range(a0, a1):
+        b = abody[ia]
+        on = bstate[b] == ACTIVE
+        if on:                       # the last contact force kept, the sums zeroed for this step's
+            bprev[b, 0], bprev[b, 1], bprev[b, 2] = bforce[b, 0], bforce[b, 1], bforce[b, 2]
+            bforce[b, 0], bforce[b, 1], bforce[b, 2] = 0.0, 0.0, 0.0
+            btorque[b, 0], btorque[b, 1], btorque[b, 2] = 0.0, 0.0, 0.0
+            if ROLLING:
+                broll[b] = 0.0
+        s0, s1 = spheres_of(first, b)
+        for s in range(s0, s1):
+            if CLUMPS or CLOSED or MESH:             # spheres follow their body
+                sactive[s] = on
+                if CLUMPS and on:
+                    sphere_at(s, b, bx, bq, soff, sx)
+            if PAIRS and on:
+                dx, dy, dz = sx[s, 0] - sx0[s, 0], sx[s, 1] - sx0[s, 1], sx[s, 2] - sx0[s, 2]
+                if dx * dx + dy * dy + dz * dz > half_skin2:
+                    moved += 1
+    return left, moved
 
 
 @stage
-def move(t1, dt, gx, gy, gz, mux, muy, muz, bodies, mesh, run, abody, na, nchunks, rot, rbody):
+def move(t1, dt, gx, gy, gz, mux, muy, muz, skin, bodies, spheres, mesh, run, abody, na, nchunks, rot, rbody):
     """Stage 1: first half kick, drift and rotation (``rotate``) of each active body; a body
     outside a closed side of the domain is lost, one below a panel's mesh is undersize, one
-    past the discharge end oversize (``classify``). Returns whether a body left. Bodies are
-    independent: a parallel loop over ``nchunks`` runs of them (``move_chunk``; rot[c], rbody[c]:
-    ``rotate``'s scratch of run c)."""
+    past the discharge end oversize (``classify``); then each body still active keeps its last
+    contact force as ``prev_force`` and zeroes its force, torque and rolling capacity for this
+    step's sums, its spheres follow it (position, clumps; active or not), and they are checked
+    against the pair list's skin (m). Returns whether a body left and whether a sphere moved
+    more than half the skin since the last rebuild. Bodies are independent: a parallel loop over
+    ``nchunks`` runs of them (``move_chunk``; rot[c], rbody[c]: ``rotate``'s scratch of run c),
+    one parallel loop for all (each costs the threads a start and a wait)."""
     left = 0
+    moved = 0
+    half_skin2 = 0.25 * skin * skin
     for c in prange(nchunks):                       # an int64 c: one compiled chunk for any loop
         k = np.int64(c)
-        left += move_chunk((k * na) // nchunks, ((k + 1) * na) // nchunks, t1, dt, gx, gy, gz, mux, muy, muz,
-                           bodies, mesh, run, abody, rot[k], rbody[k])
-    return left > 0
+        nleft, nmoved = move_chunk((k * na) // nchunks, ((k + 1) * na) // nchunks, t1, dt, gx, gy, gz, mux, muy,
+                                   muz, half_skin2, bodies, spheres, mesh, run, abody, rot[k], rbody[k])
+        left += nleft
+        moved += nmoved
+    return left > 0, moved > 0
 
 
 @inline
@@ -319,23 +353,9 @@ def sphere_at(s, b, bx, bq, soff, sx):
     sx[s, 2] = bx[b, 2] + oz
 
 
-@stage
-def place_spheres(bodies, spheres, asph, nsa):
-    """Stage 2: spheres follow their body's state and (clumps) its position and orientation
-    (a parallel loop)."""
-    bx, bq, bstate = bodies.x, bodies.q, bodies.state
-    sbody, soff, sx, sactive = spheres.body, spheres.offset, spheres.x, spheres.active
-    for ia in prange(nsa):
-        s = asph[ia]
-        b = sbody[s]
-        sactive[s] = bstate[b] == ACTIVE
-        if CLUMPS and sactive[s]:
-            sphere_at(s, b, bx, bq, soff, sx)
-
-
 @lean_kernel
 def release(step, t1, bodies, spheres, run):
-    """Stage 3, the feed: release the bodies due by t1 (s), in order, each only where none of
+    """Stage 2, the feed: release the bodies due by t1 (s), in order, each only where none of
     its spheres overlaps an active sphere; a blocked release is retried every FEED_RETRY
     steps. Returns whether a body joined."""
     counters, order, sx, srad, sactive = run.counters, run.feed_order, spheres.x, spheres.radius, spheres.active
@@ -376,31 +396,12 @@ def release(step, t1, bodies, spheres, run):
     return changed
 
 
-@stage
-def list_stale(skin, spheres, run, asph, nsa):
-    """Stage 4a: whether the pair list must be rebuilt: asked for (a body joined), or a sphere
-    has moved more than half the skin (m) since the last rebuild."""
-    sx, sx0, sactive = spheres.x, spheres.x0, spheres.active
-    if run.counters[REBUILD] != 0:
-        return True
-    half_skin2 = 0.25 * skin * skin
-    moved = 0
-    for ia in prange(nsa):
-        s = asph[ia]
-        if sactive[s]:
-            dx = sx[s, 0] - sx0[s, 0]
-            dy = sx[s, 1] - sx0[s, 1]
-            dz = sx[s, 2] - sx0[s, 2]
-            if dx * dx + dy * dy + dz * dz > half_skin2:
-                moved += 1
-    return moved > 0
-
-
 @kernel
 def neighbour_list(skin, bodies, spheres, pairs, run):
-    """Stage 4b, where ``list_stale``: periodic bodies wrapped into the domain, the pair list
-    built anew (``build_pairs``, skin in m). Returns (OK, 0), or (OVERFLOW, the pair capacity
-    needed)."""
+    """Stage 3, where the list is stale (asked for by a body that joined, or a sphere moved more
+    than half the skin, ``move``): periodic bodies wrapped into the domain, the pair list built
+    anew (``build_pairs``, skin in m). Returns (OK, 0), or (OVERFLOW, the pair capacity needed;
+    the rebuild stays asked for)."""
     sx, sx0, sactive, counters = spheres.x, spheres.x0, spheres.active, run.counters
     lo, hi, periodic = run.lo, run.hi, run.periodic
     ns = sx.shape[0]
@@ -431,6 +432,7 @@ def neighbour_list(skin, bodies, spheres, pairs, run):
     count = build_pairs(sx, spheres.radius, spheres.body, sactive, glo, ghi, periodic, skin, CLUMPS,
                         pairs.start, pairs.j, pairs.history, pairs.new_start, pairs.new_j, pairs.new_history)
     if count > pairs.new_j.shape[0]:
+        counters[REBUILD] = 1
         return OVERFLOW, count
     for i in range(pairs.start.shape[0]):
         pairs.start[i] = pairs.new_start[i]
@@ -495,21 +497,6 @@ def split_pairs(sbody, pstart, pj, nb, nchunks, cfirst, low, pside, pentry, bsta
                     b = sbody[i] if k == 0 else sbody[pj[p]]
                     pentry[p, k] = fill[b]
                     fill[b] += 1
-
-
-@stage
-def clear_forces(bodies, abody, na):
-    """Stage 5: keep the active bodies' last contact force as ``prev_force`` and zero their
-    force, torque and rolling capacity (a parallel loop)."""
-    bforce, btorque, broll, bstate, bprev = bodies.force, bodies.torque, bodies.roll, bodies.state, bodies.prev_force
-    for ia in prange(na):
-        b = abody[ia]
-        if bstate[b] == ACTIVE:
-            bprev[b, 0], bprev[b, 1], bprev[b, 2] = bforce[b, 0], bforce[b, 1], bforce[b, 2]
-            bforce[b, 0], bforce[b, 1], bforce[b, 2] = 0.0, 0.0, 0.0
-            btorque[b, 0], btorque[b, 1], btorque[b, 2] = 0.0, 0.0, 0.0
-            if ROLLING:
-                broll[b] = 0.0
 
 
 @inline
@@ -682,7 +669,7 @@ def pair_forces_chunk(c, dt, overlap_limit, bodies, spheres, pairs, materials, r
 @stage
 def pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph, nsa, nchunks, cfirst,
                 pside, pentry, etouch, eslot, cmax, cover):
-    """Stage 6: Hertz–Mindlin forces of the listed sphere pairs in contact, chunk by chunk (a
+    """Stage 4: Hertz–Mindlin forces of the listed sphere pairs in contact, chunk by chunk (a
     parallel loop of ``pair_forces_chunk`` over the chunks of ``split_pairs``, each through its
     active spheres): added in place to the bodies the chunk sums, the other sides written to
     their slots (``split_pairs``: etouch[e], whether the side touches; eslot[e]: the force, the
@@ -772,11 +759,12 @@ def wire_slot(i, wire, mids):
 
 @lean_kernel
 def body_forces_chunk(c, t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls, mesh,
-                      materials, abody, na, nchunks, bstart, etouch, eslot, place, cid, cgeo, ctop):
+                      materials, abody, na, nchunks, bstart, etouch, eslot, place, cid, cgeo, ctop, finite):
     """``body_forces`` for the c-th of ``nchunks`` runs of the active bodies (scratch row c of
-    cid, cgeo); ctop[c]: its largest overlap / radius on a plane and on a wire."""
+    cid, cgeo); ctop[c]: its largest overlap / radius on a plane and on a wire, and how many of
+    its bodies' velocities are no longer finite (finite[ia]: whether abody[ia]'s are)."""
     bx, bv, bw, bmass, bstate, bland = bodies.x, bodies.v, bodies.w, bodies.mass, bodies.state, bodies.landing
-    bprev, bbound = bodies.prev_force, bodies.bound
+    bprev, bbound, bq, binertia = bodies.prev_force, bodies.bound, bodies.q, bodies.inertia
     bforce, btorque, broll = bodies.force, bodies.torque, bodies.roll
     first, sx, srad, sbody, smat, sactive = (spheres.first, spheres.x, spheres.radius, spheres.body,
                                              spheres.material, spheres.active)
@@ -789,8 +777,10 @@ def body_forces_chunk(c, t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodie
     screen = (mvx, mvy, mvz, gx + om2 * mux, gy + om2 * muy, gz + om2 * muz)
     wtop = 0.0
     mtop = 0.0
+    bad = 0
     for ia in range((c * na) // nchunks, ((c + 1) * na) // nchunks):
         b = abody[ia]
+        finite[ia] = True
         if bstate[b] != ACTIVE:
             continue
         s0, s1 = spheres_of(first, b)
@@ -854,27 +844,35 @@ def body_forces_chunk(c, t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodie
                         mhist[s, sl_, 0], mhist[s, sl_, 1], mhist[s, sl_, 2] = hx, hy, hz
                     mhist[s, sl_, NORMAL_FORCE] = fnt
                     add_to_body(b, fx, fy, fz, tx, ty, tz, roll, bforce, btorque, broll)
-    ctop[c, 0], ctop[c, 1] = wtop, mtop
+        kick(b, 0.5 * dt, gx, gy, gz, bv, bw, bq, bmass, binertia, bforce, btorque, broll)   # every force is in
+        if not (math.isfinite(bv[b, 0]) and math.isfinite(bv[b, 1]) and math.isfinite(bv[b, 2])
+                and math.isfinite(bw[b, 0]) and math.isfinite(bw[b, 1]) and math.isfinite(bw[b, 2])):
+            finite[ia] = False
+            bad += 1
+    ctop[c, 0], ctop[c, 1], ctop[c, 2] = wtop, mtop, bad
 
 
 @stage
 def body_forces(t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls, mesh, materials,
-                abody, na, nchunks, bstart, etouch, eslot, place, cid, cgeo, ctop):
-    """Stage 7, per body (a parallel loop of ``body_forces_chunk`` over ``nchunks`` runs of the
+                abody, na, nchunks, bstart, etouch, eslot, place, cid, cgeo, ctop, finite):
+    """Stage 5, per body (a parallel loop of ``body_forces_chunk`` over ``nchunks`` runs of the
     active bodies): added in place to the pair forces the chunks added, the pair sides in slots
-    (ascending pair order, ``split_pairs``), then the planes' forces (at ``place``; plane by plane, sphere by sphere),
-    then the wires' (the screen displaced by mu, moving at mv; sphere by sphere, contact by
-    contact): every force in the order of one chunk and one thread. The first touch of a wire
-    sets the body's landing time; the history of a plane or wire no longer touched is reset or
-    freed. g: gravity (m/s²). Returns the largest overlap / radius on a plane and on a wire;
-    cid, cgeo, ctop: scratch, a row per run."""
+    (ascending pair order, ``split_pairs``), then the planes' forces (at ``place``; plane by
+    plane, sphere by sphere), then the wires' (the screen displaced by mu, moving at mv; sphere
+    by sphere, contact by contact): every force in the order of one chunk and one thread; then
+    the body's second half kick. The first touch of a wire sets the body's landing time; the
+    history of a plane or wire no longer touched is reset or freed. g: gravity (m/s²). Returns
+    the largest overlap / radius on a plane and on a wire, and whether a body's velocity or
+    angular velocity is no longer finite (``first_not_finite``); cid, cgeo, ctop: scratch, a row
+    per run; finite: scratch per active body."""
     for c in prange(nchunks):                       # an int64 c: one compiled chunk for any loop
         body_forces_chunk(np.int64(c), t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls,
-                          mesh, materials, abody, na, nchunks, bstart, etouch, eslot, place, cid, cgeo, ctop)
+                          mesh, materials, abody, na, nchunks, bstart, etouch, eslot, place, cid, cgeo, ctop, finite)
     wtop = mtop = 0.0
+    bad = 0.0
     for c in range(nchunks):
-        wtop, mtop = max(wtop, ctop[c, 0]), max(mtop, ctop[c, 1])
-    return wtop, mtop
+        wtop, mtop, bad = max(wtop, ctop[c, 0]), max(mtop, ctop[c, 1]), bad + ctop[c, 2]
+    return wtop, mtop, bad > 0.0
 
 
 @lean_kernel
@@ -908,29 +906,14 @@ def first_wire_over(limit, mux, muy, muz, spheres, mesh, asph, nsa, ids, geo):
     return -1, 0.0
 
 
-@stage
-def final_kick(dt, gx, gy, gz, bodies, abody, na, finite):
-    """Stage 8: second half kick of the active bodies (a parallel loop; ``finite``: scratch
-    per body). Returns (NAN, body) for the first body whose velocity or angular velocity is
-    no longer finite, else (OK, −1)."""
-    bv, bw, bq, bmass, binertia = bodies.v, bodies.w, bodies.q, bodies.mass, bodies.inertia
-    bforce, btorque, broll, bstate = bodies.force, bodies.torque, bodies.roll, bodies.state
-    bad = 0
-    for ia in prange(na):
-        b = abody[ia]
-        finite[ia] = True
-        if bstate[b] != ACTIVE:
-            continue
-        kick(b, 0.5 * dt, gx, gy, gz, bv, bw, bq, bmass, binertia, bforce, btorque, broll)
-        if not (math.isfinite(bv[b, 0]) and math.isfinite(bv[b, 1]) and math.isfinite(bv[b, 2])
-                and math.isfinite(bw[b, 0]) and math.isfinite(bw[b, 1]) and math.isfinite(bw[b, 2])):
-            finite[ia] = False
-            bad += 1
-    if bad > 0:
-        for ia in range(na):
-            if not finite[ia]:
-                return NAN, abody[ia]
-    return OK, -1
+@lean_kernel
+def first_not_finite(abody, na, finite):
+    """The first active body (in the order of ``abody``) whose velocity or angular velocity
+    ``body_forces`` found no longer finite, else −1."""
+    for ia in range(na):
+        if not finite[ia]:
+            return abody[ia]
+    return -1
 
 
 @kernel
@@ -959,30 +942,27 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, threads, bodies, sphere
     rot = np.empty((nchunks, ROT_ROWS, nb if CLUMPS else 0))
     rbody = np.empty((nchunks, nb if CLUMPS else 0), np.int64)
     cid, cgeo = np.empty((nchunks, MAX_WIRE_CONTACTS), np.int64), np.empty((nchunks, MAX_WIRE_CONTACTS, 5))
-    ctop = np.empty((nchunks, 2))
+    ctop = np.empty((nchunks, 3))
     split_pairs(spheres.body, pairs.start, pairs.j, nb, nchunks, cfirst, low, pside, pentry, bstart)
     for step in range(nsteps):
         t1 = t0 + (step + 1) * dt
         if MESH:
             mux, muy, muz, mvx, mvy, mvz = screen_motion(mesh, t1)
+        moved = False
         if not (resume and step == 0):
-            changed = move(t1, dt, gx, gy, gz, mux, muy, muz, bodies, mesh, run, abody, na, nchunks, rot, rbody)
-            if CLUMPS or CLOSED or MESH:
-                place_spheres(bodies, spheres, asph, nsa)
+            changed, moved = move(t1, dt, gx, gy, gz, mux, muy, muz, skin, bodies, spheres, mesh, run, abody, na,
+                                  nchunks, rot, rbody)
             if FEED:
                 changed = release(step, t1, bodies, spheres, run) or changed
             if changed:                  # bodies left or joined: the active lists again
                 na, nsa = active_lists(bodies, spheres, abody, asph)
         if PAIRS:
-            stale = list_stale(skin, spheres, run, asph, nsa)
-            if stale:
+            if moved or run.counters[REBUILD] != 0:
                 status, needed = neighbour_list(skin, bodies, spheres, pairs, run)
                 if status != OK:
                     return status, needed, step, max_ratio
                 split_pairs(spheres.body, pairs.start, pairs.j, nb, nchunks, cfirst, low, pside, pentry,
                             bstart)
-        clear_forces(bodies, abody, na)
-        if PAIRS:
             pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph, nsa, nchunks, cfirst,
                         pside, pentry, etouch, eslot, cmax, cover)
             for c in range(nchunks):
@@ -991,8 +971,9 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, threads, bodies, sphere
                 max_ratio = max(max_ratio, cmax[c])
         if WALLS:
             wall_places(walls, t1, place)
-        wtop, mtop = body_forces(t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls, mesh,
-                                 materials, abody, na, nchunks, bstart, etouch, eslot, place, cid, cgeo, ctop)
+        wtop, mtop, bad = body_forces(t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls,
+                                      mesh, materials, abody, na, nchunks, bstart, etouch, eslot, place, cid, cgeo,
+                                      ctop, finite)
         if WALLS:
             if wtop > overlap_limit:
                 i, r = first_wall_over(overlap_limit, spheres, place, walls.normal, asph, nsa)
@@ -1003,7 +984,6 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, threads, bodies, sphere
                 i, r = first_wire_over(overlap_limit, mux, muy, muz, spheres, mesh, asph, nsa, cid, cgeo)
                 return OVERLAP, i, step, r
             max_ratio = max(max_ratio, mtop)
-        status, index = final_kick(dt, gx, gy, gz, bodies, abody, na, finite)
-        if status != OK:
-            return status, index, step, max_ratio
+        if bad:
+            return NAN, first_not_finite(abody, na, finite), step, max_ratio
     return OK, -1, nsteps, max_ratio
