@@ -91,9 +91,17 @@ def active_lists(bodies, spheres, abody, asph):
 
 
 @inline
+def nonneg(i):
+    """Index i (>= 0) with its sign bit masked: the same number, but one LLVM knows is not
+    negative, so that each array access through it skips numba's negative-index check (a
+    compare and a select)."""
+    return i & 0x7FFF_FFFF_FFFF_FFFF
+
+
+@inline
 def body_of(sbody, s):
     """The body of sphere s: without clumps every body is one sphere, its own index."""
-    return sbody[s] if CLUMPS else s
+    return nonneg(sbody[s]) if CLUMPS else s
 
 
 @inline
@@ -605,7 +613,7 @@ def pair_forces_chunk(c, dt, overlap_limit, bodies, spheres, pairs, materials, r
     over = -1
     active = asph[:nsa]
     for ia in range(np.searchsorted(active, cfirst[c]), np.searchsorted(active, cfirst[c + 1])):
-        i = asph[ia]
+        i = nonneg(asph[ia])
         if over >= 0:
             break
         if not sactive[i]:
@@ -616,8 +624,9 @@ def pair_forces_chunk(c, dt, overlap_limit, bodies, spheres, pairs, materials, r
             continue
         bi = body_of(sbody, i)
         si = sphere_state(i, bx, bv, bw, bmass, bprev, sx, srad, sbody, smat)
-        for p in range(pstart[i], pstart[i + 1]):
-            j = pj[p]
+        for q in range(pstart[i], pstart[i + 1]):
+            p = nonneg(q)
+            j = nonneg(pj[p])
             side = pside[p]                          # one chunk: every side in place (0)
             e1 = e2 = -1
             if side != 0:
