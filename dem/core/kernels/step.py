@@ -12,7 +12,8 @@ zeroed, the skin checked), ``release`` (the feed), where the list is stale ``nei
 and ``split_pairs``, ``pair_forces``, and ``body_forces`` (planes and wires, then the second
 half kick). Three of them loop over the particles in parallel on threads: each such loop costs
 the threads a start and a wait (a few microseconds), so the work of a body is done in as few
-of them as the order of the forces allows. The normal damping of each contact is
+of them as the order of the forces allows. The contact law of a sphere on a plane or a wire
+(``flat_force``) is compiled on its own, once for both loops that call it. The normal damping of each contact is
 implicit in the end-of-step normal velocity, which keeps the restitution of short, strongly
 damped contacts accurate; the other forces on the two bodies enter that velocity from the last
 step (each body's ``prev_force``, less the contact's own normal force of the last step, kept in
@@ -145,10 +146,11 @@ def kick(b, h, gx, gy, gz, bv, bw, bq, bmass, binertia, bforce, btorque, broll):
     bw[b, 0], bw[b, 1], bw[b, 2] = wx, wy, wz
 
 
-@inline
+@lean_kernel
 def flat_force(i, nx, ny, nz, delta, arm, surface, mw, h0, h1, h2, fprev, dt, bx, bv, bw, bmass, bprev, sx,
                sbody, smat, estar, gstar, damp, mu, mur):
-    """Sphere i on a flat surface (plane or wire: R* = R_i, m* = body mass) of material mw;
+    """Sphere i on a flat surface (plane or wire: R* = R_i, m* = body mass) of material mw
+    (compiled on its own, once for the planes and the wires);
     ``surface`` = its velocity (m/s, 3) and gravity less its acceleration (m/s², 3); unit normal
     n towards the sphere, ``arm`` = distance (m) from the sphere's centre to the contact point;
     fprev: this contact's normal force of the last step (N). Returns the force (N) and torque
@@ -942,7 +944,7 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, threads, bodies, sphere
     na, nsa = active_lists(bodies, spheres, abody, asph)
     finite = np.empty(nb, np.bool_)
     # the pair list's chunks (split_pairs) and the runs of bodies of body_forces: one per thread
-    nchunks = max(1, threads) if PARALLEL else 1
+    nchunks = np.int64(max(1, threads) if PARALLEL else 1)     # not a literal: one compiled chunk for both copies
     cfirst, cmax, cover = np.empty(nchunks + 1, np.int64), np.empty(nchunks), np.empty(nchunks, np.int64)
     low, bstart = np.empty(nb, np.int64), np.empty(nb + 1, np.int64)
     pside, pentry = np.empty(cap, np.int64), np.empty((cap, 2), np.int64)
