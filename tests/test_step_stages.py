@@ -15,7 +15,7 @@ from dem.core.kernels.compiled import make_advance
 from dem.faces.bench.beds import bed_scene, settled_bed
 from dem.core.kernels.records import ACTIVE, FEED_BLOCKED, FEED_NEXT, FEED_RETRY, LOST, NAN, OK, REBUILD, REMOVED
 
-from _golden import screen_scene
+from _golden import box_scene, screen_scene
 
 
 def _engine():
@@ -116,7 +116,8 @@ def test_the_body_stage_names_the_first_body_whose_velocity_is_not_finite():
         step.wall_places(walls, 0.0, place)
         out = step.body_forces(1e-6, 1e-6, 0.0, 0.0, -9.81, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, bodies, spheres, walls,
                                mesh, materials, abody, abody.size, 1, np.zeros(nb + 1, np.int64),
-                               np.zeros(2 * cap, np.bool_), np.empty((2 * cap, 7)), place, np.empty((1, 8), np.int64),
+                               np.zeros(2 * cap, np.bool_), np.empty((2 * cap, 7)), place,
+                               np.ones((nb, walls.point.shape[0]), np.bool_), np.empty((1, 8), np.int64),
                                np.empty((1, 8, 5)), np.empty((1, 3)), finite)
         assert out[2] == bool(bad_bodies)
         assert step.first_not_finite(abody, abody.size, finite) == (bad_bodies[0] if bad_bodies else -1)
@@ -195,7 +196,7 @@ def test_the_forces_are_the_same_bits_in_any_number_of_chunks():
         assert (cover == -1).all()
         stages.body_forces(t1, e.dt, *run.gravity, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, bodies, spheres, walls, mesh, materials,
                            abody, abody.size, nchunks, bstart, etouch, eslot, place,
-                           np.empty((nchunks, 8), np.int64), np.empty((nchunks, 8, 5)), np.empty((nchunks, 3)),
+                           np.ones((e.bstate.size, walls.point.shape[0]), np.bool_), np.empty((nchunks, 8), np.int64), np.empty((nchunks, 8, 5)), np.empty((nchunks, 3)),
                            np.empty(e.bstate.size, np.bool_))
         results[nchunks] = (np.concatenate([e.bforce.ravel(), e.btorque.ravel(), e.broll, e.phist.ravel(),
                                             e.whist.ravel(), e.bv.ravel(), e.bw.ravel()]), etouch[:bstart[-1]].sum())
@@ -250,3 +251,37 @@ def test_rotate_turns_a_body_spinning_about_a_principal_axis_by_its_angle_and_sk
                     rw * qy - rx * qz + ry * qw + rz * qx, rw * qz + rx * qy - ry * qx + rz * qw]
         np.testing.assert_allclose(q[b], expected, rtol=0, atol=1e-12)
         np.testing.assert_allclose(w[b], w0[b], rtol=1e-12)
+
+
+def test_a_clump_off_a_plane_skips_its_spheres_there_and_changes_no_bit():
+    """The golden box (24 clumps of every shape dropped on a vibrating floor plane), once some
+    of them touch the floor: the per-body stage with the plane visited for every sphere (wlast
+    all true) and with the clumps off it skipped (``planes_touched``) give the same forces,
+    torques, histories and velocities bit for bit, and at least half of the clumps skip it."""
+    e = Engine(box_scene())
+    while not (e.whist != 0).any() and e.steps < 100_000:
+        e.advance(1000)
+    stages = sys.modules[make_advance(e.effects, False).py_func.__module__]      # the scene's effects only
+    state = e.state()
+    results, skipped = [], 0
+    for visit_all in (True, False):
+        e.restore(state)
+        bodies, spheres, pairs, walls, mesh, materials, run = e.records()
+        abody, _ = _lists(bodies, spheres)
+        nb, nw, cap = e.bstate.size, walls.point.shape[0], e.pj.size
+        place = np.empty((nw, 9))
+        step.wall_places(walls, e.time, place)            # the floor where the last step left it
+        wlast = np.ones((nb, nw), np.bool_)
+        if not visit_all:
+            step.planes_touched(spheres.first, e.whist, wlast)
+            far = np.abs(np.einsum("bk,wk->bw", e.bx, e.wn) - np.einsum("wk,wk->w", place[:, :3], e.wn))
+            skipped = int((~wlast & (far > e.bbound[:, None] * step.CLEAR))[abody].sum())
+        e.bforce[:], e.btorque[:], e.broll[:] = 0.0, 0.0, 0.0
+        stages.body_forces(e.time, e.dt, *run.gravity, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, bodies, spheres, walls,
+                           mesh, materials, abody, abody.size, 1, np.zeros(nb + 1, np.int64),
+                           np.zeros(2 * cap, np.bool_), np.empty((2 * cap, 7)), place, wlast,
+                           np.empty((1, 8), np.int64), np.empty((1, 8, 5)), np.empty((1, 3)), np.empty(nb, np.bool_))
+        results.append(np.concatenate([e.bforce.ravel(), e.btorque.ravel(), e.broll, e.whist.ravel(),
+                                       e.bv.ravel(), e.bw.ravel()]))
+    assert (e.whist != 0).any() and skipped > abody.size * nw // 2
+    assert np.array_equal(results[0].view(np.int64), results[1].view(np.int64))

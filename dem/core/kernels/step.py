@@ -736,6 +736,24 @@ def wall_gap(i, w, sx, place, wn):
             + (sx[i, 2] - place[w, 2]) * wn[w, 2])
 
 
+#: a clump's centre farther from a plane than this times its bounding radius: no sphere of it
+#: touches the plane (the margin covers the rounding of the distances)
+CLEAR = 1.0 + 1e-6
+
+
+@lean_kernel
+def planes_touched(first, whist, wlast):
+    """wlast[b, w] = whether a sphere of body b has a history on plane w (it touched it in the
+    last step), for every body: where none has, ``body_forces_chunk`` may skip them."""
+    for b in range(wlast.shape[0]):
+        for w in range(wlast.shape[1]):
+            wlast[b, w] = False
+            for s in range(first[b], first[b + 1]):
+                for k in range(whist.shape[2]):
+                    if whist[s, w, k] != 0.0:
+                        wlast[b, w] = True
+
+
 @inline
 def free_wire_slots(i, ids, row, nc, mids, mhist):
     """Free sphere i's history slots of the wires it no longer touches (``ids[row, :nc]``:
@@ -770,7 +788,7 @@ def wire_slot(i, wire, mids):
 
 @lean_kernel
 def body_forces_chunk(c, t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls, mesh,
-                      materials, abody, na, nchunks, bstart, etouch, eslot, place, cid, cgeo, ctop, finite):
+                      materials, abody, na, nchunks, bstart, etouch, eslot, place, wlast, cid, cgeo, ctop, finite):
     """``body_forces`` for the c-th of ``nchunks`` runs of the active bodies (scratch row c of
     cid, cgeo); ctop[c]: its largest overlap / radius on a plane and on a wire, and how many of
     its bodies' velocities are no longer finite (finite[ia]: whether abody[ia]'s are)."""
@@ -802,6 +820,10 @@ def body_forces_chunk(c, t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodie
                                 eslot[e, 6], bforce, btorque, broll)
         if WALLS:
             for w in range(nw):
+                if CLUMPS:               # a clump off the plane that touched it at no sphere last step
+                    if not wlast[b, w] and abs(wall_gap(b, w, bx, place, wn)) > bbound[b] * CLEAR:
+                        continue
+                    wlast[b, w] = False
                 for s in range(s0, s1):
                     if not sactive[s]:
                         continue
@@ -814,6 +836,8 @@ def body_forces_chunk(c, t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodie
                         continue
                     delta = rad - d
                     wtop = max(wtop, delta / rad)
+                    if CLUMPS:
+                        wlast[b, w] = True
                     h0, h1, h2 = 0.0, 0.0, 0.0
                     if FRICTION:
                         h0, h1, h2 = whist[s, w, 0], whist[s, w, 1], whist[s, w, 2]
@@ -865,7 +889,7 @@ def body_forces_chunk(c, t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodie
 
 @stage
 def body_forces(t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls, mesh, materials,
-                abody, na, nchunks, bstart, etouch, eslot, place, cid, cgeo, ctop, finite):
+                abody, na, nchunks, bstart, etouch, eslot, place, wlast, cid, cgeo, ctop, finite):
     """Stage 5, per body (a parallel loop of ``body_forces_chunk`` over ``nchunks`` runs of the
     active bodies): added in place to the pair forces the chunks added, the pair sides in slots
     (ascending pair order, ``split_pairs``), then the planes' forces (at ``place``; plane by
@@ -875,10 +899,14 @@ def body_forces(t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, sphere
     history of a plane or wire no longer touched is reset or freed. g: gravity (m/s²). Returns
     the largest overlap / radius on a plane and on a wire, and whether a body's velocity or
     angular velocity is no longer finite (``first_not_finite``); cid, cgeo, ctop: scratch, a row
-    per run; finite: scratch per active body."""
+    per run; finite: scratch per active body. With clumps, wlast[b, w] (``planes_touched``):
+    whether a sphere of body b touched plane w in the last step; a clump that did not, whose
+    centre is farther from the plane than its bounding radius, skips its spheres there (none
+    of them touches it, and their histories are zero already: the same bits)."""
     for c in prange(nchunks):                       # an int64 c: one compiled chunk for any loop
         body_forces_chunk(np.int64(c), t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls,
-                          mesh, materials, abody, na, nchunks, bstart, etouch, eslot, place, cid, cgeo, ctop, finite)
+                          mesh, materials, abody, na, nchunks, bstart, etouch, eslot, place, wlast, cid, cgeo, ctop,
+                          finite)
     wtop = mtop = 0.0
     bad = 0.0
     for c in range(nchunks):
@@ -950,6 +978,9 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, threads, bodies, sphere
     pside, pentry = np.empty(cap, np.int64), np.empty((cap, 2), np.int64)
     etouch, eslot = np.zeros(2 * cap, np.bool_), np.empty((2 * cap, 7))
     place = np.empty((nw, 9))
+    wlast = np.zeros((nb if CLUMPS and WALLS else 0, nw), np.bool_)
+    if CLUMPS and WALLS:
+        planes_touched(spheres.first, walls.history, wlast)
     rot = np.empty((nchunks, ROT_ROWS, nb if CLUMPS else 0))
     rbody = np.empty((nchunks, nb if CLUMPS else 0), np.int64)
     cid, cgeo = np.empty((nchunks, MAX_WIRE_CONTACTS), np.int64), np.empty((nchunks, MAX_WIRE_CONTACTS, 5))
@@ -983,8 +1014,8 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, threads, bodies, sphere
         if WALLS:
             wall_places(walls, t1, place)
         wtop, mtop, bad = body_forces(t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls,
-                                      mesh, materials, abody, na, nchunks, bstart, etouch, eslot, place, cid, cgeo,
-                                      ctop, finite)
+                                      mesh, materials, abody, na, nchunks, bstart, etouch, eslot, place, wlast, cid,
+                                      cgeo, ctop, finite)
         if WALLS:
             if wtop > overlap_limit:
                 i, r = first_wall_over(overlap_limit, spheres, place, walls.normal, asph, nsa)
