@@ -427,11 +427,13 @@ def main(argv=None):
                            not a.no_liggghts and shutil.which("liggghts") is not None)
         print(text)
         save_text(text, "order.md")
+        readme.update(with_pictures=False)           # the README's and the speed page's blocks
         return
     if a.only_compile:
         text = compile_table(a.first_test)
         print(text)
         save_text(text, "compile.md")
+        readme.update(with_pictures=False)
         return
     with_l = not a.no_liggghts and shutil.which("liggghts") is not None
     if a.only_screen_codes:
