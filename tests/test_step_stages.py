@@ -196,7 +196,8 @@ def test_the_forces_are_the_same_bits_in_any_number_of_chunks():
         assert (cover == -1).all()
         stages.body_forces(t1, e.dt, *run.gravity, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, bodies, spheres, walls, mesh, materials,
                            abody, abody.size, nchunks, bstart, etouch, eslot, place,
-                           np.ones((e.bstate.size, walls.point.shape[0]), np.bool_), np.empty((nchunks, 8), np.int64), np.empty((nchunks, 8, 5)), np.empty((nchunks, 3)),
+                           np.ones((e.bstate.size, walls.point.shape[0]), np.bool_),
+                           np.empty((nchunks, 8), np.int64), np.empty((nchunks, 8, 5)), np.empty((nchunks, 3)),
                            np.empty(e.bstate.size, np.bool_))
         results[nchunks] = (np.concatenate([e.bforce.ravel(), e.btorque.ravel(), e.broll, e.phist.ravel(),
                                             e.whist.ravel(), e.bv.ravel(), e.bw.ravel()]), etouch[:bstart[-1]].sum())

@@ -13,11 +13,12 @@ and ``split_pairs``, ``pair_forces``, and ``body_forces`` (planes and wires, the
 half kick). Three of them loop over the particles in parallel on threads: each such loop costs
 the threads a start and a wait (a few microseconds), so the work of a body is done in as few
 of them as the order of the forces allows. The contact law of a sphere on a plane or a wire
-(``flat_force``) is compiled on its own, once for both loops that call it. The normal damping of each contact is
-implicit in the end-of-step normal velocity, which keeps the restitution of short, strongly
-damped contacts accurate; the other forces on the two bodies enter that velocity from the last
-step (each body's ``prev_force``, less the contact's own normal force of the last step, kept in
-its history), so a contact at rest carries its load by its elastic force alone.
+(``flat_force``) is compiled on its own, once for both loops that call it. The normal damping
+of each contact is implicit in the end-of-step normal velocity, which keeps the restitution of
+short, strongly damped contacts accurate; the other forces on the two bodies enter that
+velocity from the last step (each body's ``prev_force``, less the contact's own normal force of
+the last step, kept in its history), so a contact at rest carries its load by its elastic force
+alone.
 
 Every force on a body is summed in one fixed order, whatever the number of threads: its pair
 forces in ascending pair order, then the planes', then the wires'. ``pair_forces`` runs the
