@@ -758,7 +758,12 @@ def planes_touched(first, whist, wlast):
 @inline
 def free_wire_slots(i, ids, row, nc, mids, mhist):
     """Free sphere i's history slots of the wires it no longer touches (``ids[row, :nc]``:
-    those it touches now)."""
+    those it touches now); a sphere that holds none (most) is seen in one pass over its row."""
+    held = 0
+    for sl in range(MAX_WIRE_CONTACTS):
+        held |= mids[i, sl] >= 0
+    if held == 0:
+        return
     for sl in range(MAX_WIRE_CONTACTS):
         if mids[i, sl] >= 0:
             touched = False
