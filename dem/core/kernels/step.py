@@ -885,7 +885,14 @@ def body_forces_chunk(c, t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodie
                         mhist[s, sl_, 0], mhist[s, sl_, 1], mhist[s, sl_, 2] = hx, hy, hz
                     mhist[s, sl_, NORMAL_FORCE] = fnt
                     add_to_body(b, fx, fy, fz, tx, ty, tz, roll, bforce, btorque, broll)
-        kick(b, 0.5 * dt, gx, gy, gz, bv, bw, bq, bmass, binertia, bforce, btorque, broll)   # every force is in
+    # every force is in: the second half kicks, in a loop of their own (a body's kick waits on
+    # its forces, a chain of divisions and a square root; fused into the loop above, it held up
+    # the next body's forces: bed8000 on one thread, +10 % a step; the same bits)
+    for ia in range((c * na) // nchunks, ((c + 1) * na) // nchunks):
+        b = abody[ia]
+        if bstate[b] != ACTIVE:
+            continue
+        kick(b, 0.5 * dt, gx, gy, gz, bv, bw, bq, bmass, binertia, bforce, btorque, broll)
         if not (math.isfinite(bv[b, 0]) and math.isfinite(bv[b, 1]) and math.isfinite(bv[b, 2])
                 and math.isfinite(bw[b, 0]) and math.isfinite(bw[b, 1]) and math.isfinite(bw[b, 2])):
             finite[ia] = False
