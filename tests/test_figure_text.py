@@ -159,6 +159,17 @@ def test_the_bench_figure_ticks_every_size_and_says_what_two_processes_count():
     plt.close(fig)
 
 
+def test_the_bench_figure_draws_the_shallow_and_the_deep_bed_in_panels_of_their_own():
+    rows = [{"n": n, "deep": deep, "depth": 3e-3 if not deep else 12e-3, "core": 4e6 + deep * 1e6}
+            for deep in (False, True) for n in (8000, 32000)]
+    fig = plot.bench(rows)
+    assert [ax.get_title() for ax in fig.axes] == ["shallow bed, 3 mm", "deep bed, 12 mm"]
+    for ax, rate in zip(fig.axes, (4.0, 5.0)):
+        assert list(ax.get_xticks()) == [8000, 32000]
+        assert [list(line.get_ydata()) for line in ax.get_lines()] == [[rate, rate]]
+    plt.close(fig)
+
+
 def test_a_sweeps_legend_says_how_many_seeds_each_mean_rests_on():
     from dem.faces.plot import seed_counts
     assert seed_counts("frequency", [15, 20, 25], [3, 3, 3]) == "mean ± 1 sd of 3 seeds"

@@ -667,20 +667,29 @@ BENCH_SERIES = (("core", "this engine, one run on one thread, one core", "C0", "
 
 def bench(rows):
     """``make bench``'s figure: the sphere-steps per second of a bed of sand at rest against
-    its number of spheres N (a tick at each size measured), this engine and LIGGGHTS, on one
-    core (the same core, taking turns) and on the whole machine (one run on two threads or
-    two MPI ranks; two runs at once, one per process, as a campaign runs them, summed)."""
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
-    n = [r["n"] for r in rows]
-    for key, label, color, style in BENCH_SERIES:
-        if all(key in r for r in rows):
-            ax.plot(n, [r[key] / 1e6 for r in rows], style, color=color, label=label)
-    ax.set(xscale="log", xlabel="number of spheres N", ylabel="million sphere-steps per second")
-    ax.set_xticks(n, [f"{v:,}".replace(",", " ") for v in n])
-    ax.xaxis.set_minor_locator(plt.NullLocator())
-    ax.set_ylim(bottom=0)
+    its number of spheres N (a tick at each size measured), a panel per bed (shallow, deep:
+    a row's ``deep``, shallow where it has none), this engine and LIGGGHTS, on one core (the
+    same core, taking turns) and on the whole machine (one run on two threads or two MPI
+    ranks; two runs at once, one per process, as a campaign runs them, summed)."""
+    kinds = [k for k in (False, True) if any(r.get("deep", False) == k for r in rows)]
+    fig, axes = plt.subplots(1, len(kinds), figsize=(4.6 * len(kinds) + 1.8, 4.2), sharey=True, squeeze=False)
+    for ax, deep in zip(axes[0], kinds):
+        bed = [r for r in rows if r.get("deep", False) == deep]
+        n = [r["n"] for r in bed]
+        for key, label, color, style in BENCH_SERIES:
+            if all(key in r for r in bed):
+                ax.plot(n, [r[key] / 1e6 for r in bed], style, color=color, label=label)
+        depth = [r["depth"] for r in bed if "depth" in r]
+        name = "deep bed" if deep else "shallow bed"
+        ax.set(xscale="log", xlabel="number of spheres N", title=f"{name}, {1e3 * np.mean(depth):.0f} mm" if depth
+               else name)
+        ax.set_xticks(n, [f"{v:,}".replace(",", " ") for v in n])
+        ax.xaxis.set_minor_locator(plt.NullLocator())
+        ax.set_xlim(min(n) / 1.6, max(n) * 1.6)
+        ax.set_ylim(bottom=0)
+    axes[0][0].set_ylabel("million sphere-steps per second")
     finish(fig, "Speed against size: a bed of sand grains at rest",
            "sand grains 0.4–1.2 mm come to rest on a steel floor, dt = 1 µs; sphere-steps per second: spheres × "
            "time steps / wall time; a single run uses the cores as threads (or ranks), a campaign as processes",
-           legend=ax.get_legend_handles_labels(), ncol=1)
+           legend=axes[0][0].get_legend_handles_labels(), ncol=2 if len(kinds) > 1 else 1)
     return fig

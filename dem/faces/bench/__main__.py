@@ -1,9 +1,9 @@
 """``make bench``: throughput (sphere-steps per second) and memory of the engine, beside LIGGGHTS.
 
-Tables: the settle scene at 2 000, 8 000, 32 000 spheres; the same beds on a plane vibrating at
-20 Hz, 2 mm, 45°; the cost of each effect switched on and off; and, when Debian's ``liggghts``
-is installed, the settle scene run by LIGGGHTS on the same particles, dt and skin, and the
-screen in both codes (the cross-code centre scene's first ``--screen-seconds``, one core each).
+Tables: the settle scene, a shallow and a deep bed of 8 000 and 32 000 spheres; the same beds
+on a plane vibrating at 20 Hz, 2 mm, 45°; the cost of each effect switched on and off; and,
+when Debian's ``liggghts`` is installed, the settle scene run by LIGGGHTS on the same
+particles, dt and skin, and the screen in both codes (the cross-code centre scene's first ``--screen-seconds``, one core each).
 Numba compile time is reported apart from run time, and the step's compile in a new process
 with an empty kernel cache (cold) and in a second one that loads it (warm).
 """
@@ -27,7 +27,7 @@ from dem.faces.figures import save_figure, save_text
 from . import limit, liggghts
 from .compile import compile_table
 from .waiting import spin_rates
-from .beds import DT, SKIN, TABLE1, Interaction, bed_scene, settled_bed, shuffled
+from .beds import BASE, DEEP, DT, LAYERS, SKIN, TABLE1, Interaction, bed_scene, settled_bed, shuffled
 
 SETTLE_SPHERE_STEPS = 10_000_000   # sphere-steps of each code on the prepared bed before timing
 LIMIT_SIZE = 8000                  # the bed of the limit table
@@ -68,12 +68,13 @@ def timed(*engines: Engine, steps: int, rounds: int = ROUNDS) -> list:
     return best
 
 
-def bed_rate(n: int, settle: int, steps: int, rounds: int = ROUNDS, cpu: int | None = None) -> float:
-    """Sphere-steps per second of one settle bed of n spheres, serial (a process of
-    ``machine_rate`` or ``one_core``), on the core ``cpu`` alone where given."""
+def bed_rate(n: int, settle: int, steps: int, rounds: int = ROUNDS, cpu: int | None = None,
+             deep: bool = False) -> float:
+    """Sphere-steps per second of one settle bed of n spheres (``settled_bed``), serial (a
+    process of ``machine_rate`` or ``one_core``), on the core ``cpu`` alone where given."""
     if cpu is not None:
         os.sched_setaffinity(0, {cpu})
-    d, p, lo, hi = settled_bed(n)
+    d, p, lo, hi = settled_bed(n, deep=deep)
     e = Engine(bed_scene(d, p, lo, hi))
     e.advance(settle)
     return timed(e, steps=steps, rounds=rounds)[0]
@@ -86,15 +87,31 @@ def in_new_process(fn, *args):
         return pool.submit(fn, *args).result()
 
 
+def machine() -> str:
+    """This machine in words: the processor's model name (/proc/cpuinfo, where there is one),
+    the CPU that numba compiles for (LLVM's name of the host) and the cores this process may use."""
+    import platform
+
+    from llvmlite import binding
+    model = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as f:
+            model = next((line.split(":", 1)[1].strip() for line in f if line.startswith("model name")), model)
+    except OSError:
+        pass
+    return f"{model} (compiled for {binding.get_host_cpu_name()}), {len(cores())} cores"
+
+
 def cores() -> list:
     """The cores this process may use, ascending."""
     return sorted(os.sched_getaffinity(0))
 
 
-def liggghts_rate(n: int, settle: int, steps: int, processes: int, rounds: int, cpu: int | None = None) -> float:
-    """LIGGGHTS' sphere-steps per second on the settle bed of n spheres (``liggghts.run_settle``
-    in a scratch folder)."""
-    d, p, lo, hi = settled_bed(n)
+def liggghts_rate(n: int, settle: int, steps: int, processes: int, rounds: int, cpu: int | None = None,
+                  deep: bool = False) -> float:
+    """LIGGGHTS' sphere-steps per second on the settle bed of n spheres (``settled_bed``;
+    ``liggghts.run_settle`` in a scratch folder)."""
+    d, p, lo, hi = settled_bed(n, deep=deep)
     work = tempfile.mkdtemp(prefix="liggghts-")
     try:
         return liggghts.run_settle(d, p, lo, (hi[0], hi[1], hi[2] + 0.02), DT, settle, steps, SKIN, work,
@@ -103,32 +120,35 @@ def liggghts_rate(n: int, settle: int, steps: int, processes: int, rounds: int, 
         shutil.rmtree(work, ignore_errors=True)
 
 
-def one_core(n: int, settle: int, steps: int, with_liggghts: bool, cpu: int) -> dict:
+def one_core(n: int, settle: int, steps: int, with_liggghts: bool, cpu: int, deep: bool = False) -> dict:
     """Serial sphere-steps per second of the settle bed on core ``cpu`` alone: this engine
     and LIGGGHTS (one rank) taking turns, ROUNDS rounds of steps / ROUNDS each in new
     processes, each code's fastest round counting; so a neighbour that slows the core slows
     both codes alike."""
     best = {"engine": 0.0, "liggghts": 0.0}
     for _ in range(ROUNDS):
-        best["engine"] = max(best["engine"], in_new_process(bed_rate, n, settle, steps // ROUNDS, 1, cpu))
+        best["engine"] = max(best["engine"], in_new_process(bed_rate, n, settle, steps // ROUNDS, 1, cpu, deep))
         if with_liggghts:
-            best["liggghts"] = max(best["liggghts"], liggghts_rate(n, settle, steps // ROUNDS, 1, 1, cpu))
+            best["liggghts"] = max(best["liggghts"], liggghts_rate(n, settle, steps // ROUNDS, 1, 1, cpu, deep))
     return best
 
 
-def machine_rate(n: int, settle: int, steps: int, processes: int) -> float:
+def machine_rate(n: int, settle: int, steps: int, processes: int, deep: bool = False) -> float:
     """Sphere-steps per second of the machine: ``processes`` beds at once, one per process
     (how a campaign uses the cores), summed."""
     from concurrent.futures import ProcessPoolExecutor
     with ProcessPoolExecutor(processes) as pool:
-        return sum(pool.map(bed_rate, [n] * processes, [settle] * processes, [steps] * processes))
+        return sum(pool.map(bed_rate, [n] * processes, [settle] * processes, [steps] * processes,
+                            [ROUNDS] * processes, [None] * processes, [deep] * processes))
 
 
-def settle_table(sizes, settle_budget, step_budget, with_liggghts):
+def settle_table(beds, settle_budget, step_budget, with_liggghts):
+    """A row per bed (n, deep) of ``settled_bed``: the engine serial, on 2 threads, on the
+    vibrating plane, as 2 processes, on one core beside LIGGGHTS (one rank, two ranks)."""
     rows = []
-    for n in sizes:
+    for n, deep in beds:
         settle, steps = steps_for(n, settle_budget), steps_for(n, step_budget)
-        d, p, lo, hi = settled_bed(n)
+        d, p, lo, hi = settled_bed(n, deep=deep)
         e = Engine(bed_scene(d, p, lo, hi))
         t = time.perf_counter()
         e.advance(1)
@@ -144,15 +164,15 @@ def settle_table(sizes, settle_budget, step_budget, with_liggghts):
         vib_threaded = twin(vib, 2)
         vib_threaded.advance(1)
         vib_rate, vib_threads_rate = timed(vib, vib_threaded, steps=steps)
-        row = dict(n=n, steps=steps, compile_s=compile_s, settle=settle_rate, threads_2=threads_rate,
-                   vibrating=vib_rate, vibrating_2=vib_threads_rate,
+        row = dict(n=n, deep=deep, depth=float(np.max(e.bx[:, 2] + 0.5 * d)), steps=steps, compile_s=compile_s,
+                   settle=settle_rate, threads_2=threads_rate, vibrating=vib_rate, vibrating_2=vib_threads_rate,
                    ke=ke_settled, mbytes=engine_bytes(e) / 1e6, pairs=int(e.counters[PAIR_COUNT]),
-                   settle_2=machine_rate(n, settle, steps, 2))
-        core = one_core(n, settle, steps, with_liggghts, cores()[0])
+                   settle_2=machine_rate(n, settle, steps, 2, deep))
+        core = one_core(n, settle, steps, with_liggghts, cores()[0], deep)
         row["core"] = core["engine"]
         if with_liggghts:
             row["liggghts"] = core["liggghts"]
-            row["liggghts_2"] = liggghts_rate(n, settle, steps, 2, ROUNDS)
+            row["liggghts_2"] = liggghts_rate(n, settle, steps, 2, ROUNDS, deep=deep)
         rows.append(row)
         print_row(row, with_liggghts)
     return rows
@@ -165,7 +185,7 @@ def order_table(n: int, settle: int, steps: int, with_liggghts: bool) -> str:
     profile``'s stages, µs per step). Markdown."""
     from .profile import profile
     d0, p0, lo, hi = settled_bed(n)
-    lines = [f"The bed's storage order ({n} spheres settled, the same packing; M sphere-steps/s; "
+    lines = [f"The bed's storage order ({n} spheres settled, the same packing; {machine()}; M sphere-steps/s; "
              "the lattice stores a layer's rows one after the other, a random insertion or another "
              "code's file in no order)\n",
              "| order | 1 thread | 2 threads | ×2 threads | pair sides summed in slots | "
@@ -219,7 +239,7 @@ def out(line: str = ""):
 
 
 def print_row(r, with_liggghts):
-    line = (f"| {r['n']:>6} | {r['steps']:>6} | {r['ke']:.1e} | {r['settle'] / 1e6:8.2f} | "
+    line = (f"| {'deep' if r['deep'] else 'shallow'}, {r['depth'] * 1e3:.0f} mm | {r['n']:>6} | {r['steps']:>6} | {r['ke']:.1e} | {r['settle'] / 1e6:8.2f} | "
             f"{r['threads_2'] / 1e6:8.2f} | {r['threads_2'] / r['settle']:5.2f} | "
             f"{r['vibrating'] / 1e6:8.2f} | {r['vibrating_2'] / 1e6:8.2f} | {r['vibrating_2'] / r['vibrating']:5.2f} | "
             f"{r['settle_2'] / 1e6:8.2f} | {r['mbytes']:7.1f} | {r['pairs']:>7} | {r['compile_s']:6.1f} | "
@@ -362,7 +382,7 @@ def limit_table(rows, n: int) -> str:
     one contact times that share: the listed pairs apart cost it nothing, so it is a lower
     bound), scalar and vectorised; returns the table as markdown."""
     from scipy.spatial import cKDTree
-    row = next(r for r in rows if r["n"] == n)
+    row = next(r for r in rows if r["n"] == n and not r.get("deep"))
     d, p, lo, hi = settled_bed(n)
     e = Engine(bed_scene(d, p, lo, hi))
     size = np.subtract(hi, lo)
@@ -398,8 +418,10 @@ def limit_table(rows, n: int) -> str:
 
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m dem.faces.bench", description=__doc__)
-    ap.add_argument("--sizes", type=int, nargs="+", default=[2000, 8000, 32000, 128000],
-                    help="beds of 2000 × 4^k spheres")
+    ap.add_argument("--sizes", type=int, nargs="+", default=[8000, 32000],
+                    help=f"shallow beds of {BASE} × 4^k spheres")
+    ap.add_argument("--deep-sizes", type=int, nargs="*", default=[8000, 32000],
+                    help=f"deep beds of {DEEP * BASE} × 4^k spheres")
     ap.add_argument("--settle-sphere-steps", type=int, default=SETTLE_SPHERE_STEPS)
     ap.add_argument("--sphere-steps", type=int, default=TIMED_SPHERE_STEPS,
                     help="sphere-steps timed per bed (steps = this / N, at least 200)")
@@ -454,8 +476,10 @@ def main(argv=None):
         save_text(text, "limit.md")
         readme.update(with_pictures=False)
         return
-    out(f"Settle scene: polydisperse sand 0.4–1.2 mm on steel, periodic x, y, a bed at rest "
-          f"(a ~10-layer lattice of 2000 collapsed in a preparation run, tiled 2 x 2 for larger N); "
+    out(f"Machine: {machine()}.\n")
+    out(f"Settle scene: polydisperse sand 0.4–1.2 mm on steel, periodic x, y, a bed at rest: shallow "
+          f"(a ~{LAYERS}-layer lattice of {BASE} collapsed in a preparation run, tiled 2 x 2 for larger N) or deep "
+          f"({DEEP} times the spheres and layers on the same square); "
           f"dt = {DT:g} s, skin = "
           f"{SKIN * 1e3:g} mm; each code runs {a.settle_sphere_steps:.0e} sphere-steps on it, then "
           f"{a.sphere_steps:.0e} timed sphere-steps in {ROUNDS} rounds, each code's fastest round "
@@ -464,7 +488,7 @@ def main(argv=None):
           "the machine (2 cores): this engine's threaded step on 2 threads (how a single run uses "
           "the cores; the same results bit for bit), this engine as two beds in two processes at "
           "once (how a campaign runs), LIGGGHTS on two MPI ranks.\n")
-    head = ("|      N | steps | KE/particle settled (J) | settle M/s | settle 2 threads M/s | ×2 threads | "
+    head = ("| bed | N | steps | KE/particle settled (J) | settle M/s | settle 2 threads M/s | ×2 threads | "
             "vibrating M/s | vibrating 2 threads M/s | ×2 threads | 2 processes M/s | MB arrays | pairs | compile s | "
             f"settle on cpu {cores()[0]} M/s |")
     if with_l:
@@ -472,9 +496,10 @@ def main(argv=None):
                  "ratio per machine, 2 processes |")
     out(head)
     out("|" + "|".join("---:" for _ in range(head.count("|") - 1)) + "|")
-    rows = settle_table(a.sizes, a.settle_sphere_steps, a.sphere_steps, with_l)
+    beds = [(n, False) for n in a.sizes] + [(n, True) for n in a.deep_sizes]
+    rows = settle_table(beds, a.settle_sphere_steps, a.sphere_steps, with_l)
     save_figure(plot.bench(rows), "bench")
-    if any(r["n"] == LIMIT_SIZE for r in rows):
+    if any(r["n"] == LIMIT_SIZE and not r["deep"] for r in rows):
         text = limit_table(rows, LIMIT_SIZE)
         out("\n" + text)
         save_text(text, "limit.md")

@@ -20,21 +20,24 @@ D_MIN, D_MAX = 0.4e-3, 1.2e-3     # m
 DT = 1e-6                         # s
 SKIN = 3e-4                       # m
 SPACING = 1.3e-3                  # m, lattice spacing of the initial packing
-LAYERS = 10
-BASE = 2000                       # spheres of the prepared bed
-PREPARE_DT = 1.6e-6               # s, step of the preparation run (its impact limit)
-PREPARE_STEPS = 50_000            # 80 ms: the lattice collapses into a bed at rest
+LAYERS = 10                       # lattice layers of the shallow bed (it settles about 3 mm deep)
+DEEP = 4                          # a deep bed: DEEP times the spheres and layers on the same square
+BASE = 2000                       # spheres of the prepared shallow bed
+#: the preparation run (dt in s, steps) of the shallow and the deep bed: dt at the limit of its
+#: fastest impact, time for the lattice to collapse into a bed at rest (80 ms; 240 ms for the
+#: deep one, which falls about 50 mm)
+PREPARE = {False: (1.6e-6, 50_000), True: (1.2e-6, 200_000)}
 CACHE = BUILD / "bench"
 
 
-def lattice(n: int, seed: int = 0):
-    """Diameters (n,) uniform in 0.4–1.2 mm on a square-base lattice of ~10 layers, every
-    other layer shifted by half a spacing (so the falling spheres do not land on each other
-    in columns) and each sphere by up to 0.05 mm at random.
+def lattice(n: int, seed: int = 0, layers: int = LAYERS):
+    """Diameters (n,) uniform in 0.4–1.2 mm on a square-base lattice of ~``layers`` layers,
+    every other layer shifted by half a spacing (so the falling spheres do not land on each
+    other in columns) and each sphere by up to 0.05 mm at random.
 
     Returns (diameter, position, box_lower, box_upper) in m; the floor is z = 0."""
     rng = np.random.default_rng(seed)
-    side = int(math.ceil(math.sqrt(n / LAYERS)))
+    side = int(math.ceil(math.sqrt(n / layers)))
     layers = int(math.ceil(n / side**2))
     k = np.arange(side**2 * layers)[:n]
     ix, iy, iz = k % side, (k // side) % side, k // side**2
@@ -47,20 +50,25 @@ def lattice(n: int, seed: int = 0):
     return diam, pos, (0.0, 0.0, 0.0), (length, length, top)
 
 
-def settled_bed(n: int, seed: int = 0):
-    """A bed at rest of n = BASE · 4^k spheres: the ``lattice`` of BASE spheres collapsed
+def settled_bed(n: int, seed: int = 0, deep: bool = False):
+    """A bed at rest of n = base · 4^k spheres: the ``lattice`` of base spheres collapsed
     under gravity in a preparation run (cached in build/bench/), tiled 2 × 2 k times in the
-    periodic x–y plane. Returns (diameter, position, box_lower, box_upper) in m."""
-    tiles = int(round(math.log(n / BASE, 4))) if n >= BASE else -1
-    if tiles < 0 or BASE * 4**tiles != n:
-        raise ValueError(f"settled_bed: n = {n} must be {BASE} × 4^k")
-    path = CACHE / f"settled_{BASE}_{seed}_v{MODEL_VERSION}.npz"
-    d, p, lo, hi = lattice(BASE, seed)
+    periodic x–y plane. The shallow bed's base is BASE spheres in LAYERS layers; the deep
+    one's, DEEP times as many in DEEP times the layers on the same square (its preparation
+    runs on two threads: the same bits as on one).
+    Returns (diameter, position, box_lower, box_upper) in m."""
+    base = BASE * (DEEP if deep else 1)
+    tiles = int(round(math.log(n / base, 4))) if n >= base else -1
+    if tiles < 0 or base * 4**tiles != n:
+        raise ValueError(f"settled_bed: n = {n} must be {base} × 4^k for the {'deep' if deep else 'shallow'} bed")
+    path = CACHE / f"settled_{base}_{seed}_v{MODEL_VERSION}.npz"
+    d, p, lo, hi = lattice(base, seed, LAYERS * (DEEP if deep else 1))
     if path.exists():
         p = np.load(path)["position"]
     else:
-        e = Engine(bed_scene(d, p, lo, hi, dt=PREPARE_DT))
-        e.advance(PREPARE_STEPS)
+        dt, steps = PREPARE[deep]
+        e = Engine(bed_scene(d, p, lo, hi, dt=dt), threads=2 if deep else 1)
+        e.advance(steps)
         CACHE.mkdir(parents=True, exist_ok=True)
         p = e.bx.copy()
         np.savez(path, position=p)
