@@ -14,7 +14,10 @@ import numpy as np
 from dem.banana.presets import DECK, PARTICLE, PARTICLE_DECK, PARTICLE_PARTICLE
 from dem.core import liggghts
 
+#: the ranks split the bed in x and y only (LIGGGHTS' default grid splits the longest side of the
+#: box, the height above a deep bed, and leaves one rank all the spheres)
 _SCRIPT = liggghts.HEADER + """\
+processors      * * 1
 read_data       {data}
 neighbor        {skin!r} bin
 neigh_modify    delay 0
