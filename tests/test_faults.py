@@ -1,6 +1,7 @@
 """Faults: a run killed with SIGKILL resumes from its checkpoint bit for bit; a campaign killed
 at a random moment leaves no partial file and a rerun completes it; a run whose dask worker
-is killed is retried and completes.
+is killed is retried and completes, and a serial run does not wait for the numba lock that a
+killed process left taken.
 
 Real processes, real SIGKILL, a real dask.distributed LocalCluster, real netCDF files under
 ``tmp_path``. The processes are forked from this one after the kernel is compiled here, so
@@ -177,6 +178,49 @@ def test_figures_and_tables_killed_mid_write_stay_whole(tmp_path):
     save_figure(fig, "figure", folder)
     save_table(df, "table", folder)
     assert sorted(p.name for p in folder.iterdir()) == sorted(p.name for p in whole)
+
+
+def _hold_numba_thread_lock(held):
+    """Take numba's threading-layer lock (shared with the other forks of this process's
+    parent), say so, and keep it."""
+    from numba.np.ufunc import parallel
+    parallel._backend_init_process_lock.acquire()
+    held.set()
+    time.sleep(3600)
+
+
+def _nanny_of_a_killed_lock_holder():
+    """As a dask nanny whose worker died in a numba thread call: give this process (and its
+    forks) a numba lock of its own, fork a process that takes it and kill that one, then fork
+    a serial run of RUN. Exit code: 0 the run stepped, 2 it still waits after 120 s, 3 it
+    failed, 4 the lock was not left taken."""
+    import numba
+    from numba.np.ufunc import parallel
+    numba.get_num_threads()
+    parallel._backend_init_process_lock = multiprocessing.get_context("fork").RLock()   # not the test's
+    held = multiprocessing.get_context("fork").Event()
+    holder = _fork(partial(_hold_numba_thread_lock, held))
+    held.wait(60)
+    _kill(holder)
+    if parallel._backend_init_process_lock.acquire(timeout=0.5):
+        os._exit(4)
+    runner = _fork(lambda: Engine(RUN.scene()).advance(10))
+    runner.join(120)
+    if runner.is_alive():
+        _kill(runner)
+        os._exit(2)
+    os._exit(0 if runner.exitcode == 0 else 3)
+
+
+def test_a_serial_step_forked_after_a_process_died_holding_numbas_thread_lock_still_runs(reference):
+    """A process killed while it held numba's threading-layer lock (as a dask worker killed in
+    a numba thread call) leaves that lock taken for every other fork of its parent (the nanny):
+    a serial run forked after it steps, for it never takes that lock (``Engine.advance`` sets
+    numba's thread count for the threaded step only). The nanny is a fork of its own, so this
+    process's lock stays free."""
+    nanny = _fork(_nanny_of_a_killed_lock_holder)
+    nanny.join(300)
+    assert nanny.exitcode == 0
 
 
 def _kill_worker_when(path, pids, record):

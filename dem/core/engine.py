@@ -206,16 +206,23 @@ class Engine:
         first = step not in self._compiled
         resume = False
         done_total = 0
+        # only the threaded step sets numba's thread count: each of numba's thread calls takes
+        # its threading layer's lock, shared by every process forked from one parent, and a
+        # process killed while holding it (a dask worker its nanny restarts) would leave the
+        # next one waiting for it forever
+        threaded = step is self._threaded
+        threads = self.threads if threaded else 1
         while True:
-            outer = numba.get_num_threads()
-            threads = self.threads if step is self._threaded else 1
-            numba.set_num_threads(threads)
+            outer = numba.get_num_threads() if threaded else 0
+            if threaded:
+                numba.set_num_threads(threads)
             try:
                 status, index, done, ratio = step(
                     nsteps - done_total, self.time + done_total * self.dt, self.dt, resume, self.skin,
                     self.scene.overlap_limit, threads, *self.records())
             finally:
-                numba.set_num_threads(outer)
+                if threaded:
+                    numba.set_num_threads(outer)
             self.max_overlap_ratio = max(self.max_overlap_ratio, ratio)
             if first:
                 first = False

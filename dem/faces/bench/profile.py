@@ -92,21 +92,22 @@ def cycles_per_second() -> float:
 
 
 def engine_for(scene: str, threads: int) -> Engine:
-    """An engine on ``scene``: bedN (the bench's settle bed of N spheres at rest), vibN (it on
-    the vibrating plane), screen-FIDELITY (the screen at 22 Hz, 2.2 mm, 39°, fed for 0.5 s)."""
+    """An engine on ``scene``: bedN (the bench's shallow settle bed of N spheres at rest), deepN
+    (its deep one), vibN (the shallow bed on the vibrating plane), screen-FIDELITY (the screen
+    at 22 Hz, 2.2 mm, 39°, fed for 0.5 s)."""
     if scene.startswith("screen-"):
         from dem.banana.presets import banana_screen
         e = Engine(banana_screen(22.0, 2.2, 39.0, fidelity=scene[len("screen-"):]), threads=threads)
         e.advance(round(0.5 / e.dt))
         return e
     from .beds import bed_scene, settled_bed
-    for kind in ("bed", "vib"):
+    for kind in ("bed", "deep", "vib"):
         if scene.startswith(kind) and scene[len(kind):].isdigit():
-            e = Engine(bed_scene(*settled_bed(int(scene[len(kind):])), vibrating=kind == "vib", duration=1.0),
-                       threads=threads)
+            bed = settled_bed(int(scene[len(kind):]), deep=kind == "deep")
+            e = Engine(bed_scene(*bed, vibrating=kind == "vib", duration=1.0), threads=threads)
             e.advance(300)
             return e
-    raise ValueError(f"scene = {scene!r}; allowed: bedN, vibN (N spheres), screen-quick, screen-standard, "
+    raise ValueError(f"scene = {scene!r}; allowed: bedN, deepN, vibN (N spheres), screen-quick, screen-standard, "
                      "screen-paper")
 
 
