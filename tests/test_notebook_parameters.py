@@ -3,11 +3,13 @@ relative figures_dir is the project's; without one, a rerun at other parameters 
 build/figures/<label>/, says so on the terminal and leaves the shipped figures alone; list
 values typed after -p parse; a misspelt name stops the notebook and names the notebook's
 parameters. ``make reproduce``'s notebook runs show the cells' warnings on the terminal and no
-kernel chatter. Real papermill runs in the project's kernel (the quick 22 Hz, 2.2 mm, 39° run
+kernel chatter, and a notebook whose kernel dies at its start (its port taken) starts again on
+new ports. Real papermill runs in the project's kernel (the quick 22 Hz, 2.2 mm, 39° run
 of seed 0 is shipped, so nothing is simulated). Each parameter names its type for papermill's
 help."""
 import ast
 import shutil
+import socket
 import subprocess
 import sys
 import uuid
@@ -17,6 +19,7 @@ import nbformat
 import papermill
 
 from dem.faces.parameters import BUILD, CHECKS, FIGURES, ROOT
+from dem.faces.reproduce import QuietKernelManager, execute
 
 PAPERMILL = [sys.executable, "-m", "papermill", "-k", "banana-dem", "--no-progress-bar"]
 NOTEBOOK = str(ROOT / "notebooks" / "sieve_analysis.ipynb")
@@ -102,6 +105,38 @@ def test_make_reproduces_notebook_runs_show_the_cells_warnings_once_and_no_kerne
                            capture_output=True, text=True, timeout=600)
     assert plain.returncode == 0, plain.stderr[-2000:]
     assert "without encryption" not in plain.stderr      # a plain papermill run: the kernel is on the loopback
+
+
+class _FirstShellPortTaken(QuietKernelManager):
+    """Fault injection: the first kernel it starts finds its shell port taken, by a socket bound
+    here after jupyter_client picked the port and released it, as a kernel another process
+    starts at the same moment can take it; that kernel dies before it answers."""
+    starts, taken = [], []
+
+    def write_connection_file(self, **kwargs):
+        super().write_connection_file(**kwargs)
+        _FirstShellPortTaken.starts.append(self.shell_port)
+        if not _FirstShellPortTaken.taken:
+            sock = socket.socket()
+            sock.bind((self.ip, self.shell_port))
+            sock.listen()
+            _FirstShellPortTaken.taken.append(sock)
+
+
+def test_a_notebook_whose_kernel_dies_at_its_start_on_a_taken_port_runs_on_new_ports(tmp_path):
+    notebook, out = tmp_path / "one.ipynb", tmp_path / "out.ipynb"
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [nbformat.v4.new_code_cell("print(6 * 7)")]
+    nbformat.write(nb, notebook)
+    try:
+        execute(notebook, out, {}, manager=_FirstShellPortTaken)
+    finally:
+        for sock in _FirstShellPortTaken.taken:
+            sock.close()
+    starts = _FirstShellPortTaken.starts
+    assert len(starts) == 2 and starts[1] != starts[0]         # died on the taken port, ran on another
+    [cell] = nbformat.read(out, as_version=4).cells
+    assert cell.outputs[0]["text"] == "42\n"
 
 
 #: the type a parameter's comment names, as a check of its default value

@@ -54,12 +54,27 @@ def warnings_of(notebook) -> list:
             if o.get("output_type") == "stream" and o.get("name") == "stderr"]
 
 
-def execute(notebook: Path, out: Path, params: dict) -> list:
-    """Run ``notebook`` with papermill into ``out`` (from notebooks/); returns what its cells
+#: starts of a notebook's kernel before one that dies at its start is an error: jupyter_client
+#: picks a kernel's ports by binding and releasing them, so a kernel another process starts at
+#: the same moment can take one of them first, and this one dies before it answers (papermill
+#: issue 511); no cell has run then, and the notebook starts again on new ports
+KERNEL_STARTS = 3
+DIED_AT_START = "Kernel died before replying to kernel_info"
+
+
+def execute(notebook: Path, out: Path, params: dict, manager=QuietKernelManager) -> list:
+    """Run ``notebook`` with papermill into ``out`` (from notebooks/), its kernel started by
+    ``manager`` (up to KERNEL_STARTS times where it dies at its start); returns what its cells
     warned of (``warnings_of``)."""
     import papermill as pm
-    pm.execute_notebook(str(notebook), str(out), parameters=params, kernel_name=KERNEL,
-                        cwd=str(NOTEBOOKS), progress_bar=False, kernel_manager_class=QuietKernelManager)
+    for start in range(1, KERNEL_STARTS + 1):
+        try:
+            pm.execute_notebook(str(notebook), str(out), parameters=params, kernel_name=KERNEL,
+                                cwd=str(NOTEBOOKS), progress_bar=False, kernel_manager_class=manager)
+            break
+        except RuntimeError as err:
+            if DIED_AT_START not in str(err) or start == KERNEL_STARTS:
+                raise
     return warnings_of(out)
 
 
