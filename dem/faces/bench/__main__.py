@@ -3,7 +3,8 @@
 Tables: the settle scene, a shallow and a deep bed of 8 000 and 32 000 spheres; the same beds
 on a plane vibrating at 20 Hz, 2 mm, 45°; the cost of each effect switched on and off; and,
 when Debian's ``liggghts`` is installed, the settle scene run by LIGGGHTS on the same
-particles, dt and skin, and the screen in both codes (the cross-code centre scene's first ``--screen-seconds``, one core each).
+particles, dt and skin, and the screen in both codes (the cross-code centre scene's first
+``--screen-seconds``, one core each).
 Numba compile time is reported apart from run time, and the step's compile in a new process
 with an empty kernel cache (cold) and in a second one that loads it (warm).
 """
@@ -239,7 +240,8 @@ def out(line: str = ""):
 
 
 def print_row(r, with_liggghts):
-    line = (f"| {'deep' if r['deep'] else 'shallow'}, {r['depth'] * 1e3:.0f} mm | {r['n']:>6} | {r['steps']:>6} | {r['ke']:.1e} | {r['settle'] / 1e6:8.2f} | "
+    line = (f"| {'deep' if r['deep'] else 'shallow'}, {r['depth'] * 1e3:.0f} mm | {r['n']:>6} | {r['steps']:>6} | "
+            f"{r['ke']:.1e} | {r['settle'] / 1e6:8.2f} | "
             f"{r['threads_2'] / 1e6:8.2f} | {r['threads_2'] / r['settle']:5.2f} | "
             f"{r['vibrating'] / 1e6:8.2f} | {r['vibrating_2'] / 1e6:8.2f} | {r['vibrating_2'] / r['vibrating']:5.2f} | "
             f"{r['settle_2'] / 1e6:8.2f} | {r['mbytes']:7.1f} | {r['pairs']:>7} | {r['compile_s']:6.1f} | "

@@ -20,7 +20,7 @@ D_MIN, D_MAX = 0.4e-3, 1.2e-3     # m
 DT = 1e-6                         # s
 SKIN = 3e-4                       # m
 SPACING = 1.3e-3                  # m, lattice spacing of the initial packing
-LAYERS = 10                       # lattice layers of the shallow bed (it settles about 3 mm deep)
+LAYERS = 10                       # lattice layers of the shallow bed (it settles about 4 mm deep)
 DEEP = 4                          # a deep bed: DEEP times the spheres and layers on the same square
 BASE = 2000                       # spheres of the prepared shallow bed
 #: the preparation run (dt in s, steps) of the shallow and the deep bed: dt at the limit of its
