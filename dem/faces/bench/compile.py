@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import resource
+import signal
 import subprocess
 import tempfile
 import time
@@ -45,20 +46,32 @@ def compile_times() -> list:
                 for what, scene, threads in STEPS]
 
 
+#: s, the longest a first ``make test`` may take before the bench stops it (it took 4–7 min)
+FIRST_TEST_LIMIT = 1800
+
+
 def first_test() -> dict:
     """``make test`` in this checkout with an empty kernel cache: wall and CPU seconds (the
-    process tree's) and pytest's closing line."""
+    process tree's) and pytest's closing line. A run past FIRST_TEST_LIMIT is stopped, its
+    whole process group, and raises RuntimeError with its output's tail."""
     with tempfile.TemporaryDirectory(prefix="dem-kernels-") as cache:
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
-        done = subprocess.run(["make", "test"], cwd=ROOT, env={**os.environ, "DEM_KERNEL_CACHE": cache},
-                              capture_output=True, text=True)
+        proc = subprocess.Popen(["make", "test"], cwd=ROOT, env={**os.environ, "DEM_KERNEL_CACHE": cache},
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+        try:
+            stdout = proc.communicate(timeout=FIRST_TEST_LIMIT)[0]
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            stdout = proc.communicate()[0]
+            raise RuntimeError(f"make test with an empty kernel cache ran past {FIRST_TEST_LIMIT} s "
+                               f"(FIRST_TEST_LIMIT) and was stopped:\n{stdout[-3000:]}") from None
         wall = time.perf_counter() - t0
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    if done.returncode != 0:
-        raise RuntimeError(f"make test with an empty kernel cache failed:\n{done.stdout[-3000:]}")
+    if proc.returncode != 0:
+        raise RuntimeError(f"make test with an empty kernel cache failed:\n{stdout[-3000:]}")
     return {"wall": wall, "cpu": (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime),
-            "closing": done.stdout.strip().splitlines()[-1]}
+            "closing": stdout.strip().splitlines()[-1]}
 
 
 def compile_table(with_first_test: bool = False) -> str:
