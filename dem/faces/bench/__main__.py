@@ -17,6 +17,7 @@ import resource
 import shutil
 import tempfile
 import time
+from functools import partial
 
 import numpy as np
 
@@ -139,8 +140,8 @@ def machine_rate(n: int, settle: int, steps: int, processes: int, deep: bool = F
     (how a campaign uses the cores), summed."""
     from concurrent.futures import ProcessPoolExecutor
     with ProcessPoolExecutor(processes) as pool:
-        return sum(pool.map(bed_rate, [n] * processes, [settle] * processes, [steps] * processes,
-                            [ROUNDS] * processes, [None] * processes, [deep] * processes))
+        return sum(pool.map(partial(bed_rate, deep=deep), [n] * processes, [settle] * processes,
+                            [steps] * processes))
 
 
 def settle_table(beds, settle_budget, step_budget, with_liggghts):

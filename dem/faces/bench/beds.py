@@ -57,12 +57,13 @@ def settled_bed(n: int, seed: int = 0, deep: bool = False):
     one's, DEEP times as many in DEEP times the layers on the same square (its preparation
     runs on two threads: the same bits as on one).
     Returns (diameter, position, box_lower, box_upper) in m."""
-    base = BASE * (DEEP if deep else 1)
+    scale = DEEP if deep else 1
+    base = BASE * scale
     tiles = int(round(math.log(n / base, 4))) if n >= base else -1
     if tiles < 0 or base * 4**tiles != n:
         raise ValueError(f"settled_bed: n = {n} must be {base} × 4^k for the {'deep' if deep else 'shallow'} bed")
     path = CACHE / f"settled_{base}_{seed}_v{MODEL_VERSION}.npz"
-    d, p, lo, hi = lattice(base, seed, LAYERS * (DEEP if deep else 1))
+    d, p, lo, hi = lattice(base, seed, LAYERS * scale)
     if path.exists():
         p = np.load(path)["position"]
     else:
