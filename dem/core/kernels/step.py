@@ -540,17 +540,25 @@ def separation(xi, yi, zi, ri, j, sx, srad, length0, length1, length2, per0, per
 
 
 @inline
-def pair_contact(si, sj, dx, dy, dz, r2, dt, estar, gstar, damp, mu, mur, h0, h1, h2, fprev):
+def pair_material(mi, mj, estar, gstar, damp, mu, mur):
+    """The law's numbers of the pair of materials mi, mj: E*, G* (Pa), damping factor, sliding and
+    rolling friction (``dem.core.kernels.records.Materials``; μ_r zero without rolling)."""
+    return estar[mi, mj], gstar[mi, mj], damp[mi, mj], mu[mi, mj], mur[mi, mj] if ROLLING else 0.0
+
+
+@inline
+def pair_contact(si, sj, dx, dy, dz, r2, dt, mat, h0, h1, h2, fprev):
     """The contact of touching spheres i and j (``sphere_state``) at separation (dx, dy, dz),
-    r2 (``separation``), whose normal force of the last step was fprev (N): (overlap (m), the
-    smaller radius (m), force on i (N), torque on i's body and the torque to subtract from j's
-    (N m), rolling capacities of both (N m), new spring (m), normal force (N))."""
-    ri, mi, mass_i, vix, viy, viz, wix, wiy, wiz, cix, ciy, ciz = (si[3], si[4], si[5], si[6], si[7], si[8],
-                                                                   si[9], si[10], si[11], si[12], si[13], si[14])
-    rj, mj, mass_j, vjx, vjy, vjz, wjx, wjy, wjz, cjx, cjy, cjz = (sj[3], sj[4], sj[5], sj[6], sj[7], sj[8],
-                                                                   sj[9], sj[10], sj[11], sj[12], sj[13], sj[14])
-    e_star, g_star, damping, mu_s = estar[mi, mj], gstar[mi, mj], damp[mi, mj], mu[mi, mj]
-    mu_r = mur[mi, mj] if ROLLING else 0.0
+    r2 (``separation``), of materials ``mat`` (``pair_material``), whose normal force of the
+    last step was fprev (N): (overlap (m), the smaller radius (m), force on i (N), torque on i's
+    body and the torque to subtract from j's (N m), rolling capacities of both (N m), new
+    spring (m), normal force (N)). Only the radius, mass, velocities, offset and last force of
+    each sphere's state are read."""
+    ri, mass_i, vix, viy, viz, wix, wiy, wiz, cix, ciy, ciz = (si[3], si[5], si[6], si[7], si[8],
+                                                               si[9], si[10], si[11], si[12], si[13], si[14])
+    rj, mass_j, vjx, vjy, vjz, wjx, wjy, wjz, cjx, cjy, cjz = (sj[3], sj[5], sj[6], sj[7], sj[8],
+                                                               sj[9], sj[10], sj[11], sj[12], sj[13], sj[14])
+    e_star, g_star, damping, mu_s, mu_r = mat
     rs = ri + rj
     dist = math.sqrt(r2)
     if dist > 1e-9 * rs:
@@ -601,10 +609,117 @@ def add_to_body(b, fx, fy, fz, tx, ty, tz, roll, bforce, btorque, broll):
         broll[b] += roll
 
 
+#: contacts in a batch of the pair law (``pair_law``): its inputs and outputs stay in the L1 cache
+BATCH = 64
+#: the rows of a batch's inputs (``put_contact``), each BATCH long: the separation (dx, dy, dz)
+#: and its square, both spheres' states (``put_side``), the materials (``pair_material``), the history
+IN_SEP, IN_I, IN_J, IN_MAT, IN_HIST, LAW_IN = 0, 4, 18, 32, 37, 41
+#: the rows of a batch's outputs: ``pair_contact``'s results
+LAW_OUT = 17
+
+
+@inline
+def put_side(a, row, k, st):
+    """What ``pair_contact`` reads of a sphere's state st (``sphere_state``: radius, body mass,
+    velocity, angular velocity, offset, last force) into rows row … row + 13 of a batch's
+    inputs a (LAW_IN × BATCH), contact k."""
+    a[row, k], a[row + 1, k], a[row + 2, k], a[row + 3, k], a[row + 4, k] = st[3], st[5], st[6], st[7], st[8]
+    a[row + 5, k], a[row + 6, k], a[row + 7, k] = st[9], st[10], st[11]
+    if CLUMPS:                                   # else the law reads no offset
+        a[row + 8, k], a[row + 9, k], a[row + 10, k] = st[12], st[13], st[14]
+    a[row + 11, k], a[row + 12, k], a[row + 13, k] = st[15], st[16], st[17]
+
+
+@inline
+def put_contact(a, k, dx, dy, dz, r2, si, sj, mat, h0, h1, h2, fprev):
+    """Contact k of a batch's inputs a (LAW_IN × BATCH): the arguments of ``pair_contact``."""
+    a[IN_SEP, k], a[IN_SEP + 1, k], a[IN_SEP + 2, k], a[IN_SEP + 3, k] = dx, dy, dz, r2
+    put_side(a, IN_I, k, si)
+    put_side(a, IN_J, k, sj)
+    a[IN_MAT, k], a[IN_MAT + 1, k], a[IN_MAT + 2, k], a[IN_MAT + 3, k], a[IN_MAT + 4, k] = mat
+    a[IN_HIST, k], a[IN_HIST + 1, k], a[IN_HIST + 2, k], a[IN_HIST + 3, k] = h0, h1, h2, fprev
+
+
+@inline
+def side_of(a, row, k):
+    """The sphere state of contact k in rows row … row + 13 of a batch's inputs a (``put_side``),
+    as ``sphere_state`` lays it out (position and material, which the law does not read, zero)."""
+    return (0.0, 0.0, 0.0, a[row * BATCH + k], 0, a[(row + 1) * BATCH + k], a[(row + 2) * BATCH + k],
+            a[(row + 3) * BATCH + k], a[(row + 4) * BATCH + k], a[(row + 5) * BATCH + k],
+            a[(row + 6) * BATCH + k], a[(row + 7) * BATCH + k], a[(row + 8) * BATCH + k],
+            a[(row + 9) * BATCH + k], a[(row + 10) * BATCH + k], a[(row + 11) * BATCH + k],
+            a[(row + 12) * BATCH + k], a[(row + 13) * BATCH + k])
+
+
+@inline
+def law_scratch(nchunks):
+    """A batch's inputs, outputs and pairs, a row per chunk (``pair_forces_chunk``)."""
+    return (np.empty((nchunks, LAW_IN * BATCH)), np.empty((nchunks, LAW_OUT * BATCH)),
+            np.empty((nchunks, 3 * BATCH), np.int64))
+
+
+@lean_kernel
+def pair_law(n, dt, a, o):
+    """``pair_contact`` for contacts 0 … n − 1 of a batch: a, their inputs (``put_contact``); o,
+    LAW_OUT rows of BATCH, its results. One loop whose every branch is a choice of numbers and
+    whose rows lie at fixed distances, so the compiler runs it over several contacts at once in
+    SIMD registers; each contact gets the numbers ``pair_contact`` alone gives, bit for bit."""
+    for k in range(n):
+        out = pair_contact(side_of(a, IN_I, k), side_of(a, IN_J, k), a[IN_SEP * BATCH + k],
+                           a[(IN_SEP + 1) * BATCH + k], a[(IN_SEP + 2) * BATCH + k], a[(IN_SEP + 3) * BATCH + k],
+                           dt, (a[IN_MAT * BATCH + k], a[(IN_MAT + 1) * BATCH + k], a[(IN_MAT + 2) * BATCH + k],
+                                a[(IN_MAT + 3) * BATCH + k], a[(IN_MAT + 4) * BATCH + k]),
+                           a[IN_HIST * BATCH + k], a[(IN_HIST + 1) * BATCH + k], a[(IN_HIST + 2) * BATCH + k],
+                           a[(IN_HIST + 3) * BATCH + k])
+        (o[k], o[BATCH + k], o[2 * BATCH + k], o[3 * BATCH + k], o[4 * BATCH + k], o[5 * BATCH + k],
+         o[6 * BATCH + k], o[7 * BATCH + k], o[8 * BATCH + k], o[9 * BATCH + k], o[10 * BATCH + k],
+         o[11 * BATCH + k], o[12 * BATCH + k], o[13 * BATCH + k], o[14 * BATCH + k], o[15 * BATCH + k],
+         o[16 * BATCH + k]) = out
+
+
+@inline
+def apply_law(n, o, lp, m, overlap_limit, sbody, phist, pside, pentry, etouch, eslot, bforce, btorque, broll):
+    """The results o (LAW_OUT × BATCH) of a batch's n contacts (``pair_law``; lp, 3 × BATCH:
+    each one's pair, sphere i and sphere j), in their order: the largest overlap / smaller
+    radius m so far, the spring and normal force into the pair's history, the force and torques
+    added to the bodies in place or written to their sides' slots. Returns (m, the first sphere
+    i whose overlap exceeds ``overlap_limit``, where the batch stops, else −1)."""
+    for k in range(n):
+        p, i, j = lp[0, k], lp[1, k], lp[2, k]
+        delta, rmin = o[0, k], o[1, k]
+        if delta > m * rmin:             # the division only for a new largest ratio
+            m = delta / rmin
+            if m > overlap_limit:
+                return m, i
+        fx, fy, fz, tix, tiy, tiz = o[2, k], o[3, k], o[4, k], o[5, k], o[6, k], o[7, k]
+        tjx, tjy, tjz, roll_i, roll_j = o[8, k], o[9, k], o[10, k], o[11, k], o[12, k]
+        if FRICTION:
+            phist[p, 0], phist[p, 1], phist[p, 2] = o[13, k], o[14, k], o[15, k]
+        phist[p, NORMAL_FORCE] = o[16, k]
+        side_ = pside[p]
+        if side_ & 1 == 0:
+            add_to_body(body_of(sbody, i), fx, fy, fz, tix, tiy, tiz, roll_i, bforce, btorque, broll)
+        else:
+            e1 = pentry[p, 0]
+            etouch[e1] = True
+            eslot[e1, 0], eslot[e1, 1], eslot[e1, 2], eslot[e1, 3] = fx, fy, fz, tix
+            eslot[e1, 4], eslot[e1, 5], eslot[e1, 6] = tiy, tiz, roll_i
+        if side_ & 2 == 0:               # a − b is a + (−b): the same bits
+            add_to_body(body_of(sbody, j), -fx, -fy, -fz, -tjx, -tjy, -tjz, roll_j, bforce, btorque, broll)
+        else:
+            e2 = pentry[p, 1]
+            etouch[e2] = True
+            eslot[e2, 0], eslot[e2, 1], eslot[e2, 2], eslot[e2, 3] = -fx, -fy, -fz, -tjx
+            eslot[e2, 4], eslot[e2, 5], eslot[e2, 6] = -tjy, -tjz, roll_j
+    return m, -1
+
+
 @lean_kernel
 def pair_forces_chunk(c, dt, overlap_limit, bodies, spheres, pairs, materials, run, asph, nsa, cfirst, pside,
-                      pentry, etouch, eslot, cmax, cover):
-    """``pair_forces`` for chunk c."""
+                      pentry, etouch, eslot, cmax, cover, law_in, law_out, law_pair):
+    """``pair_forces`` for chunk c: its touching pairs gathered in batches of BATCH (row c of
+    law_in, law_out, law_pair), each batch's law run at once (``pair_law``) and applied in pair
+    order (``apply_law``)."""
     bx, bv, bw, bmass, bprev = bodies.x, bodies.v, bodies.w, bodies.mass, bodies.prev_force
     bforce, btorque, broll = bodies.force, bodies.torque, bodies.roll
     sx, srad, sbody, smat, sactive = spheres.x, spheres.radius, spheres.body, spheres.material, spheres.active
@@ -612,8 +727,12 @@ def pair_forces_chunk(c, dt, overlap_limit, bodies, spheres, pairs, materials, r
     estar, gstar, damp, mu, mur = materials.estar, materials.gstar, materials.damp, materials.mu, materials.mur
     length0, length1, length2 = run.hi[0] - run.lo[0], run.hi[1] - run.lo[1], run.hi[2] - run.lo[2]
     per0, per1, per2 = run.periodic[0], run.periodic[1], run.periodic[2]
+    a, o, lp = law_in[c], law_out[c], law_pair[c]
+    # the same batch by row and contact: one index check a contact, not one a row
+    a2, o2, lp2 = a.reshape((LAW_IN, BATCH)), o.reshape((LAW_OUT, BATCH)), lp.reshape((3, BATCH))
     m = 0.0
     over = -1
+    n = 0
     active = asph[:nsa]
     for ia in range(np.searchsorted(active, cfirst[c]), np.searchsorted(active, cfirst[c + 1])):
         i = nonneg(asph[ia])
@@ -625,19 +744,15 @@ def pair_forces_chunk(c, dt, overlap_limit, bodies, spheres, pairs, materials, r
                     if pentry[p, k] >= 0:
                         etouch[pentry[p, k]] = False
             continue
-        bi = body_of(sbody, i)
         si = sphere_state(i, bx, bv, bw, bmass, bprev, sx, srad, sbody, smat)
         for q in range(pstart[i], pstart[i + 1]):
             p = nonneg(q)
             j = nonneg(pj[p])
-            side = pside[p]                          # one chunk: every side in place (0)
-            e1 = e2 = -1
-            if side != 0:
-                e1, e2 = pentry[p, 0], pentry[p, 1]
-                if side & 1:
-                    etouch[e1] = False
-                if side & 2:
-                    etouch[e2] = False
+            side_ = pside[p]                         # one chunk: every side in place (0)
+            if side_ & 1:
+                etouch[pentry[p, 0]] = False
+            if side_ & 2:
+                etouch[pentry[p, 1]] = False
             if not sactive[j]:
                 continue
             dx, dy, dz, r2, rs = separation(si[0], si[1], si[2], si[3], j, sx, srad, length0, length1,
@@ -651,39 +766,33 @@ def pair_forces_chunk(c, dt, overlap_limit, bodies, spheres, pairs, materials, r
             if FRICTION:
                 h0, h1, h2 = phist[p, 0], phist[p, 1], phist[p, 2]
             sj = sphere_state(j, bx, bv, bw, bmass, bprev, sx, srad, sbody, smat)
-            delta, rmin, fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, roll_i, roll_j, hx, hy, hz, fnt = pair_contact(
-                si, sj, dx, dy, dz, r2, dt, estar, gstar, damp, mu, mur, h0, h1, h2, phist[p, NORMAL_FORCE])
-            if delta > m * rmin:             # the division only for a new largest ratio
-                m = delta / rmin
-                if m > overlap_limit:
-                    over = i
+            put_contact(a2, n, dx, dy, dz, r2, si, sj, pair_material(si[4], sj[4], estar, gstar, damp, mu,
+                                                                              mur),
+                        h0, h1, h2, phist[p, NORMAL_FORCE])
+            lp2[0, n], lp2[1, n], lp2[2, n] = p, i, j
+            n += 1
+            if n == BATCH:
+                pair_law(n, dt, a, o)
+                m, over = apply_law(n, o2, lp2, m, overlap_limit, sbody, phist, pside, pentry, etouch, eslot, bforce,
+                                    btorque, broll)
+                n = 0
+                if over >= 0:
                     break
-            if FRICTION:
-                phist[p, 0], phist[p, 1], phist[p, 2] = hx, hy, hz
-            phist[p, NORMAL_FORCE] = fnt
-            if side & 1 == 0:
-                add_to_body(bi, fx, fy, fz, tix, tiy, tiz, roll_i, bforce, btorque, broll)
-            else:
-                etouch[e1] = True
-                eslot[e1, 0], eslot[e1, 1], eslot[e1, 2], eslot[e1, 3] = fx, fy, fz, tix
-                eslot[e1, 4], eslot[e1, 5], eslot[e1, 6] = tiy, tiz, roll_i
-            if side & 2 == 0:                # a − b is a + (−b): the same bits
-                add_to_body(body_of(sbody, j), -fx, -fy, -fz, -tjx, -tjy, -tjz, roll_j, bforce, btorque,
-                            broll)
-            else:
-                etouch[e2] = True
-                eslot[e2, 0], eslot[e2, 1], eslot[e2, 2], eslot[e2, 3] = -fx, -fy, -fz, -tjx
-                eslot[e2, 4], eslot[e2, 5], eslot[e2, 6] = -tjy, -tjz, roll_j
+    if n > 0 and over < 0:
+        pair_law(n, dt, a, o)
+        m, over = apply_law(n, o2, lp2, m, overlap_limit, sbody, phist, pside, pentry, etouch, eslot, bforce,
+                            btorque, broll)
     cmax[c] = m
     cover[c] = over
 
 
 @stage
 def pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph, nsa, nchunks, cfirst,
-                pside, pentry, etouch, eslot, cmax, cover):
+                pside, pentry, etouch, eslot, cmax, cover, law_in, law_out, law_pair):
     """Stage 4: Hertz–Mindlin forces of the listed sphere pairs in contact, chunk by chunk (a
     parallel loop of ``pair_forces_chunk`` over the chunks of ``split_pairs``, each through its
-    active spheres): added in place to the bodies the chunk sums, the other sides written to
+    active spheres, its contacts' law in batches, ``pair_law``; law_in, law_out, law_pair:
+    ``law_scratch``): added in place to the bodies the chunk sums, the other sides written to
     their slots (``split_pairs``: etouch[e], whether the side touches; eslot[e]: the force, the
     torque and the rolling capacity on its body); the spring of a pair apart is reset; sphere i's numbers are
     read once for all its pairs. cmax[c]: the largest overlap / smaller radius in chunk c;
@@ -691,7 +800,7 @@ def pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph,
     stops there), else −1."""
     for c in prange(nchunks):                       # an int64 c: one compiled chunk for any loop
         pair_forces_chunk(np.int64(c), dt, overlap_limit, bodies, spheres, pairs, materials, run, asph, nsa, cfirst,
-                          pside, pentry, etouch, eslot, cmax, cover)
+                          pside, pentry, etouch, eslot, cmax, cover, law_in, law_out, law_pair)
 
 
 @inline
@@ -998,6 +1107,7 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, threads, bodies, sphere
     rbody = np.empty((nchunks, nb if CLUMPS else 0), np.int64)
     cid, cgeo = np.empty((nchunks, MAX_WIRE_CONTACTS), np.int64), np.empty((nchunks, MAX_WIRE_CONTACTS, 5))
     ctop = np.empty((nchunks, 3))
+    law_in, law_out, law_pair = law_scratch(nchunks)
     split_pairs(spheres.body, pairs.start, pairs.j, nb, nchunks, cfirst, low, pside, pentry, bstart)
     for step in range(nsteps):
         t1 = t0 + (step + 1) * dt
@@ -1019,7 +1129,7 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, threads, bodies, sphere
                 split_pairs(spheres.body, pairs.start, pairs.j, nb, nchunks, cfirst, low, pside, pentry,
                             bstart)
             pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph, nsa, nchunks, cfirst,
-                        pside, pentry, etouch, eslot, cmax, cover)
+                        pside, pentry, etouch, eslot, cmax, cover, law_in, law_out, law_pair)
             for c in range(nchunks):
                 if cover[c] >= 0:
                     return OVERLAP, cover[c], step, cmax[c]

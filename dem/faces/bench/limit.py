@@ -37,8 +37,8 @@ def one_contact(i, j, p, dt, bx, bv, bw, bmass, bprev, sx, srad, sbody, smat, es
     if r2 >= rs * rs:
         return
     sj = step.sphere_state(j, bx, bv, bw, bmass, bprev, sx, srad, sbody, smat)
-    out = step.pair_contact(si, sj, dx, dy, dz, r2, dt, estar, gstar, damp, mu, mur,
-                            phist[p, 0], phist[p, 1], phist[p, 2], phist[p, 3])
+    mat = step.pair_material(si[4], sj[4], estar, gstar, damp, mu, mur)
+    out = step.pair_contact(si, sj, dx, dy, dz, r2, dt, mat, phist[p, 0], phist[p, 1], phist[p, 2], phist[p, 3])
     phist[p, 0], phist[p, 1], phist[p, 2], phist[p, 3] = out[13], out[14], out[15], out[16]
     step.add_to_body(step.body_of(sbody, i), out[2], out[3], out[4], out[5], out[6], out[7], out[11],
                      bforce, btorque, broll)
