@@ -148,35 +148,33 @@ def kick(b, h, gx, gy, gz, bv, bw, bq, bmass, binertia, bforce, btorque, broll):
 
 
 @lean_kernel
-def flat_force(i, nx, ny, nz, delta, arm, surface, mw, h0, h1, h2, fprev, dt, bx, bv, bw, bmass, bprev, sx,
-               sbody, smat, estar, gstar, damp, mu, mur):
-    """Sphere i on a flat surface (plane or wire: R* = R_i, m* = body mass) of material mw
-    (compiled on its own, once for the planes and the wires);
-    ``surface`` = its velocity (m/s, 3) and gravity less its acceleration (m/s², 3); unit normal
-    n towards the sphere, ``arm`` = distance (m) from the sphere's centre to the contact point;
-    fprev: this contact's normal force of the last step (N). Returns the force (N) and torque
-    (N m) on the body, its rolling-torque capacity (N m), the new tangential spring (m) and the
-    normal force (N)."""
+def flat_force(st, nx, ny, nz, delta, arm, surface, mat, h0, h1, h2, fprev, dt):
+    """Sphere i (st: ``sphere_state``) on a flat surface (plane or wire: R* = R_i, m* = body
+    mass) of materials ``mat`` (``pair_material`` of the sphere's and the surface's; compiled
+    on its own, once for the planes and the wires, and given numbers, not arrays: a call then
+    costs a few nanoseconds); ``surface`` = its velocity (m/s, 3) and gravity less its
+    acceleration (m/s², 3); unit normal n towards the sphere, ``arm`` = distance (m) from the
+    sphere's centre to the contact point; fprev: this contact's normal force of the last step
+    (N). Returns the force (N) and torque (N m) on the body, its rolling-torque capacity (N m),
+    the new tangential spring (m) and the normal force (N)."""
     uvx, uvy, uvz, rgx, rgy, rgz = surface
-    bi = body_of(sbody, i)
-    mi = smat[i]
+    mass, wix, wiy, wiz = st[5], st[9], st[10], st[11]
     ri_ = arm + delta
     aix, aiy, aiz = -arm * nx, -arm * ny, -arm * nz
     if CLUMPS:
-        aix += sx[i, 0] - bx[bi, 0]
-        aiy += sx[i, 1] - bx[bi, 1]
-        aiz += sx[i, 2] - bx[bi, 2]
-    wix, wiy, wiz = bw[bi, 0], bw[bi, 1], bw[bi, 2]
-    vx = bv[bi, 0] + wiy * aiz - wiz * aiy - uvx
-    vy = bv[bi, 1] + wiz * aix - wix * aiz - uvy
-    vz = bv[bi, 2] + wix * aiy - wiy * aix - uvz
-    mass = bmass[bi]
-    a_other = ((bprev[bi, 0] * nx + bprev[bi, 1] * ny + bprev[bi, 2] * nz - fprev) / mass
+        aix += st[12]
+        aiy += st[13]
+        aiz += st[14]
+    vx = st[6] + wiy * aiz - wiz * aiy - uvx
+    vy = st[7] + wiz * aix - wix * aiz - uvy
+    vz = st[8] + wix * aiy - wiy * aix - uvz
+    a_other = ((st[15] * nx + st[16] * ny + st[17] * nz - fprev) / mass
                + rgx * nx + rgy * ny + rgz * nz)
+    e_star, g_star, damping, mu_s, mu_r = mat
     fn, fnt, fx, fy, fz, hx, hy, hz = hertz_mindlin(
-        delta, nx, ny, nz, vx, vy, vz, ri_, mass, estar[mi, mw], gstar[mi, mw], damp[mi, mw],
-        mu[mi, mw], FRICTION, h0, h1, h2, dt, a_other)
-    roll = mur[mi, mw] * fn * arm if ROLLING else 0.0    # |T| = μ_r F_n R_i (Eq. 7)
+        delta, nx, ny, nz, vx, vy, vz, ri_, mass, e_star, g_star, damping, mu_s, FRICTION, h0, h1, h2, dt,
+        a_other)
+    roll = mu_r * fn * arm if ROLLING else 0.0    # |T| = μ_r F_n R_i (Eq. 7)
     return (fx, fy, fz, aiy * fz - aiz * fy, aiz * fx - aix * fz, aix * fy - aiy * fx, roll, hx, hy, hz,
             fnt)
 
@@ -956,11 +954,12 @@ def body_forces_chunk(c, t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodie
                     h0, h1, h2 = 0.0, 0.0, 0.0
                     if FRICTION:
                         h0, h1, h2 = whist[s, w, 0], whist[s, w, 1], whist[s, w, 2]
+                    st = sphere_state(s, bx, bv, bw, bmass, bprev, sx, srad, sbody, smat)
                     fx, fy, fz, tx, ty, tz, roll, hx, hy, hz, fnt = flat_force(
-                        s, wn[w, 0], wn[w, 1], wn[w, 2], delta, d,
+                        st, wn[w, 0], wn[w, 1], wn[w, 2], delta, d,
                         (place[w, 3], place[w, 4], place[w, 5], gx - place[w, 6], gy - place[w, 7],
-                         gz - place[w, 8]), wmat[w], h0, h1, h2, whist[s, w, NORMAL_FORCE], dt, bx, bv, bw,
-                        bmass, bprev, sx, sbody, smat, estar, gstar, damp, mu, mur)
+                         gz - place[w, 8]), pair_material(st[4], wmat[w], estar, gstar, damp, mu, mur), h0, h1, h2,
+                        whist[s, w, NORMAL_FORCE], dt)
                     if FRICTION:
                         whist[s, w, 0], whist[s, w, 1], whist[s, w, 2] = hx, hy, hz
                     whist[s, w, NORMAL_FORCE] = fnt
@@ -986,10 +985,11 @@ def body_forces_chunk(c, t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodie
                     h0, h1, h2 = 0.0, 0.0, 0.0
                     if FRICTION:
                         h0, h1, h2 = mhist[s, sl_, 0], mhist[s, sl_, 1], mhist[s, sl_, 2]
+                    st = sphere_state(s, bx, bv, bw, bmass, bprev, sx, srad, sbody, smat)
                     fx, fy, fz, tx, ty, tz, roll, hx, hy, hz, fnt = flat_force(
-                        s, cgeo[c, k, 0], cgeo[c, k, 1], cgeo[c, k, 2], delta, cgeo[c, k, 4], screen, mmat,
-                        h0, h1, h2, mhist[s, sl_, NORMAL_FORCE], dt, bx, bv, bw, bmass, bprev, sx, sbody,
-                        smat, estar, gstar, damp, mu, mur)
+                        st, cgeo[c, k, 0], cgeo[c, k, 1], cgeo[c, k, 2], delta, cgeo[c, k, 4], screen,
+                        pair_material(st[4], mmat, estar, gstar, damp, mu, mur), h0, h1, h2,
+                        mhist[s, sl_, NORMAL_FORCE], dt)
                     if FRICTION:
                         mhist[s, sl_, 0], mhist[s, sl_, 1], mhist[s, sl_, 2] = hx, hy, hz
                     mhist[s, sl_, NORMAL_FORCE] = fnt
