@@ -29,7 +29,7 @@ Planes and wires are summed per body. So a run is
 deterministic and bit-identical on 1 and on any number of threads.
 
 A helper inlined into a loop reads the arrays it is given before its first branch and writes
-them after its last (``kick``, ``pair_contact``), or takes scalars (``dem.core.kernels.rigid``):
+them after its last (``kick_flat``, ``pair_contact``), or takes scalars (``dem.core.kernels.rigid``):
 numba counts a reference to each array argument of an inlined call, and where an array is
 touched inside a branch those counts stay in the loop as atomic operations at every call (on
 a dense bed they took about a third of the serial step's time). A parallel loop writes
@@ -107,22 +107,17 @@ def body_of(sbody, s):
 
 
 @inline
-def kick(b, h, gx, gy, gz, bv, bw, bq, bmass, binertia, bforce, btorque, broll):
-    """Half kick (h = dt/2, s) of body b. Rolling friction (capacity ``broll[b]`` = Σ μ_r F_n R,
-    N m) opposes the resulting spin and may stop it, never reverse it. The body's numbers are
-    read first and written last: no array is touched inside a branch (module docstring)."""
-    inv_m = 1.0 / bmass[b]
-    vx = bv[b, 0] + h * (bforce[b, 0] * inv_m + gx)
-    vy = bv[b, 1] + h * (bforce[b, 1] * inv_m + gy)
-    vz = bv[b, 2] + h * (bforce[b, 2] * inv_m + gz)
-    tx, ty, tz = btorque[b, 0], btorque[b, 1], btorque[b, 2]
-    i0 = binertia[b, 0]
-    i1, i2, qw, qx, qy, qz = i0, i0, 1.0, 0.0, 0.0, 0.0
-    if CLUMPS:
-        i1, i2 = binertia[b, 1], binertia[b, 2]
-        qw, qx, qy, qz = bq[b, 0], bq[b, 1], bq[b, 2], bq[b, 3]
-    roll = broll[b] if ROLLING else 0.0
-    w0, w1, w2 = bw[b, 0], bw[b, 1], bw[b, 2]
+def kicked(h, gx, gy, gz, mass, i0, i1, i2, qw, qx, qy, qz, vx, vy, vz, w0, w1, w2, fx, fy, fz, tx, ty, tz, roll):
+    """A body's velocity (m/s) and angular velocity (rad/s) after a half kick (h = dt/2, s) by
+    its force (N), torque (N m) and gravity (m/s²), for its mass (kg), principal inertia (kg m²)
+    and orientation q (clumps; else i0 alone and no q). Rolling friction (capacity ``roll`` =
+    Σ μ_r F_n R, N m) opposes the resulting spin and may stop it, never reverse it. Numbers in,
+    numbers out: a loop that reads and writes its bodies at fixed distances in memory
+    (``kick_flat``) runs it over several bodies at once in SIMD registers."""
+    inv_m = 1.0 / mass
+    vx = vx + h * (fx * inv_m + gx)
+    vy = vy + h * (fy * inv_m + gy)
+    vz = vz + h * (fz * inv_m + gz)
     if CLUMPS:
         dwx, dwy, dwz = inverse_inertia_apply(qw, qx, qy, qz, i0, i1, i2, h * tx, h * ty, h * tz)
     else:
@@ -143,8 +138,49 @@ def kick(b, h, gx, gy, gz, bv, bw, bq, bmass, binertia, bforce, btorque, broll):
                 wx, wy, wz = 0.0, 0.0, 0.0
             else:
                 wx, wy, wz = wx + ex, wy + ey, wz + ez
-    bv[b, 0], bv[b, 1], bv[b, 2] = vx, vy, vz
-    bw[b, 0], bw[b, 1], bw[b, 2] = wx, wy, wz
+    return vx, vy, vz, wx, wy, wz
+
+
+#: unsigned indices: numba adds no check for a negative index, so the compiler sees a body's
+#: numbers at fixed distances (``kick_flat``)
+U1, U2, U3, U4 = np.uint64(1), np.uint64(2), np.uint64(3), np.uint64(4)
+
+
+@inline
+def flat_rows(bodies):
+    """The body arrays that a half kick reads, each flat (row b of a 3-column array at 3b …):
+    velocity, angular velocity, force, torque, inertia, orientation."""
+    return (bodies.v.reshape(-1), bodies.w.reshape(-1), bodies.force.reshape(-1), bodies.torque.reshape(-1),
+            bodies.inertia.reshape(-1), bodies.q.reshape(-1))
+
+
+@inline
+def kick_flat(b, h, gx, gy, gz, bstate, bmass, broll, rows):
+    """Half kick (``kicked``) of body b (unsigned) if it is active, through the flat ``rows``
+    (``flat_rows``): a loop over bodies calling it runs over several at once in SIMD registers
+    (an inactive body's numbers are written back as they were, a choice, not a jump). Returns
+    whether it is active and its new velocity and angular velocity."""
+    vf, wf, ff, tf, inf, qf = rows
+    on = bstate[b] == ACTIVE
+    k = U3 * b
+    i0 = inf[k]
+    i1, i2, qw, qx, qy, qz = i0, i0, 1.0, 0.0, 0.0, 0.0
+    if CLUMPS:
+        i1, i2 = inf[k + U1], inf[k + U2]
+        qw, qx, qy, qz = qf[U4 * b], qf[U4 * b + U1], qf[U4 * b + U2], qf[U4 * b + U3]
+    v0, v1, v2, w0, w1, w2 = vf[k], vf[k + U1], vf[k + U2], wf[k], wf[k + U1], wf[k + U2]
+    vx, vy, vz, wx, wy, wz = kicked(h, gx, gy, gz, bmass[b], i0, i1, i2, qw, qx, qy, qz, v0, v1, v2, w0, w1, w2,
+                                    ff[k], ff[k + U1], ff[k + U2], tf[k], tf[k + U1], tf[k + U2],
+                                    broll[b] if ROLLING else 0.0)
+    vf[k], vf[k + U1], vf[k + U2] = (vx, vy, vz) if on else (v0, v1, v2)
+    wf[k], wf[k + U1], wf[k + U2] = (wx, wy, wz) if on else (w0, w1, w2)
+    return on, vx, vy, vz, wx, wy, wz
+
+
+@inline
+def body_range(abody, a0, a1):
+    """The bodies b0 ≤ b < b1 (unsigned) that hold abody[a0:a1] (ascending), and others."""
+    return (np.uint64(abody[a0]), np.uint64(abody[a1 - 1] + 1)) if a1 > a0 else (U1, U1)
 
 
 @lean_kernel
@@ -278,14 +314,14 @@ def move_chunk(a0, a1, t1, dt, gx, gy, gz, mux, muy, muz, half_skin2, bodies, sp
     org, tan, nrm, length = mesh.origin, mesh.tangent, mesh.normal, mesh.length
     discharge, wire_r = mesh.par[DISCHARGE], mesh.par[WIRE_R]
     left = 0
-    for ia in range(a0, a1):
-        b = abody[ia]
-        if bstate[b] != ACTIVE:
-            continue
-        kick(b, h, gx, gy, gz, bv, bw, bq, bmass, binertia, bforce, btorque, broll)
-        bx[b, 0] += dt * bv[b, 0]
-        bx[b, 1] += dt * bv[b, 1]
-        bx[b, 2] += dt * bv[b, 2]
+    b0, b1 = body_range(abody, a0, a1)
+    rows = flat_rows(bodies)
+    xf = bx.reshape(-1)
+    for b in range(b0, b1):
+        on, vx, vy, vz, _, _, _ = kick_flat(b, h, gx, gy, gz, bstate, bmass, broll, rows)
+        k = U3 * b
+        x0, x1, x2 = xf[k], xf[k + U1], xf[k + U2]
+        xf[k], xf[k + U1], xf[k + U2] = (x0 + dt * vx, x1 + dt * vy, x2 + dt * vz) if on else (x0, x1, x2)
     if CLUMPS:
         rotate(a0, a1, dt, abody, bstate, bq, binertia, bw, rot, rbody)
     if CLOSED or MESH:
@@ -904,7 +940,7 @@ def body_forces_chunk(c, t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodie
                       materials, abody, na, nchunks, bstart, etouch, eslot, place, wlast, cid, cgeo, ctop, finite):
     """``body_forces`` for the c-th of ``nchunks`` runs of the active bodies (scratch row c of
     cid, cgeo); ctop[c]: its largest overlap / radius on a plane and on a wire, and how many of
-    its bodies' velocities are no longer finite (finite[ia]: whether abody[ia]'s are)."""
+    its bodies' velocities are no longer finite (finite[b]: whether body b's are)."""
     bx, bv, bw, bmass, bstate, bland = bodies.x, bodies.v, bodies.w, bodies.mass, bodies.state, bodies.landing
     bprev, bbound, bq, binertia = bodies.prev_force, bodies.bound, bodies.q, bodies.inertia
     bforce, btorque, broll = bodies.force, bodies.torque, bodies.roll
@@ -922,7 +958,6 @@ def body_forces_chunk(c, t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodie
     bad = 0
     for ia in range((c * na) // nchunks, ((c + 1) * na) // nchunks):
         b = abody[ia]
-        finite[ia] = True
         if bstate[b] != ACTIVE:
             continue
         s0, s1 = spheres_of(first, b)
@@ -994,18 +1029,17 @@ def body_forces_chunk(c, t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodie
                         mhist[s, sl_, 0], mhist[s, sl_, 1], mhist[s, sl_, 2] = hx, hy, hz
                     mhist[s, sl_, NORMAL_FORCE] = fnt
                     add_to_body(b, fx, fy, fz, tx, ty, tz, roll, bforce, btorque, broll)
-    # every force is in: the second half kicks, in a loop of their own (a body's kick waits on
-    # its forces, a chain of divisions and a square root; fused into the loop above, it held up
-    # the next body's forces: bed8000 on one thread, +10 % a step; the same bits)
-    for ia in range((c * na) // nchunks, ((c + 1) * na) // nchunks):
-        b = abody[ia]
-        if bstate[b] != ACTIVE:
-            continue
-        kick(b, 0.5 * dt, gx, gy, gz, bv, bw, bq, bmass, binertia, bforce, btorque, broll)
-        if not (math.isfinite(bv[b, 0]) and math.isfinite(bv[b, 1]) and math.isfinite(bv[b, 2])
-                and math.isfinite(bw[b, 0]) and math.isfinite(bw[b, 1]) and math.isfinite(bw[b, 2])):
-            finite[ia] = False
-            bad += 1
+    # every force is in: the second half kicks, in a loop of their own over the run's bodies
+    # (``kick_flat``: a body's kick waits on its forces, a chain of divisions and a square root;
+    # fused into the loop above, it held up the next body's forces; the same bits)
+    b0, b1 = body_range(abody, (c * na) // nchunks, ((c + 1) * na) // nchunks)
+    rows = flat_rows(bodies)
+    for b in range(b0, b1):
+        on, vx, vy, vz, wx, wy, wz = kick_flat(b, 0.5 * dt, gx, gy, gz, bstate, bmass, broll, rows)
+        ok = not on or (math.isfinite(vx) and math.isfinite(vy) and math.isfinite(vz) and math.isfinite(wx)
+                        and math.isfinite(wy) and math.isfinite(wz))
+        finite[b] = ok
+        bad += 0 if ok else 1
     ctop[c, 0], ctop[c, 1], ctop[c, 2] = wtop, mtop, bad
 
 
@@ -1072,7 +1106,7 @@ def first_not_finite(abody, na, finite):
     """The first active body (in the order of ``abody``) whose velocity or angular velocity
     ``body_forces`` found no longer finite, else −1."""
     for ia in range(na):
-        if not finite[ia]:
+        if not finite[abody[ia]]:
             return abody[ia]
     return -1
 
