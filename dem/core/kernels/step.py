@@ -179,8 +179,33 @@ def kick_flat(b, h, gx, gy, gz, bstate, bmass, broll, rows):
 
 @inline
 def body_range(abody, a0, a1):
-    """The bodies b0 ≤ b < b1 (unsigned) that hold abody[a0:a1] (ascending), and others."""
-    return (np.uint64(abody[a0]), np.uint64(abody[a1 - 1] + 1)) if a1 > a0 else (U1, U1)
+    """The bodies b0 ≤ b < b1 (unsigned) that hold abody[a0:a1] (ascending), and whether the
+    active ones are at least half of them: then a loop kicks every body of the range (the
+    others' numbers written back as they were), in SIMD registers; else those of abody alone,
+    one by one (a screen whose first and last active bodies are far apart)."""
+    b0, b1 = (np.uint64(abody[a0]), np.uint64(abody[a1 - 1] + 1)) if a1 > a0 else (U1, U1)
+    return b0, b1, np.int64(b1 - b0) <= 2 * (a1 - a0)
+
+
+@inline
+def kick_drift(b, h, dt, gx, gy, gz, bstate, bmass, broll, rows, xf):
+    """First half kick (``kick_flat``) and drift over dt (s) of body b (unsigned) if it is
+    active; xf: the body positions, flat."""
+    on, vx, vy, vz, _, _, _ = kick_flat(b, h, gx, gy, gz, bstate, bmass, broll, rows)
+    k = U3 * b
+    x0, x1, x2 = xf[k], xf[k + U1], xf[k + U2]
+    xf[k], xf[k + U1], xf[k + U2] = (x0 + dt * vx, x1 + dt * vy, x2 + dt * vz) if on else (x0, x1, x2)
+
+
+@inline
+def kick_checked(b, h, gx, gy, gz, bstate, bmass, broll, rows, finite):
+    """Second half kick (``kick_flat``) of body b (unsigned) if it is active; finite[b]:
+    whether its velocity and angular velocity are still finite. Returns 1 where they are not."""
+    on, vx, vy, vz, wx, wy, wz = kick_flat(b, h, gx, gy, gz, bstate, bmass, broll, rows)
+    ok = not on or (math.isfinite(vx) and math.isfinite(vy) and math.isfinite(vz) and math.isfinite(wx)
+                    and math.isfinite(wy) and math.isfinite(wz))
+    finite[b] = ok
+    return 0 if ok else 1
 
 
 @lean_kernel
@@ -314,14 +339,15 @@ def move_chunk(a0, a1, t1, dt, gx, gy, gz, mux, muy, muz, half_skin2, bodies, sp
     org, tan, nrm, length = mesh.origin, mesh.tangent, mesh.normal, mesh.length
     discharge, wire_r = mesh.par[DISCHARGE], mesh.par[WIRE_R]
     left = 0
-    b0, b1 = body_range(abody, a0, a1)
+    b0, b1, dense = body_range(abody, a0, a1)
     rows = flat_rows(bodies)
     xf = bx.reshape(-1)
-    for b in range(b0, b1):
-        on, vx, vy, vz, _, _, _ = kick_flat(b, h, gx, gy, gz, bstate, bmass, broll, rows)
-        k = U3 * b
-        x0, x1, x2 = xf[k], xf[k + U1], xf[k + U2]
-        xf[k], xf[k + U1], xf[k + U2] = (x0 + dt * vx, x1 + dt * vy, x2 + dt * vz) if on else (x0, x1, x2)
+    if dense:
+        for b in range(b0, b1):
+            kick_drift(b, h, dt, gx, gy, gz, bstate, bmass, broll, rows, xf)
+    else:
+        for ia in range(a0, a1):
+            kick_drift(np.uint64(abody[ia]), h, dt, gx, gy, gz, bstate, bmass, broll, rows, xf)
     if CLUMPS:
         rotate(a0, a1, dt, abody, bstate, bq, binertia, bw, rot, rbody)
     if CLOSED or MESH:
@@ -1032,14 +1058,15 @@ def body_forces_chunk(c, t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodie
     # every force is in: the second half kicks, in a loop of their own over the run's bodies
     # (``kick_flat``: a body's kick waits on its forces, a chain of divisions and a square root;
     # fused into the loop above, it held up the next body's forces; the same bits)
-    b0, b1 = body_range(abody, (c * na) // nchunks, ((c + 1) * na) // nchunks)
+    a0, a1 = (c * na) // nchunks, ((c + 1) * na) // nchunks
+    b0, b1, dense = body_range(abody, a0, a1)
     rows = flat_rows(bodies)
-    for b in range(b0, b1):
-        on, vx, vy, vz, wx, wy, wz = kick_flat(b, 0.5 * dt, gx, gy, gz, bstate, bmass, broll, rows)
-        ok = not on or (math.isfinite(vx) and math.isfinite(vy) and math.isfinite(vz) and math.isfinite(wx)
-                        and math.isfinite(wy) and math.isfinite(wz))
-        finite[b] = ok
-        bad += 0 if ok else 1
+    if dense:
+        for b in range(b0, b1):
+            bad += kick_checked(b, 0.5 * dt, gx, gy, gz, bstate, bmass, broll, rows, finite)
+    else:
+        for ia in range(a0, a1):
+            bad += kick_checked(np.uint64(abody[ia]), 0.5 * dt, gx, gy, gz, bstate, bmass, broll, rows, finite)
     ctop[c, 0], ctop[c, 1], ctop[c, 2] = wtop, mtop, bad
 
 
