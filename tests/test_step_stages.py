@@ -99,18 +99,24 @@ def test_move_zeroes_the_forces_keeps_the_last_and_says_when_a_sphere_left_the_s
                      1, *args) == (False, True)
 
 
-def test_the_body_stage_names_the_first_body_whose_velocity_is_not_finite():
+@pytest.mark.parametrize("dense", [True, False])
+def test_the_body_stage_names_the_first_body_whose_velocity_is_not_finite(dense):
     """``body_forces`` ends with each body's second half kick; a body whose velocity is no
-    longer finite is flagged, and ``first_not_finite`` names the first in the active list."""
+    longer finite is flagged, and ``first_not_finite`` names the first in the active list. The
+    active bodies fill most of their range (kicked over the range) or lie far apart (kicked one
+    by one): each gets v_z = g dt/2 where finite, and an inactive body's velocity stays as it was."""
     e, (bodies, spheres, pairs, walls, mesh, materials, run) = _engine()
-    e.bstate[[3, 4, 6]] = ACTIVE
+    nb, cap = e.bstate.size, e.pj.size
+    active = [3, 4, 6] if dense else [0, 4, nb - 1]
+    e.bstate[active] = ACTIVE
     e.sactive[:] = e.bstate[e.sbody] == ACTIVE
     abody, _ = _lists(bodies, spheres)
-    nb, cap = e.bstate.size, e.pj.size
+    assert (abody[-1] - abody[0] + 1 <= 2 * abody.size) == dense
     finite = np.empty(nb, np.bool_)
-    for bad_bodies in ([4, 6], []):
+    for bad_bodies in (active[1:], []):
         e.bforce[:] = 0.0
-        e.bv[[3, 4, 6]] = 0.0
+        e.bv[:] = 0.0
+        e.bv[e.bstate != ACTIVE] = 7.0
         e.bforce[bad_bodies, 2] = math.inf
         place = np.empty((walls.point.shape[0], 9))
         step.wall_places(walls, 0.0, place)
@@ -121,6 +127,8 @@ def test_the_body_stage_names_the_first_body_whose_velocity_is_not_finite():
                                np.empty((1, 8, 5)), np.empty((1, 3)), finite)
         assert out[2] == bool(bad_bodies)
         assert step.first_not_finite(abody, abody.size, finite) == (bad_bodies[0] if bad_bodies else -1)
+        good = [b for b in active if b not in bad_bodies]
+        assert (e.bv[good, 2] == 0.5e-6 * -9.81).all() and (e.bv[e.bstate != ACTIVE] == 7.0).all()
 
 
 def _split(sbody, pstart, pj, nchunks):
