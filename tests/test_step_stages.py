@@ -103,15 +103,16 @@ def test_move_zeroes_the_forces_keeps_the_last_and_says_when_a_sphere_left_the_s
 def test_the_body_stage_names_the_first_body_whose_velocity_is_not_finite(dense):
     """``body_forces`` ends with each body's second half kick; a body whose velocity is no
     longer finite is flagged, and ``first_not_finite`` names the first in the active list. The
-    active bodies fill most of their range (kicked over the range) or lie far apart (kicked one
-    by one): each gets v_z = g dt/2 where finite, and an inactive body's velocity stays as it was."""
+    active bodies lie close (one run of the kicks' loop, inactive ones within it) or far apart
+    (a run each): each gets v_z = g dt/2 where finite, and an inactive body's velocity stays as
+    it was."""
     e, (bodies, spheres, pairs, walls, mesh, materials, run) = _engine()
     nb, cap = e.bstate.size, e.pj.size
     active = [3, 4, 6] if dense else [0, 4, nb - 1]
     e.bstate[active] = ACTIVE
     e.sactive[:] = e.bstate[e.sbody] == ACTIVE
     abody, _ = _lists(bodies, spheres)
-    assert (abody[-1] - abody[0] + 1 <= 2 * abody.size) == dense
+    assert (np.diff(abody).max() <= step.RUN_GAP) == dense
     finite = np.empty(nb, np.bool_)
     for bad_bodies in (active[1:], []):
         e.bforce[:] = 0.0

@@ -177,14 +177,23 @@ def kick_flat(b, h, gx, gy, gz, bstate, bmass, broll, rows):
     return on, vx, vy, vz, wx, wy, wz
 
 
+#: bodies that a run of the kicks' loops may pass over between two active ones (``body_run``)
+RUN_GAP = 8
+
+
 @inline
-def body_range(abody, a0, a1):
-    """The bodies b0 ≤ b < b1 (unsigned) that hold abody[a0:a1] (ascending), and whether the
-    active ones are at least half of them: then a loop kicks every body of the range (the
-    others' numbers written back as they were), in SIMD registers; else those of abody alone,
-    one by one (a screen whose first and last active bodies are far apart)."""
-    b0, b1 = (np.uint64(abody[a0]), np.uint64(abody[a1 - 1] + 1)) if a1 > a0 else (U1, U1)
-    return b0, b1, np.int64(b1 - b0) <= 2 * (a1 - a0)
+def body_run(abody, ia, a1):
+    """The bodies b0 ≤ b < b1 (unsigned) from abody[ia] on, as far as abody[:a1] (ascending)
+    goes on with gaps of at most RUN_GAP bodies, and the index in abody after them: a loop over
+    such a run kicks each of its bodies (the inactive ones' numbers written back as they were)
+    in SIMD registers, and a screen whose active bodies lie far apart runs few inactive ones."""
+    b0 = abody[ia]
+    b = b0
+    ia += 1
+    while ia < a1 and abody[ia] - b <= RUN_GAP:
+        b = abody[ia]
+        ia += 1
+    return np.uint64(b0), np.uint64(b + 1), ia
 
 
 @inline
@@ -339,15 +348,13 @@ def move_chunk(a0, a1, t1, dt, gx, gy, gz, mux, muy, muz, half_skin2, bodies, sp
     org, tan, nrm, length = mesh.origin, mesh.tangent, mesh.normal, mesh.length
     discharge, wire_r = mesh.par[DISCHARGE], mesh.par[WIRE_R]
     left = 0
-    b0, b1, dense = body_range(abody, a0, a1)
     rows = flat_rows(bodies)
     xf = bx.reshape(-1)
-    if dense:
+    ia = a0
+    while ia < a1:
+        b0, b1, ia = body_run(abody, ia, a1)
         for b in range(b0, b1):
             kick_drift(b, h, dt, gx, gy, gz, bstate, bmass, broll, rows, xf)
-    else:
-        for ia in range(a0, a1):
-            kick_drift(np.uint64(abody[ia]), h, dt, gx, gy, gz, bstate, bmass, broll, rows, xf)
     if CLUMPS:
         rotate(a0, a1, dt, abody, bstate, bq, binertia, bw, rot, rbody)
     if CLOSED or MESH:
@@ -737,13 +744,14 @@ def pair_law(n, dt, a, o):
          o[16 * BATCH + k]) = out
 
 
-@inline
+@lean_kernel
 def apply_law(n, o, lp, m, overlap_limit, sbody, phist, pside, pentry, etouch, eslot, bforce, btorque, broll):
     """The results o (LAW_OUT × BATCH) of a batch's n contacts (``pair_law``; lp, 3 × BATCH:
     each one's pair, sphere i and sphere j), in their order: the largest overlap / smaller
     radius m so far, the spring and normal force into the pair's history, the force and torques
-    added to the bodies in place or written to their sides' slots. Returns (m, the first sphere
-    i whose overlap exceeds ``overlap_limit``, where the batch stops, else −1)."""
+    added to the bodies in place or written to their sides' slots (compiled on its own, called
+    once a batch). Returns (m, the first sphere i whose overlap exceeds ``overlap_limit``,
+    where the batch stops, else −1)."""
     for k in range(n):
         p, i, j = lp[0, k], lp[1, k], lp[2, k]
         delta, rmin = o[0, k], o[1, k]
@@ -1058,15 +1066,12 @@ def body_forces_chunk(c, t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodie
     # every force is in: the second half kicks, in a loop of their own over the run's bodies
     # (``kick_flat``: a body's kick waits on its forces, a chain of divisions and a square root;
     # fused into the loop above, it held up the next body's forces; the same bits)
-    a0, a1 = (c * na) // nchunks, ((c + 1) * na) // nchunks
-    b0, b1, dense = body_range(abody, a0, a1)
     rows = flat_rows(bodies)
-    if dense:
+    ia, a1 = (c * na) // nchunks, ((c + 1) * na) // nchunks
+    while ia < a1:
+        b0, b1, ia = body_run(abody, ia, a1)
         for b in range(b0, b1):
             bad += kick_checked(b, 0.5 * dt, gx, gy, gz, bstate, bmass, broll, rows, finite)
-    else:
-        for ia in range(a0, a1):
-            bad += kick_checked(np.uint64(abody[ia]), 0.5 * dt, gx, gy, gz, bstate, bmass, broll, rows, finite)
     ctop[c, 0], ctop[c, 1], ctop[c, 2] = wtop, mtop, bad
 
 
