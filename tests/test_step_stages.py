@@ -201,7 +201,7 @@ def test_the_forces_are_the_same_bits_in_any_number_of_chunks():
         cmax, cover = np.empty(nchunks), np.empty(nchunks, np.int64)
         e.bforce[:], e.btorque[:], e.broll[:] = 0.0, 0.0, 0.0
         stages.pair_forces(e.dt, 0.5, bodies, spheres, pairs, materials, run, asph, asph.size, nchunks,
-                           cfirst, pside, pentry, etouch, eslot, cmax, cover, *stages.law_arrays(nchunks, materials))
+                           cfirst, pside, pentry, etouch, eslot, cmax, cover, *stages.law_scratch(nchunks))
         assert (cover == -1).all()
         stages.body_forces(t1, e.dt, *run.gravity, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, bodies, spheres, walls, mesh, materials,
                            abody, abody.size, nchunks, bstart, etouch, eslot, place,

@@ -142,8 +142,8 @@ def kicked(h, gx, gy, gz, mass, i0, i1, i2, qw, qx, qy, qz, vx, vy, vz, w0, w1, 
 
 
 #: unsigned indices: numba adds no check for a negative index, so the compiler sees a body's
-#: numbers at fixed distances (``kick_flat``, ``packed_material``)
-U1, U2, U3, U4, U5 = np.uint64(1), np.uint64(2), np.uint64(3), np.uint64(4), np.uint64(5)
+#: numbers at fixed distances (``kick_flat``)
+U1, U2, U3, U4 = np.uint64(1), np.uint64(2), np.uint64(3), np.uint64(4)
 
 
 @inline
@@ -719,27 +719,10 @@ def side_of(a, row, k):
 
 
 @inline
-def law_arrays(nchunks, materials):
-    """The pair law's scratch and table: a batch's inputs, outputs and pairs, a row per chunk
-    (``pair_forces_chunk``), and the numbers of each pair of materials (``pair_material``)
-    packed flat, those of mi, mj at 5 (mi nm + mj) for nm materials (``packed_material``)."""
-    nm = materials.estar.shape[0]
-    table = np.empty(5 * nm * nm)
-    for mi in range(nm):
-        for mj in range(nm):
-            r = 5 * (mi * nm + mj)
-            table[r], table[r + 1], table[r + 2], table[r + 3], table[r + 4] = pair_material(
-                mi, mj, materials.estar, materials.gstar, materials.damp, materials.mu, materials.mur)
+def law_scratch(nchunks):
+    """A batch's inputs, outputs and pairs, a row per chunk (``pair_forces_chunk``)."""
     return (np.empty((nchunks, LAW_IN * BATCH)), np.empty((nchunks, LAW_OUT * BATCH)),
-            np.empty((nchunks, 3 * BATCH), np.int64), table)
-
-
-@inline
-def packed_material(table, nm, mi, mj):
-    """``pair_material`` of materials mi, mj of nm (unsigned) from its packed table
-    (``law_arrays``): five loads side by side, not five tables indexed in two dimensions."""
-    r = U5 * (np.uint64(mi) * nm + np.uint64(mj))
-    return table[r], table[r + U1], table[r + U2], table[r + U3], table[r + U4]
+            np.empty((nchunks, 3 * BATCH), np.int64))
 
 
 @lean_kernel
@@ -801,18 +784,18 @@ def apply_law(n, o, lp, m, overlap_limit, sbody, phist, pside, pentry, etouch, e
 
 @lean_kernel
 def pair_forces_chunk(c, dt, overlap_limit, bodies, spheres, pairs, materials, run, asph, nsa, cfirst, pside,
-                      pentry, etouch, eslot, cmax, cover, law_in, law_out, law_pair, law_table):
+                      pentry, etouch, eslot, cmax, cover, law_in, law_out, law_pair):
     """``pair_forces`` for chunk c: its touching pairs gathered in batches of BATCH (row c of
-    law_in, law_out, law_pair; their materials' numbers from law_table), each batch's law run
-    at once (``pair_law``) and applied in pair order (``apply_law``)."""
+    law_in, law_out, law_pair), each batch's law run at once (``pair_law``) and applied in pair
+    order (``apply_law``)."""
     bx, bv, bw, bmass, bprev = bodies.x, bodies.v, bodies.w, bodies.mass, bodies.prev_force
     bforce, btorque, broll = bodies.force, bodies.torque, bodies.roll
     sx, srad, sbody, smat, sactive = spheres.x, spheres.radius, spheres.body, spheres.material, spheres.active
     pstart, pj, phist = pairs.start, pairs.j, pairs.history
+    estar, gstar, damp, mu, mur = materials.estar, materials.gstar, materials.damp, materials.mu, materials.mur
     length0, length1, length2 = run.hi[0] - run.lo[0], run.hi[1] - run.lo[1], run.hi[2] - run.lo[2]
     per0, per1, per2 = run.periodic[0], run.periodic[1], run.periodic[2]
     a, o, lp = law_in[c], law_out[c], law_pair[c]
-    nm = np.uint64(materials.estar.shape[0])
     # the same batch by row and contact: one index check a contact, not one a row
     a2, o2, lp2 = a.reshape((LAW_IN, BATCH)), o.reshape((LAW_OUT, BATCH)), lp.reshape((3, BATCH))
     m = 0.0
@@ -851,8 +834,9 @@ def pair_forces_chunk(c, dt, overlap_limit, bodies, spheres, pairs, materials, r
             if FRICTION:
                 h0, h1, h2 = phist[p, 0], phist[p, 1], phist[p, 2]
             sj = sphere_state(j, bx, bv, bw, bmass, bprev, sx, srad, sbody, smat)
-            put_contact(a2, n, dx, dy, dz, r2, si, sj, packed_material(law_table, nm, si[4], sj[4]), h0, h1, h2,
-                        phist[p, NORMAL_FORCE])
+            put_contact(a2, n, dx, dy, dz, r2, si, sj, pair_material(si[4], sj[4], estar, gstar, damp, mu,
+                                                                              mur),
+                        h0, h1, h2, phist[p, NORMAL_FORCE])
             lp2[0, n], lp2[1, n], lp2[2, n] = p, i, j
             n += 1
             if n == BATCH:
@@ -872,11 +856,11 @@ def pair_forces_chunk(c, dt, overlap_limit, bodies, spheres, pairs, materials, r
 
 @stage
 def pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph, nsa, nchunks, cfirst,
-                pside, pentry, etouch, eslot, cmax, cover, law_in, law_out, law_pair, law_table):
+                pside, pentry, etouch, eslot, cmax, cover, law_in, law_out, law_pair):
     """Stage 4: Hertz–Mindlin forces of the listed sphere pairs in contact, chunk by chunk (a
     parallel loop of ``pair_forces_chunk`` over the chunks of ``split_pairs``, each through its
-    active spheres, its contacts' law in batches, ``pair_law``; law_in, law_out, law_pair,
-    law_table: ``law_arrays``): added in place to the bodies the chunk sums, the other sides written to
+    active spheres, its contacts' law in batches, ``pair_law``; law_in, law_out, law_pair:
+    ``law_scratch``): added in place to the bodies the chunk sums, the other sides written to
     their slots (``split_pairs``: etouch[e], whether the side touches; eslot[e]: the force, the
     torque and the rolling capacity on its body); the spring of a pair apart is reset; sphere i's numbers are
     read once for all its pairs. cmax[c]: the largest overlap / smaller radius in chunk c;
@@ -884,7 +868,7 @@ def pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph,
     stops there), else −1."""
     for c in prange(nchunks):                       # an int64 c: one compiled chunk for any loop
         pair_forces_chunk(np.int64(c), dt, overlap_limit, bodies, spheres, pairs, materials, run, asph, nsa, cfirst,
-                          pside, pentry, etouch, eslot, cmax, cover, law_in, law_out, law_pair, law_table)
+                          pside, pentry, etouch, eslot, cmax, cover, law_in, law_out, law_pair)
 
 
 @inline
@@ -1189,7 +1173,7 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, threads, bodies, sphere
     rbody = np.empty((nchunks, nb if CLUMPS else 0), np.int64)
     cid, cgeo = np.empty((nchunks, MAX_WIRE_CONTACTS), np.int64), np.empty((nchunks, MAX_WIRE_CONTACTS, 5))
     ctop = np.empty((nchunks, 3))
-    law_in, law_out, law_pair, law_table = law_arrays(nchunks, materials)
+    law_in, law_out, law_pair = law_scratch(nchunks)
     split_pairs(spheres.body, pairs.start, pairs.j, nb, nchunks, cfirst, low, pside, pentry, bstart)
     for step in range(nsteps):
         t1 = t0 + (step + 1) * dt
@@ -1211,7 +1195,7 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, threads, bodies, sphere
                 split_pairs(spheres.body, pairs.start, pairs.j, nb, nchunks, cfirst, low, pside, pentry,
                             bstart)
             pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph, nsa, nchunks, cfirst,
-                        pside, pentry, etouch, eslot, cmax, cover, law_in, law_out, law_pair, law_table)
+                        pside, pentry, etouch, eslot, cmax, cover, law_in, law_out, law_pair)
             for c in range(nchunks):
                 if cover[c] >= 0:
                     return OVERLAP, cover[c], step, cmax[c]
