@@ -338,8 +338,8 @@ def move_chunk(a0, a1, t1, dt, gx, gy, gz, mux, muy, muz, half_skin2, bodies, sp
     of their spheres moved more than half the skin (half_skin2: its square, m²) since the last
     rebuild."""
     h = 0.5 * dt
-    bx, bv, bw, bq, bstate, bmass, binertia = (bodies.x, bodies.v, bodies.w, bodies.q, bodies.state,
-                                               bodies.mass, bodies.inertia)
+    bx, bw, bq, bstate, bmass, binertia = (bodies.x, bodies.w, bodies.q, bodies.state, bodies.mass,
+                                           bodies.inertia)
     bforce, btorque, broll, bland, bbound = bodies.force, bodies.torque, bodies.roll, bodies.landing, bodies.bound
     bexit_t, bfate, bexit_x, bpanel, bprev = (bodies.exit_time, bodies.fate, bodies.exit_position, bodies.panel,
                                               bodies.prev_force)
@@ -745,25 +745,28 @@ def pair_law(n, dt, a, o):
 
 
 @lean_kernel
-def apply_law(n, o, lp, m, overlap_limit, sbody, phist, pside, pentry, etouch, eslot, bforce, btorque, broll):
-    """The results o (LAW_OUT × BATCH) of a batch's n contacts (``pair_law``; lp, 3 × BATCH:
-    each one's pair, sphere i and sphere j), in their order: the largest overlap / smaller
-    radius m so far, the spring and normal force into the pair's history, the force and torques
-    added to the bodies in place or written to their sides' slots (compiled on its own, called
-    once a batch). Returns (m, the first sphere i whose overlap exceeds ``overlap_limit``,
-    where the batch stops, else −1)."""
+def apply_law(n, dt, a, o, lp, m, overlap_limit, sbody, phist, pside, pentry, etouch, eslot, bforce, btorque,
+              broll):
+    """A batch's n contacts: the law over all of them (``pair_law``: inputs a, results o), then
+    its results in their order (lp, 3 × BATCH: each one's pair, sphere i and sphere j): the
+    largest overlap / smaller radius m so far, the spring and normal force into the pair's
+    history, the force and torques added to the bodies in place or written to their sides'
+    slots (compiled on its own, called once a batch). Returns (m, the first sphere i whose
+    overlap exceeds ``overlap_limit``, where the batch stops, else −1)."""
+    pair_law(n, dt, a, o)
+    r = o.reshape((LAW_OUT, BATCH))              # by row and contact: one index check a contact
     for k in range(n):
         p, i, j = lp[0, k], lp[1, k], lp[2, k]
-        delta, rmin = o[0, k], o[1, k]
+        delta, rmin = r[0, k], r[1, k]
         if delta > m * rmin:             # the division only for a new largest ratio
             m = delta / rmin
             if m > overlap_limit:
                 return m, i
-        fx, fy, fz, tix, tiy, tiz = o[2, k], o[3, k], o[4, k], o[5, k], o[6, k], o[7, k]
-        tjx, tjy, tjz, roll_i, roll_j = o[8, k], o[9, k], o[10, k], o[11, k], o[12, k]
+        fx, fy, fz, tix, tiy, tiz = r[2, k], r[3, k], r[4, k], r[5, k], r[6, k], r[7, k]
+        tjx, tjy, tjz, roll_i, roll_j = r[8, k], r[9, k], r[10, k], r[11, k], r[12, k]
         if FRICTION:
-            phist[p, 0], phist[p, 1], phist[p, 2] = o[13, k], o[14, k], o[15, k]
-        phist[p, NORMAL_FORCE] = o[16, k]
+            phist[p, 0], phist[p, 1], phist[p, 2] = r[13, k], r[14, k], r[15, k]
+        phist[p, NORMAL_FORCE] = r[16, k]
         side_ = pside[p]
         if side_ & 1 == 0:
             add_to_body(body_of(sbody, i), fx, fy, fz, tix, tiy, tiz, roll_i, bforce, btorque, broll)
@@ -786,8 +789,8 @@ def apply_law(n, o, lp, m, overlap_limit, sbody, phist, pside, pentry, etouch, e
 def pair_forces_chunk(c, dt, overlap_limit, bodies, spheres, pairs, materials, run, asph, nsa, cfirst, pside,
                       pentry, etouch, eslot, cmax, cover, law_in, law_out, law_pair):
     """``pair_forces`` for chunk c: its touching pairs gathered in batches of BATCH (row c of
-    law_in, law_out, law_pair), each batch's law run at once (``pair_law``) and applied in pair
-    order (``apply_law``)."""
+    law_in, law_out, law_pair), each batch's law run at once and applied in pair order
+    (``apply_law``)."""
     bx, bv, bw, bmass, bprev = bodies.x, bodies.v, bodies.w, bodies.mass, bodies.prev_force
     bforce, btorque, broll = bodies.force, bodies.torque, bodies.roll
     sx, srad, sbody, smat, sactive = spheres.x, spheres.radius, spheres.body, spheres.material, spheres.active
@@ -797,7 +800,7 @@ def pair_forces_chunk(c, dt, overlap_limit, bodies, spheres, pairs, materials, r
     per0, per1, per2 = run.periodic[0], run.periodic[1], run.periodic[2]
     a, o, lp = law_in[c], law_out[c], law_pair[c]
     # the same batch by row and contact: one index check a contact, not one a row
-    a2, o2, lp2 = a.reshape((LAW_IN, BATCH)), o.reshape((LAW_OUT, BATCH)), lp.reshape((3, BATCH))
+    a2, lp2 = a.reshape((LAW_IN, BATCH)), lp.reshape((3, BATCH))
     m = 0.0
     over = -1
     n = 0
@@ -840,15 +843,13 @@ def pair_forces_chunk(c, dt, overlap_limit, bodies, spheres, pairs, materials, r
             lp2[0, n], lp2[1, n], lp2[2, n] = p, i, j
             n += 1
             if n == BATCH:
-                pair_law(n, dt, a, o)
-                m, over = apply_law(n, o2, lp2, m, overlap_limit, sbody, phist, pside, pentry, etouch, eslot, bforce,
-                                    btorque, broll)
+                m, over = apply_law(n, dt, a, o, lp2, m, overlap_limit, sbody, phist, pside, pentry, etouch, eslot,
+                                    bforce, btorque, broll)
                 n = 0
                 if over >= 0:
                     break
     if n > 0 and over < 0:
-        pair_law(n, dt, a, o)
-        m, over = apply_law(n, o2, lp2, m, overlap_limit, sbody, phist, pside, pentry, etouch, eslot, bforce,
+        m, over = apply_law(n, dt, a, o, lp2, m, overlap_limit, sbody, phist, pside, pentry, etouch, eslot, bforce,
                             btorque, broll)
     cmax[c] = m
     cover[c] = over
@@ -976,7 +977,7 @@ def body_forces_chunk(c, t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodie
     cid, cgeo); ctop[c]: its largest overlap / radius on a plane and on a wire, and how many of
     its bodies' velocities are no longer finite (finite[b]: whether body b's are)."""
     bx, bv, bw, bmass, bstate, bland = bodies.x, bodies.v, bodies.w, bodies.mass, bodies.state, bodies.landing
-    bprev, bbound, bq, binertia = bodies.prev_force, bodies.bound, bodies.q, bodies.inertia
+    bprev, bbound = bodies.prev_force, bodies.bound
     bforce, btorque, broll = bodies.force, bodies.torque, bodies.roll
     first, sx, srad, sbody, smat, sactive = (spheres.first, spheres.x, spheres.radius, spheres.body,
                                              spheres.material, spheres.active)
