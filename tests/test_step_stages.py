@@ -9,12 +9,14 @@ import sys
 import numpy as np
 import pytest
 
+import dem
 from dem.core.engine import Engine
 from dem.core.kernels import rigid, step
 from dem.core.kernels.compiled import make_advance
 from dem.faces.bench.beds import bed_scene, settled_bed
 from dem.core.kernels.records import ACTIVE, FEED_BLOCKED, FEED_NEXT, FEED_RETRY, LOST, NAN, OK, REBUILD, REMOVED
 
+from _dem_theory import SAND, interactions
 from _golden import box_scene, screen_scene
 
 
@@ -175,8 +177,10 @@ def test_split_pairs_sums_each_side_of_each_pair_once_and_in_pair_order():
             in_place = [flag for _, flag in seq]
             assert in_place == sorted(in_place, reverse=True), f"{nchunks} chunks, body {b}"
             assert entries[bstart[b]:bstart[b + 1]].tolist() == [e for e, flag in seq if not flag]
+        listed = pside[:pstart[-1]]
+        assert (listed & step.TOUCHED).all(), "a rebuild lets the first walk reset every pair apart"
         if nchunks == 1:
-            assert not pside[:pstart[-1]].any()
+            assert not (listed & step.SIDES).any()
 
 
 def test_the_forces_are_the_same_bits_in_any_number_of_chunks():
@@ -200,8 +204,8 @@ def test_the_forces_are_the_same_bits_in_any_number_of_chunks():
         etouch, eslot = np.zeros(2 * pairs.j.size, np.bool_), np.empty((2 * pairs.j.size, 7))
         cmax, cover = np.empty(nchunks), np.empty(nchunks, np.int64)
         e.bforce[:], e.btorque[:], e.broll[:] = 0.0, 0.0, 0.0
-        stages.pair_forces(e.dt, 0.5, bodies, spheres, pairs, materials, run, asph, asph.size, nchunks,
-                           cfirst, pside, pentry, etouch, eslot, cmax, cover, *stages.law_scratch(nchunks))
+        stages.pair_forces(e.dt, 0.5, bodies, spheres, pairs, materials, run, asph, asph.size, nchunks, cfirst,
+                           pside, pentry, etouch, eslot, cmax, cover, *stages.law_scratch(nchunks, pairs.j.size))
         assert (cover == -1).all()
         stages.body_forces(t1, e.dt, *run.gravity, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, bodies, spheres, walls, mesh, materials,
                            abody, abody.size, nchunks, bstart, etouch, eslot, place,
@@ -295,3 +299,31 @@ def test_a_clump_off_a_plane_skips_its_spheres_there_and_changes_no_bit():
                                        e.bv.ravel(), e.bw.ravel()]))
     assert (e.whist != 0).any() and skipped > abody.size * nw // 2
     assert np.array_equal(results[0].view(np.int64), results[1].view(np.int64))
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_a_pair_come_apart_in_its_list_keeps_a_history_of_zeros(threads):
+    """Two sand spheres (μ = 0.5) meet obliquely and part, their pair still listed (a wide
+    skin): once apart its history (spring and normal force) is +0.0, the same bits as a pair
+    that never touched, from which its next contact starts."""
+    d = 1e-3
+
+    def scene(x1, v0):
+        return dem.Scene(materials=[SAND], interactions=interactions(["sand"], 0.5, 0.5),
+                         particles=dem.Particles("sand", [d, d], [[0, 0, 0], x1], [v0, [0, 0, 0]]),
+                         gravity=(0, 0, 0), duration=1.0, skin=2 * d)
+
+    e = Engine(scene([1.02 * d, 0.3 * d, 0], [0.05, 0.0, 0.01]), threads=threads)
+    e.advance(1)
+    pair = e.pstart[0]                            # the one listed pair
+    assert e.pstart[-1] == 1
+    touched = False
+    while True:
+        e.advance(20)
+        now = e.phist[pair, 3] != 0.0
+        if touched and not now:
+            break
+        touched |= now
+        assert e.time < 2e-3, "the spheres never met and parted"
+    assert np.linalg.norm(e.bx[1] - e.bx[0]) < d + e.skin and e.pstart[-1] == 1   # still listed
+    assert (e.phist[pair].view(np.int64) == 0).all(), e.phist[pair]      # +0.0 bits

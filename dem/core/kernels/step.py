@@ -526,6 +526,12 @@ def neighbour_list(skin, bodies, spheres, pairs, run):
     return OK, 0
 
 
+#: bits of ``pside`` (``split_pairs``): the pair's sides summed in slots; whether it touched when
+#: ``pair_forces`` last walked it (set at each rebuild, so that the first walk resets the
+#: history of every pair apart; a pair apart whose bit is clear has a history of zeros already)
+SIDES, TOUCHED = 3, 4
+
+
 @kernel
 def split_pairs(sbody, pstart, pj, nb, nchunks, cfirst, low, pside, pentry, bstart):
     """After each rebuild: the rows of the pair list in ``nchunks`` chunks of about equal pair
@@ -563,7 +569,7 @@ def split_pairs(sbody, pstart, pj, nb, nchunks, cfirst, low, pside, pentry, bsta
                 if low[bj] != c:
                     side |= 2
                     bstart[bj + 1] += 1
-                pside[p] = side
+                pside[p] = side | TOUCHED
     for b in range(nb):
         bstart[b + 1] += bstart[b]
     fill = bstart[:nb].copy()
@@ -591,14 +597,14 @@ def sphere_state(s, bx, bv, bw, bmass, bprev, sx, srad, sbody, smat):
 
 
 @inline
-def separation(xi, yi, zi, ri, j, sx, srad, length0, length1, length2, per0, per1, per2):
-    """Sphere i at (xi, yi, zi) of radius ri (m) and listed sphere j: x_i − x_j (m, the
-    shortest periodic image), its square (m²) and the sum of their radii (m); they touch where
-    r2 < rs²."""
-    dx = xi - sx[j, 0]
-    dy = yi - sx[j, 1]
-    dz = zi - sx[j, 2]
-    rs = ri + srad[j]
+def separation(xi, yi, zi, ri, xj, yj, zj, rj, length0, length1, length2, per0, per1, per2):
+    """Spheres i at (xi, yi, zi) of radius ri and j at (xj, yj, zj) of radius rj (m): x_i − x_j
+    (m, the shortest periodic image), its square (m²) and the sum of their radii (m); they
+    touch where r2 < rs²."""
+    dx = xi - xj
+    dy = yi - yj
+    dz = zi - zj
+    rs = ri + rj
     if PERIODIC:
         dx = min_image(dx, length0, per0)
         dy = min_image(dy, length1, per1)
@@ -689,22 +695,27 @@ LAW_OUT = 17
 def put_side(a, row, k, st):
     """What ``pair_contact`` reads of a sphere's state st (``sphere_state``: radius, body mass,
     velocity, angular velocity, offset, last force) into rows row … row + 13 of a batch's
-    inputs a (LAW_IN × BATCH), contact k."""
-    a[row, k], a[row + 1, k], a[row + 2, k], a[row + 3, k], a[row + 4, k] = st[3], st[5], st[6], st[7], st[8]
-    a[row + 5, k], a[row + 6, k], a[row + 7, k] = st[9], st[10], st[11]
+    inputs a (LAW_IN rows of BATCH, flat), contact k (a loop's counter: every row at a fixed
+    distance from the first, with no check for a negative index)."""
+    a[row * BATCH + k], a[(row + 1) * BATCH + k], a[(row + 2) * BATCH + k] = st[3], st[5], st[6]
+    a[(row + 3) * BATCH + k], a[(row + 4) * BATCH + k], a[(row + 5) * BATCH + k] = st[7], st[8], st[9]
+    a[(row + 6) * BATCH + k], a[(row + 7) * BATCH + k] = st[10], st[11]
     if CLUMPS:                                   # else the law reads no offset
-        a[row + 8, k], a[row + 9, k], a[row + 10, k] = st[12], st[13], st[14]
-    a[row + 11, k], a[row + 12, k], a[row + 13, k] = st[15], st[16], st[17]
+        a[(row + 8) * BATCH + k], a[(row + 9) * BATCH + k], a[(row + 10) * BATCH + k] = st[12], st[13], st[14]
+    a[(row + 11) * BATCH + k], a[(row + 12) * BATCH + k], a[(row + 13) * BATCH + k] = st[15], st[16], st[17]
 
 
 @inline
 def put_contact(a, k, dx, dy, dz, r2, si, sj, mat, h0, h1, h2, fprev):
-    """Contact k of a batch's inputs a (LAW_IN × BATCH): the arguments of ``pair_contact``."""
-    a[IN_SEP, k], a[IN_SEP + 1, k], a[IN_SEP + 2, k], a[IN_SEP + 3, k] = dx, dy, dz, r2
+    """Contact k of a batch's inputs a (``put_side``): the arguments of ``pair_contact``."""
+    a[IN_SEP * BATCH + k], a[(IN_SEP + 1) * BATCH + k] = dx, dy
+    a[(IN_SEP + 2) * BATCH + k], a[(IN_SEP + 3) * BATCH + k] = dz, r2
+    a[IN_HIST * BATCH + k], a[(IN_HIST + 1) * BATCH + k] = h0, h1
+    a[(IN_HIST + 2) * BATCH + k], a[(IN_HIST + 3) * BATCH + k] = h2, fprev
     put_side(a, IN_I, k, si)
     put_side(a, IN_J, k, sj)
-    a[IN_MAT, k], a[IN_MAT + 1, k], a[IN_MAT + 2, k], a[IN_MAT + 3, k], a[IN_MAT + 4, k] = mat
-    a[IN_HIST, k], a[IN_HIST + 1, k], a[IN_HIST + 2, k], a[IN_HIST + 3, k] = h0, h1, h2, fprev
+    a[IN_MAT * BATCH + k], a[(IN_MAT + 1) * BATCH + k], a[(IN_MAT + 2) * BATCH + k] = mat[0], mat[1], mat[2]
+    a[(IN_MAT + 3) * BATCH + k], a[(IN_MAT + 4) * BATCH + k] = mat[3], mat[4]
 
 
 @inline
@@ -719,10 +730,11 @@ def side_of(a, row, k):
 
 
 @inline
-def law_scratch(nchunks):
-    """A batch's inputs, outputs and pairs, a row per chunk (``pair_forces_chunk``)."""
+def law_scratch(nchunks, cap):
+    """A batch's inputs and outputs, a row per chunk, and the touching pairs of a pair list of
+    capacity cap (``touching_pairs``)."""
     return (np.empty((nchunks, LAW_IN * BATCH)), np.empty((nchunks, LAW_OUT * BATCH)),
-            np.empty((nchunks, 3 * BATCH), np.int64))
+            np.empty((2, cap), np.int64))
 
 
 @lean_kernel
@@ -745,10 +757,10 @@ def pair_law(n, dt, a, o):
 
 
 @lean_kernel
-def apply_law(n, dt, a, o, lp, m, overlap_limit, sbody, phist, pside, pentry, etouch, eslot, bforce, btorque,
-              broll):
-    """A batch's n contacts: the law over all of them (``pair_law``: inputs a, results o), then
-    its results in their order (lp, 3 × BATCH: each one's pair, sphere i and sphere j): the
+def apply_law(n, b, dt, a, o, tl, pj, m, overlap_limit, sbody, phist, pside, pentry, etouch, eslot, bforce,
+              btorque, broll):
+    """A batch's n contacts, the touching pairs b … b + n − 1 of tl (``touching_pairs``): the law
+    over all of them (``pair_law``: inputs a, results o), then its results in their order: the
     largest overlap / smaller radius m so far, the spring and normal force into the pair's
     history, the force and torques added to the bodies in place or written to their sides'
     slots (compiled on its own, called once a batch). Returns (m, the first sphere i whose
@@ -756,7 +768,8 @@ def apply_law(n, dt, a, o, lp, m, overlap_limit, sbody, phist, pside, pentry, et
     pair_law(n, dt, a, o)
     r = o.reshape((LAW_OUT, BATCH))              # by row and contact: one index check a contact
     for k in range(n):
-        p, i, j = lp[0, k], lp[1, k], lp[2, k]
+        p, i = nonneg(tl[0, b + k]), tl[1, b + k]
+        j = pj[p]
         delta, rmin = r[0, k], r[1, k]
         if delta > m * rmin:             # the division only for a new largest ratio
             m = delta / rmin
@@ -786,90 +799,114 @@ def apply_law(n, dt, a, o, lp, m, overlap_limit, sbody, phist, pside, pentry, et
 
 
 @lean_kernel
-def pair_forces_chunk(c, dt, overlap_limit, bodies, spheres, pairs, materials, run, asph, nsa, cfirst, pside,
-                      pentry, etouch, eslot, cmax, cover, law_in, law_out, law_pair):
-    """``pair_forces`` for chunk c: its touching pairs gathered in batches of BATCH (row c of
-    law_in, law_out, law_pair), each batch's law run at once and applied in pair order
-    (``apply_law``)."""
-    bx, bv, bw, bmass, bprev = bodies.x, bodies.v, bodies.w, bodies.mass, bodies.prev_force
-    bforce, btorque, broll = bodies.force, bodies.torque, bodies.roll
-    sx, srad, sbody, smat, sactive = spheres.x, spheres.radius, spheres.body, spheres.material, spheres.active
+def touching_pairs(c, spheres, pairs, run, asph, nsa, cfirst, pside, pentry, etouch, tl):
+    """The walk of ``pair_forces_chunk`` through the listed pairs of chunk c's active spheres:
+    each pair that touches, in pair order, into tl (2 × the pair capacity: pair, sphere i) from
+    the chunk's first pair on, without a jump on whether it touches (every pair is written to
+    the next slot, which advances where it touches: the processor cannot guess that branch on
+    a bed in disorder); the history of a pair come apart reset (``TOUCHED``); each side slot
+    of a pair marked as not touching (``apply_law`` marks those that do). Returns the number
+    of touching pairs."""
+    sx, srad, sactive = spheres.x, spheres.radius, spheres.active
+    sxf = sx.reshape(-1)
     pstart, pj, phist = pairs.start, pairs.j, pairs.history
-    estar, gstar, damp, mu, mur = materials.estar, materials.gstar, materials.damp, materials.mu, materials.mur
     length0, length1, length2 = run.hi[0] - run.lo[0], run.hi[1] - run.lo[1], run.hi[2] - run.lo[2]
     per0, per1, per2 = run.periodic[0], run.periodic[1], run.periodic[2]
-    a, o, lp = law_in[c], law_out[c], law_pair[c]
-    # the same batch by row and contact: one index check a contact, not one a row
-    a2, lp2 = a.reshape((LAW_IN, BATCH)), lp.reshape((3, BATCH))
-    m = 0.0
-    over = -1
-    n = 0
+    first = np.uint64(pstart[cfirst[c]])
+    n = first                                        # unsigned: no negative-index check
     active = asph[:nsa]
     for ia in range(np.searchsorted(active, cfirst[c]), np.searchsorted(active, cfirst[c + 1])):
         i = nonneg(asph[ia])
-        if over >= 0:
-            break
-        if not sactive[i]:
-            for p in range(pstart[i], pstart[i + 1]):      # no force: its slots stay empty
-                for k in range(2):
-                    if pentry[p, k] >= 0:
-                        etouch[pentry[p, k]] = False
-            continue
-        si = sphere_state(i, bx, bv, bw, bmass, bprev, sx, srad, sbody, smat)
+        xi, yi, zi, ri, on = sx[i, 0], sx[i, 1], sx[i, 2], srad[i], sactive[i]
         for q in range(pstart[i], pstart[i + 1]):
             p = nonneg(q)
             j = nonneg(pj[p])
-            side_ = pside[p]                         # one chunk: every side in place (0)
+            side_ = pside[p]                         # one chunk: every side in place
             if side_ & 1:
                 etouch[pentry[p, 0]] = False
             if side_ & 2:
                 etouch[pentry[p, 1]] = False
-            if not sactive[j]:
+            if not (on and sactive[j]):              # no force: its slots stay empty
                 continue
-            dx, dy, dz, r2, rs = separation(si[0], si[1], si[2], si[3], j, sx, srad, length0, length1,
-                                            length2, per0, per1, per2)
-            if r2 >= rs * rs:
-                if FRICTION:
+            k = U3 * np.uint64(j)
+            _, _, _, r2, rs = separation(xi, yi, zi, ri, sxf[k], sxf[k + U1], sxf[k + U2], srad[j], length0, length1,
+                                         length2, per0, per1, per2)
+            touch = r2 < rs * rs
+            tl[0, n], tl[1, n] = p, i
+            touched = np.int64(touch) << 2           # TOUCHED where it touches
+            if side_ > (touched | SIDES):            # it touched at its last walk and is apart now
+                if FRICTION:                         # (rare: a jump the processor guesses)
                     phist[p, 0], phist[p, 1], phist[p, 2] = 0.0, 0.0, 0.0
                 phist[p, NORMAL_FORCE] = 0.0
-                continue
-            h0, h1, h2 = 0.0, 0.0, 0.0
-            if FRICTION:
-                h0, h1, h2 = phist[p, 0], phist[p, 1], phist[p, 2]
-            sj = sphere_state(j, bx, bv, bw, bmass, bprev, sx, srad, sbody, smat)
-            put_contact(a2, n, dx, dy, dz, r2, si, sj, pair_material(si[4], sj[4], estar, gstar, damp, mu,
-                                                                              mur),
-                        h0, h1, h2, phist[p, NORMAL_FORCE])
-            lp2[0, n], lp2[1, n], lp2[2, n] = p, i, j
-            n += 1
-            if n == BATCH:
-                m, over = apply_law(n, dt, a, o, lp2, m, overlap_limit, sbody, phist, pside, pentry, etouch, eslot,
-                                    bforce, btorque, broll)
-                n = 0
-                if over >= 0:
-                    break
-    if n > 0 and over < 0:
-        m, over = apply_law(n, dt, a, o, lp2, m, overlap_limit, sbody, phist, pside, pentry, etouch, eslot, bforce,
-                            btorque, broll)
+            pside[p] = (side_ & SIDES) | touched
+            n += np.uint64(touch)
+    return np.int64(n - first)
+
+
+@inline
+def put_batch(n, b, a, tl, bx, bv, bw, bmass, bprev, sx, srad, sbody, smat, pj, phist, materials, length0,
+              length1, length2, per0, per1, per2):
+    """The inputs a (``put_contact``) of a batch's n contacts, the touching pairs b … b + n − 1
+    of tl (``touching_pairs``): both spheres' states, their separation, materials and history."""
+    estar, gstar, damp, mu, mur = materials.estar, materials.gstar, materials.damp, materials.mu, materials.mur
+    for k in range(n):
+        p, i = nonneg(tl[0, b + k]), nonneg(tl[1, b + k])
+        j = nonneg(pj[p])
+        si = sphere_state(i, bx, bv, bw, bmass, bprev, sx, srad, sbody, smat)
+        sj = sphere_state(j, bx, bv, bw, bmass, bprev, sx, srad, sbody, smat)
+        dx, dy, dz, r2, _ = separation(si[0], si[1], si[2], si[3], sj[0], sj[1], sj[2], sj[3], length0, length1,
+                                       length2, per0, per1, per2)
+        h0, h1, h2 = 0.0, 0.0, 0.0
+        if FRICTION:
+            h0, h1, h2 = phist[p, 0], phist[p, 1], phist[p, 2]
+        put_contact(a, k, dx, dy, dz, r2, si, sj, pair_material(si[4], sj[4], estar, gstar, damp, mu, mur),
+                    h0, h1, h2, phist[p, NORMAL_FORCE])
+
+
+@lean_kernel
+def pair_forces_chunk(c, dt, overlap_limit, bodies, spheres, pairs, materials, run, asph, nsa, cfirst, pside,
+                      pentry, etouch, eslot, cmax, cover, law_in, law_out, tl):
+    """``pair_forces`` for chunk c: its touching pairs listed (``touching_pairs``, into tl), then
+    in batches of BATCH (row c of law_in and law_out) each batch's inputs gathered
+    (``put_batch``), its law run at once and applied in pair order (``apply_law``)."""
+    bx, bv, bw, bmass, bprev = bodies.x, bodies.v, bodies.w, bodies.mass, bodies.prev_force
+    bforce, btorque, broll = bodies.force, bodies.torque, bodies.roll
+    sx, srad, sbody, smat = spheres.x, spheres.radius, spheres.body, spheres.material
+    pj, phist = pairs.j, pairs.history
+    length0, length1, length2 = run.hi[0] - run.lo[0], run.hi[1] - run.lo[1], run.hi[2] - run.lo[2]
+    per0, per1, per2 = run.periodic[0], run.periodic[1], run.periodic[2]
+    a, o = law_in[c], law_out[c]
+    nt = touching_pairs(c, spheres, pairs, run, asph, nsa, cfirst, pside, pentry, etouch, tl)
+    first = pairs.start[cfirst[c]]
+    m = 0.0
+    over = -1
+    for b in range(first, first + nt, BATCH):
+        n = min(BATCH, first + nt - b)
+        put_batch(n, b, a, tl, bx, bv, bw, bmass, bprev, sx, srad, sbody, smat, pj, phist, materials, length0,
+                  length1, length2, per0, per1, per2)
+        m, over = apply_law(n, b, dt, a, o, tl, pj, m, overlap_limit, sbody, phist, pside, pentry, etouch, eslot,
+                            bforce, btorque, broll)
+        if over >= 0:
+            break
     cmax[c] = m
     cover[c] = over
 
 
 @stage
 def pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph, nsa, nchunks, cfirst,
-                pside, pentry, etouch, eslot, cmax, cover, law_in, law_out, law_pair):
+                pside, pentry, etouch, eslot, cmax, cover, law_in, law_out, tl):
     """Stage 4: Hertz–Mindlin forces of the listed sphere pairs in contact, chunk by chunk (a
-    parallel loop of ``pair_forces_chunk`` over the chunks of ``split_pairs``, each through its
-    active spheres, its contacts' law in batches, ``pair_law``; law_in, law_out, law_pair:
-    ``law_scratch``): added in place to the bodies the chunk sums, the other sides written to
-    their slots (``split_pairs``: etouch[e], whether the side touches; eslot[e]: the force, the
-    torque and the rolling capacity on its body); the spring of a pair apart is reset; sphere i's numbers are
-    read once for all its pairs. cmax[c]: the largest overlap / smaller radius in chunk c;
+    parallel loop of ``pair_forces_chunk`` over the chunks of ``split_pairs``: its touching
+    pairs listed, their law in batches, ``pair_law``; law_in, law_out, tl: ``law_scratch``):
+    added in place to the bodies the chunk sums, the other sides written to their slots
+    (``split_pairs``: etouch[e], whether the side touches; eslot[e]: the force, the torque and
+    the rolling capacity on its body); the spring of a pair apart is reset. cmax[c]: the
+    largest overlap / smaller radius in chunk c;
     cover[c]: the first sphere of chunk c whose overlap exceeds ``overlap_limit`` (the chunk
     stops there), else −1."""
     for c in prange(nchunks):                       # an int64 c: one compiled chunk for any loop
         pair_forces_chunk(np.int64(c), dt, overlap_limit, bodies, spheres, pairs, materials, run, asph, nsa, cfirst,
-                          pside, pentry, etouch, eslot, cmax, cover, law_in, law_out, law_pair)
+                          pside, pentry, etouch, eslot, cmax, cover, law_in, law_out, tl)
 
 
 @inline
@@ -1174,7 +1211,7 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, threads, bodies, sphere
     rbody = np.empty((nchunks, nb if CLUMPS else 0), np.int64)
     cid, cgeo = np.empty((nchunks, MAX_WIRE_CONTACTS), np.int64), np.empty((nchunks, MAX_WIRE_CONTACTS, 5))
     ctop = np.empty((nchunks, 3))
-    law_in, law_out, law_pair = law_scratch(nchunks)
+    law_in, law_out, tl = law_scratch(nchunks, cap)
     split_pairs(spheres.body, pairs.start, pairs.j, nb, nchunks, cfirst, low, pside, pentry, bstart)
     for step in range(nsteps):
         t1 = t0 + (step + 1) * dt
@@ -1196,7 +1233,7 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, threads, bodies, sphere
                 split_pairs(spheres.body, pairs.start, pairs.j, nb, nchunks, cfirst, low, pside, pentry,
                             bstart)
             pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph, nsa, nchunks, cfirst,
-                        pside, pentry, etouch, eslot, cmax, cover, law_in, law_out, law_pair)
+                        pside, pentry, etouch, eslot, cmax, cover, law_in, law_out, tl)
             for c in range(nchunks):
                 if cover[c] >= 0:
                     return OVERLAP, cover[c], step, cmax[c]

@@ -32,8 +32,8 @@ def one_contact(i, j, p, dt, bx, bv, bw, bmass, bprev, sx, srad, sbody, smat, es
                 phist, bforce, btorque, broll):
     """One listed pair (i, j), slot p, as the pair loop handles it when it touches."""
     si = step.sphere_state(i, bx, bv, bw, bmass, bprev, sx, srad, sbody, smat)
-    dx, dy, dz, r2, rs = step.separation(si[0], si[1], si[2], si[3], j, sx, srad, 1.0, 1.0, 1.0,
-                                         False, True, False)
+    dx, dy, dz, r2, rs = step.separation(si[0], si[1], si[2], si[3], sx[j, 0], sx[j, 1], sx[j, 2], srad[j], 1.0,
+                                         1.0, 1.0, False, True, False)
     if r2 >= rs * rs:
         return
     sj = step.sphere_state(j, bx, bv, bw, bmass, bprev, sx, srad, sbody, smat)
