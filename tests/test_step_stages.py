@@ -137,7 +137,7 @@ def test_the_body_stage_names_the_first_body_whose_velocity_is_not_finite(dense)
 def _split(sbody, pstart, pj, nchunks):
     nb, cap = int(sbody.max()) + 1, pj.size
     cfirst, low, pside, pentry = (np.empty(nchunks + 1, np.int64), np.empty(nb, np.int64),
-                                  np.empty(cap, np.int64), np.empty((cap, 2), np.int64))
+                                  np.empty(cap, np.uint8), np.empty((cap, 2), np.int64))
     bstart = np.empty(nb + 1, np.int64)
     step.split_pairs(sbody, pstart, pj, nb, nchunks, cfirst, low, pside, pentry, bstart)
     entries = np.full(bstart[-1], -1)            # each slot's side, 2p + k, from pentry

@@ -526,10 +526,12 @@ def neighbour_list(skin, bodies, spheres, pairs, run):
     return OK, 0
 
 
-#: bits of ``pside`` (``split_pairs``): the pair's sides summed in slots; whether it touched when
-#: ``pair_forces`` last walked it (set at each rebuild, so that the first walk resets the
-#: history of every pair apart; a pair apart whose bit is clear has a history of zeros already)
+#: bits of ``pside`` (``split_pairs``, a byte a pair): the pair's sides summed in slots; whether
+#: it touched when ``pair_forces`` last walked it (set at each rebuild, so that the first walk
+#: resets the history of every pair apart; a pair apart whose bit is clear has a history of
+#: zeros already)
 SIDES, TOUCHED = 3, 4
+U8_SIDES = np.uint8(SIDES)
 
 
 @kernel
@@ -833,12 +835,12 @@ def touching_pairs(c, spheres, pairs, run, asph, nsa, cfirst, pside, pentry, eto
                                          length2, per0, per1, per2)
             touch = r2 < rs * rs
             tl[0, n], tl[1, n] = p, i
-            touched = np.int64(touch) << 2           # TOUCHED where it touches
-            if side_ > (touched | SIDES):            # it touched at its last walk and is apart now
+            touched = np.uint8(touch) << np.uint8(2)  # TOUCHED where it touches
+            if side_ > (touched | U8_SIDES):         # it touched at its last walk and is apart now
                 if FRICTION:                         # (rare: a jump the processor guesses)
                     phist[p, 0], phist[p, 1], phist[p, 2] = 0.0, 0.0, 0.0
                 phist[p, NORMAL_FORCE] = 0.0
-            pside[p] = (side_ & SIDES) | touched
+            pside[p] = (side_ & U8_SIDES) | touched
             n += np.uint64(touch)
     return np.int64(n - first)
 
@@ -1201,7 +1203,7 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, threads, bodies, sphere
     nchunks = np.int64(max(1, threads) if PARALLEL else 1)     # not a literal: one compiled chunk for both copies
     cfirst, cmax, cover = np.empty(nchunks + 1, np.int64), np.empty(nchunks), np.empty(nchunks, np.int64)
     low, bstart = np.empty(nb, np.int64), np.empty(nb + 1, np.int64)
-    pside, pentry = np.empty(cap, np.int64), np.empty((cap, 2), np.int64)
+    pside, pentry = np.empty(cap, np.uint8), np.empty((cap, 2), np.int64)
     etouch, eslot = np.zeros(2 * cap, np.bool_), np.empty((2 * cap, 7))
     place = np.empty((nw, 9))
     wlast = np.zeros((nb if CLUMPS and WALLS else 0, nw), np.bool_)

@@ -225,7 +225,7 @@ def slotted_share(e: Engine) -> float:
     from dem.core.kernels.step import split_pairs
     nb, cap = e.bstate.size, e.pj.size
     cfirst, low = np.empty(e.threads + 1, np.int64), np.empty(nb, np.int64)
-    pside, pentry = np.empty(cap, np.int64), np.empty((cap, 2), np.int64)
+    pside, pentry = np.empty(cap, np.uint8), np.empty((cap, 2), np.int64)
     bstart = np.empty(nb + 1, np.int64)
     split_pairs(e.sbody, e.pstart, e.pj, nb, e.threads, cfirst, low, pside, pentry, bstart)
     return bstart[-1] / (2 * e.pstart[-1])
