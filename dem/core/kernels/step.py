@@ -800,7 +800,7 @@ def apply_law(n, b, dt, a, o, tl, pj, m, overlap_limit, sbody, phist, pside, pen
     return m, -1
 
 
-@lean_kernel
+@inline
 def touching_pairs(c, spheres, pairs, run, asph, nsa, cfirst, pside, pentry, etouch, tl):
     """The walk of ``pair_forces_chunk`` through the listed pairs of chunk c's active spheres:
     each pair that touches, in pair order, into tl (2 × the pair capacity: pair, sphere i) from
