@@ -1,6 +1,6 @@
 """The numba decorators of the kernels: no Python error model (no division checks), machine
-code cached on disk (numba's cache, beside each module in __pycache__), and the threading
-layer of the threaded step.
+code cached on disk (numba's cache, beside each module in __pycache__), the threading
+layer of the threaded step, and how many run-time checks LLVM's loop vectoriser may make.
 
 The threaded step runs on OpenMP (numba's ``omp`` layer, GNU libgomp; environment.txt names
 it). Between its parallel loops (several per step) a thread spins GOMP_SPINCOUNT times, about
@@ -12,6 +12,7 @@ win."""
 import os
 from functools import partial
 
+import llvmlite.binding as llvm
 import numba
 from numba import njit
 
@@ -23,6 +24,12 @@ numba.config.THREADING_LAYER_PRIORITY = [THREADING_LAYER] + [
 SPIN_COUNT = 20_000
 os.environ.setdefault("OMP_WAIT_POLICY", "passive")   # read by libgomp when numba first loads it
 os.environ.setdefault("GOMP_SPINCOUNT", str(SPIN_COUNT))
+#: the run-time checks of its assumptions (no index wraps) that LLVM's loop vectoriser makes
+#: before it gives a loop up (its default, 16): a clump's half kick reads its body's rows from
+#: ten arrays at two strides and needs more; vectorised, a screen's step takes ~10 % less, the
+#: same bits (no operation is reordered)
+SCEV_CHECKS = 32
+llvm.set_option("", f"-vectorize-scev-check-threshold={SCEV_CHECKS}")
 
 #: a compiled kernel
 kernel = partial(njit, error_model="numpy", cache=True)
