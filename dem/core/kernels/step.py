@@ -903,9 +903,8 @@ def pair_forces(dt, overlap_limit, bodies, spheres, pairs, materials, run, asph,
     added in place to the bodies the chunk sums, the other sides written to their slots
     (``split_pairs``: etouch[e], whether the side touches; eslot[e]: the force, the torque and
     the rolling capacity on its body); the spring of a pair apart is reset. cmax[c]: the
-    largest overlap / smaller radius in chunk c;
-    cover[c]: the first sphere of chunk c whose overlap exceeds ``overlap_limit`` (the chunk
-    stops there), else −1."""
+    largest overlap / smaller radius in chunk c; cover[c]: the first sphere of chunk c whose
+    overlap exceeds ``overlap_limit`` (the chunk stops there), else −1."""
     for c in prange(nchunks):                       # an int64 c: one compiled chunk for any loop
         pair_forces_chunk(np.int64(c), dt, overlap_limit, bodies, spheres, pairs, materials, run, asph, nsa, cfirst,
                           pside, pentry, etouch, eslot, cmax, cover, law_in, law_out, tl)
