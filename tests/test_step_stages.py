@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import dem
+import dem.core.engine
 from dem.core.engine import Engine
 from dem.core.kernels import rigid, step
 from dem.core.kernels.compiled import make_advance
@@ -302,18 +303,16 @@ def test_a_clump_off_a_plane_skips_its_spheres_there_and_changes_no_bit():
 
 
 @pytest.mark.parametrize("threads", [1, 2])
-def test_a_pair_come_apart_in_its_list_keeps_a_history_of_zeros(threads):
+def test_a_pair_come_apart_in_its_list_keeps_a_history_of_zeros(threads, monkeypatch):
     """Two sand spheres (μ = 0.5) meet obliquely and part, their pair still listed (a wide
     skin): once apart its history (spring and normal force) is +0.0, the same bits as a pair
-    that never touched, from which its next contact starts."""
+    that never touched, from which its next contact starts; in the serial and the threaded step."""
+    monkeypatch.setattr(dem.core.engine, "THREADED_MIN_SPHERES", 1)   # the threaded step for two spheres
     d = 1e-3
-
-    def scene(x1, v0):
-        return dem.Scene(materials=[SAND], interactions=interactions(["sand"], 0.5, 0.5),
-                         particles=dem.Particles("sand", [d, d], [[0, 0, 0], x1], [v0, [0, 0, 0]]),
-                         gravity=(0, 0, 0), duration=1.0, skin=2 * d)
-
-    e = Engine(scene([1.02 * d, 0.3 * d, 0], [0.05, 0.0, 0.01]), threads=threads)
+    e = Engine(dem.Scene(materials=[SAND], interactions=interactions(["sand"], 0.5, 0.5),
+                         particles=dem.Particles("sand", [d, d], [[0, 0, 0], [1.02 * d, 0.3 * d, 0]],
+                                                 [[0.05, 0.0, 0.01], [0, 0, 0]]),
+                         gravity=(0, 0, 0), duration=1.0, skin=2 * d), threads=threads)
     e.advance(1)
     pair = e.pstart[0]                            # the one listed pair
     assert e.pstart[-1] == 1

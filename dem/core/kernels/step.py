@@ -801,19 +801,18 @@ def apply_law(n, b, dt, a, o, tl, pj, m, overlap_limit, sbody, phist, pside, pen
 
 
 @inline
-def touching_pairs(c, spheres, pairs, run, asph, nsa, cfirst, pside, pentry, etouch, tl):
+def touching_pairs(c, spheres, pairs, asph, nsa, cfirst, pside, pentry, etouch, tl, length0, length1, length2,
+                   per0, per1, per2):
     """The walk of ``pair_forces_chunk`` through the listed pairs of chunk c's active spheres:
     each pair that touches, in pair order, into tl (2 × the pair capacity: pair, sphere i) from
     the chunk's first pair on, without a jump on whether it touches (every pair is written to
     the next slot, which advances where it touches: the processor cannot guess that branch on
     a bed in disorder); the history of a pair come apart reset (``TOUCHED``); each side slot
-    of a pair marked as not touching (``apply_law`` marks those that do). Returns the number
-    of touching pairs."""
+    of a pair marked as not touching (``apply_law`` marks those that do); the box's lengths
+    (m) and periodic axes as ``separation`` takes them. Returns the number of touching pairs."""
     sx, srad, sactive = spheres.x, spheres.radius, spheres.active
     sxf = sx.reshape(-1)
     pstart, pj, phist = pairs.start, pairs.j, pairs.history
-    length0, length1, length2 = run.hi[0] - run.lo[0], run.hi[1] - run.lo[1], run.hi[2] - run.lo[2]
-    per0, per1, per2 = run.periodic[0], run.periodic[1], run.periodic[2]
     first = np.uint64(pstart[cfirst[c]])
     n = first                                        # unsigned: no negative-index check
     active = asph[:nsa]
@@ -878,7 +877,8 @@ def pair_forces_chunk(c, dt, overlap_limit, bodies, spheres, pairs, materials, r
     length0, length1, length2 = run.hi[0] - run.lo[0], run.hi[1] - run.lo[1], run.hi[2] - run.lo[2]
     per0, per1, per2 = run.periodic[0], run.periodic[1], run.periodic[2]
     a, o = law_in[c], law_out[c]
-    nt = touching_pairs(c, spheres, pairs, run, asph, nsa, cfirst, pside, pentry, etouch, tl)
+    nt = touching_pairs(c, spheres, pairs, asph, nsa, cfirst, pside, pentry, etouch, tl, length0, length1, length2,
+                        per0, per1, per2)
     first = pairs.start[cfirst[c]]
     m = 0.0
     over = -1
