@@ -15,7 +15,8 @@ from dem.core.engine import Engine
 from dem.core.kernels import rigid, step
 from dem.core.kernels.compiled import make_advance
 from dem.faces.bench.beds import bed_scene, settled_bed
-from dem.core.kernels.records import ACTIVE, FEED_BLOCKED, FEED_NEXT, FEED_RETRY, LOST, NAN, OK, REBUILD, REMOVED
+from dem.core.kernels.records import (ACTIVE, FEED_BLOCKED, FEED_NEXT, FEED_RETRY, LOST, NAN, NORMAL_FORCE, OK, REBUILD,
+                                      REMOVED)
 
 from _dem_theory import SAND, interactions
 from _golden import box_scene, screen_scene
@@ -128,11 +129,17 @@ def test_the_body_stage_names_the_first_body_whose_velocity_is_not_finite(dense)
                                mesh, materials, abody, abody.size, 1, np.zeros(nb + 1, np.int64),
                                np.zeros(2 * cap, np.bool_), np.empty((2 * cap, 7)), place,
                                np.ones((nb, walls.point.shape[0]), np.bool_), np.empty((1, 8), np.int64),
-                               np.empty((1, 8, 5)), np.empty((1, 3)), finite)
+                               np.empty((1, 8, 5)), np.empty((1, 3)), finite, *_plane_scratch())
         assert out[2] == bool(bad_bodies)
         assert step.first_not_finite(abody, abody.size, finite) == (bad_bodies[0] if bad_bodies else -1)
         good = [b for b in active if b not in bad_bodies]
         assert (e.bv[good, 2] == 0.5e-6 * -9.81).all() and (e.bv[e.bstate != ACTIVE] == 7.0).all()
+
+
+def _plane_scratch():
+    """The scratch of one chunk's batches of plane contacts (``law_scratch``)."""
+    law_in, law_out, _, wl = step.law_scratch(1, 0)
+    return law_in, law_out, wl
 
 
 def _split(sbody, pstart, pj, nchunks):
@@ -188,9 +195,11 @@ def test_the_forces_are_the_same_bits_in_any_number_of_chunks():
     """The bench's settled bed of 2 000 spheres on its vibrating floor: pair forces in 2, 3 and 5
     chunks, then the per-body stage (the sides in slots, then the floor, then the kick), equal
     one chunk's bit for bit; the threaded copy of the step for the scene's effects, its loops called here on
-    one thread."""
+    one thread. The floor's contacts fill several batches of its law, which begin at other
+    spheres in each number of chunks."""
     e = Engine(bed_scene(*settled_bed(2000), vibrating=True))
-    e.advance(500)
+    e.advance(200)                         # the floor, rising, has not yet thrown the bed off
+    assert (e.whist[:, 0, NORMAL_FORCE] != 0.0).sum() > 3 * step.BATCH
     stages = sys.modules[make_advance(e.effects, True).py_func.__module__]
     state = e.state()
     results = {}
@@ -204,15 +213,16 @@ def test_the_forces_are_the_same_bits_in_any_number_of_chunks():
         cfirst, pside, pentry, bstart, _ = _split(e.sbody, pairs.start, pairs.j, nchunks)
         etouch, eslot = np.zeros(2 * pairs.j.size, np.bool_), np.empty((2 * pairs.j.size, 7))
         cmax, cover = np.empty(nchunks), np.empty(nchunks, np.int64)
+        scratch = stages.law_scratch(nchunks, pairs.j.size)
         e.bforce[:], e.btorque[:], e.broll[:] = 0.0, 0.0, 0.0
         stages.pair_forces(e.dt, 0.5, bodies, spheres, pairs, materials, run, asph, asph.size, nchunks, cfirst,
-                           pside, pentry, etouch, eslot, cmax, cover, *stages.law_scratch(nchunks, pairs.j.size))
+                           pside, pentry, etouch, eslot, cmax, cover, *scratch[:3])
         assert (cover == -1).all()
         stages.body_forces(t1, e.dt, *run.gravity, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, bodies, spheres, walls, mesh, materials,
                            abody, abody.size, nchunks, bstart, etouch, eslot, place,
                            np.ones((e.bstate.size, walls.point.shape[0]), np.bool_),
                            np.empty((nchunks, 8), np.int64), np.empty((nchunks, 8, 5)), np.empty((nchunks, 3)),
-                           np.empty(e.bstate.size, np.bool_))
+                           np.empty(e.bstate.size, np.bool_), scratch[0], scratch[1], scratch[3])
         results[nchunks] = (np.concatenate([e.bforce.ravel(), e.btorque.ravel(), e.broll, e.phist.ravel(),
                                             e.whist.ravel(), e.bv.ravel(), e.bw.ravel()]), etouch[:bstart[-1]].sum())
     one, _ = results[1]
@@ -295,7 +305,8 @@ def test_a_clump_off_a_plane_skips_its_spheres_there_and_changes_no_bit():
         stages.body_forces(e.time, e.dt, *run.gravity, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, bodies, spheres, walls,
                            mesh, materials, abody, abody.size, 1, np.zeros(nb + 1, np.int64),
                            np.zeros(2 * cap, np.bool_), np.empty((2 * cap, 7)), place, wlast,
-                           np.empty((1, 8), np.int64), np.empty((1, 8, 5)), np.empty((1, 3)), np.empty(nb, np.bool_))
+                           np.empty((1, 8), np.int64), np.empty((1, 8, 5)), np.empty((1, 3)), np.empty(nb, np.bool_),
+                           *_plane_scratch())
         results.append(np.concatenate([e.bforce.ravel(), e.btorque.ravel(), e.broll, e.whist.ravel(),
                                        e.bv.ravel(), e.bw.ravel()]))
     assert (e.whist != 0).any() and skipped > abody.size * nw // 2

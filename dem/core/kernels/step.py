@@ -12,8 +12,9 @@ zeroed, the skin checked), ``release`` (the feed), where the list is stale ``nei
 and ``split_pairs``, ``pair_forces``, and ``body_forces`` (planes and wires, then the second
 half kick). Three of them loop over the particles in parallel on threads: each such loop costs
 the threads a start and a wait (a few microseconds), so the work of a body is done in as few
-of them as the order of the forces allows. The contact law of a sphere on a plane or a wire
-(``flat_force``) is compiled on its own, once for both loops that call it. The normal damping
+of them as the order of the forces allows. The contact law of a sphere on a plane runs in
+batches, like the pairs' (``plane_batch``); on a wire, it is compiled on its own
+(``flat_force``). The normal damping
 of each contact is implicit in the end-of-step normal velocity, which keeps the restitution of
 short, strongly damped contacts accurate; the other forces on the two bodies enter that
 velocity from the last step (each body's ``prev_force``, less the contact's own normal force of
@@ -217,16 +218,15 @@ def kick_checked(b, h, gx, gy, gz, bstate, bmass, broll, rows, finite):
     return 0 if ok else 1
 
 
-@lean_kernel
-def flat_force(st, nx, ny, nz, delta, arm, surface, mat, h0, h1, h2, fprev, dt):
+@inline
+def flat_contact(st, nx, ny, nz, delta, arm, surface, mat, h0, h1, h2, fprev, dt):
     """Sphere i (st: ``sphere_state``) on a flat surface (plane or wire: R* = R_i, m* = body
-    mass) of materials ``mat`` (``pair_material`` of the sphere's and the surface's; compiled
-    on its own, once for the planes and the wires, and given numbers, not arrays: a call then
-    costs a few nanoseconds); ``surface`` = its velocity (m/s, 3) and gravity less its
-    acceleration (m/s², 3); unit normal n towards the sphere, ``arm`` = distance (m) from the
-    sphere's centre to the contact point; fprev: this contact's normal force of the last step
-    (N). Returns the force (N) and torque (N m) on the body, its rolling-torque capacity (N m),
-    the new tangential spring (m) and the normal force (N)."""
+    mass) of materials ``mat`` (``pair_material`` of the sphere's and the surface's);
+    ``surface`` = its velocity (m/s, 3) and gravity less its acceleration (m/s², 3); unit
+    normal n towards the sphere, ``arm`` = distance (m) from the sphere's centre to the contact
+    point; fprev: this contact's normal force of the last step (N). Returns the force (N) and
+    torque (N m) on the body, its rolling-torque capacity (N m), the new tangential spring (m)
+    and the normal force (N)."""
     uvx, uvy, uvz, rgx, rgy, rgz = surface
     mass, wix, wiy, wiz = st[5], st[9], st[10], st[11]
     ri_ = arm + delta
@@ -247,6 +247,13 @@ def flat_force(st, nx, ny, nz, delta, arm, surface, mat, h0, h1, h2, fprev, dt):
     roll = mu_r * fn * arm if ROLLING else 0.0    # |T| = μ_r F_n R_i (Eq. 7)
     return (fx, fy, fz, aiy * fz - aiz * fy, aiz * fx - aix * fz, aix * fy - aiy * fx, roll, hx, hy, hz,
             fnt)
+
+
+@lean_kernel
+def flat_force(st, nx, ny, nz, delta, arm, surface, mat, h0, h1, h2, fprev, dt):
+    """``flat_contact`` of a sphere on a wire, compiled on its own and given numbers, not
+    arrays (a call then costs a few nanoseconds)."""
+    return flat_contact(st, nx, ny, nz, delta, arm, surface, mat, h0, h1, h2, fprev, dt)
 
 
 @inline
@@ -733,10 +740,68 @@ def side_of(a, row, k):
 
 @inline
 def law_scratch(nchunks, cap):
-    """A batch's inputs and outputs, a row per chunk, and the touching pairs of a pair list of
-    capacity cap (``touching_pairs``)."""
+    """A batch's inputs and outputs, a row per chunk (of the pair law, and of the plane law in
+    their first rows), the touching pairs of a pair list of capacity cap (``touching_pairs``)
+    and a batch's plane contacts, a row per chunk (``plane_batch``)."""
     return (np.empty((nchunks, LAW_IN * BATCH)), np.empty((nchunks, LAW_OUT * BATCH)),
-            np.empty((2, cap), np.int64))
+            np.empty((2, cap), np.int64), np.empty((nchunks, 2 * BATCH), np.int64))
+
+
+#: the rows of a batch of plane contacts' inputs (``put_plane``), each BATCH long: the sphere's
+#: state (``put_side``), the plane's normal, the overlap and the arm, the surface (``flat_contact``),
+#: the materials, the history; and of its outputs, ``flat_contact``'s results
+PL_SIDE, PL_NORMAL, PL_DELTA, PL_ARM, PL_SURFACE, PL_MAT, PL_HIST, PLANE_IN = 0, 14, 17, 18, 19, 25, 30, 34
+PLANE_OUT = 11
+
+
+@inline
+def put_plane(a, k, st, nx, ny, nz, delta, arm, surface, mat, h0, h1, h2, fprev):
+    """Contact k of a batch of plane contacts' inputs a (flat, PLANE_IN rows of BATCH): the
+    arguments of ``flat_contact``."""
+    put_side(a, PL_SIDE, k, st)
+    a[PL_NORMAL * BATCH + k], a[(PL_NORMAL + 1) * BATCH + k], a[(PL_NORMAL + 2) * BATCH + k] = nx, ny, nz
+    a[PL_DELTA * BATCH + k], a[PL_ARM * BATCH + k] = delta, arm
+    a[PL_SURFACE * BATCH + k], a[(PL_SURFACE + 1) * BATCH + k] = surface[0], surface[1]
+    a[(PL_SURFACE + 2) * BATCH + k], a[(PL_SURFACE + 3) * BATCH + k] = surface[2], surface[3]
+    a[(PL_SURFACE + 4) * BATCH + k], a[(PL_SURFACE + 5) * BATCH + k] = surface[4], surface[5]
+    a[PL_MAT * BATCH + k], a[(PL_MAT + 1) * BATCH + k], a[(PL_MAT + 2) * BATCH + k] = mat[0], mat[1], mat[2]
+    a[(PL_MAT + 3) * BATCH + k], a[(PL_MAT + 4) * BATCH + k] = mat[3], mat[4]
+    a[PL_HIST * BATCH + k], a[(PL_HIST + 1) * BATCH + k] = h0, h1
+    a[(PL_HIST + 2) * BATCH + k], a[(PL_HIST + 3) * BATCH + k] = h2, fprev
+
+
+@lean_kernel
+def plane_law(n, dt, a, o):
+    """``flat_contact`` for plane contacts 0 … n − 1 of a batch (inputs a, ``put_plane``;
+    results o, PLANE_OUT rows of BATCH) in one loop, in SIMD registers as ``pair_law``: the
+    numbers of each contact alone, bit for bit."""
+    for k in range(n):
+        out = flat_contact(side_of(a, PL_SIDE, k), a[PL_NORMAL * BATCH + k], a[(PL_NORMAL + 1) * BATCH + k],
+                           a[(PL_NORMAL + 2) * BATCH + k], a[PL_DELTA * BATCH + k], a[PL_ARM * BATCH + k],
+                           (a[PL_SURFACE * BATCH + k], a[(PL_SURFACE + 1) * BATCH + k],
+                            a[(PL_SURFACE + 2) * BATCH + k], a[(PL_SURFACE + 3) * BATCH + k],
+                            a[(PL_SURFACE + 4) * BATCH + k], a[(PL_SURFACE + 5) * BATCH + k]),
+                           (a[PL_MAT * BATCH + k], a[(PL_MAT + 1) * BATCH + k], a[(PL_MAT + 2) * BATCH + k],
+                            a[(PL_MAT + 3) * BATCH + k], a[(PL_MAT + 4) * BATCH + k]),
+                           a[PL_HIST * BATCH + k], a[(PL_HIST + 1) * BATCH + k], a[(PL_HIST + 2) * BATCH + k],
+                           a[(PL_HIST + 3) * BATCH + k], dt)
+        (o[k], o[BATCH + k], o[2 * BATCH + k], o[3 * BATCH + k], o[4 * BATCH + k], o[5 * BATCH + k],
+         o[6 * BATCH + k], o[7 * BATCH + k], o[8 * BATCH + k], o[9 * BATCH + k], o[10 * BATCH + k]) = out
+
+
+@lean_kernel
+def plane_batch(n, dt, a, o, wl, sbody, whist, bforce, btorque, broll):
+    """A batch's n plane contacts, sphere wl[k] on plane wl[BATCH + k]: the law over all of them
+    (``plane_law``), then in their order each one's spring and normal force into its history
+    and its force and torques added to its body (compiled on its own, called once a batch)."""
+    plane_law(n, dt, a, o)
+    for k in range(n):
+        s, w = nonneg(wl[k]), nonneg(wl[BATCH + k])
+        if FRICTION:
+            whist[s, w, 0], whist[s, w, 1], whist[s, w, 2] = o[7 * BATCH + k], o[8 * BATCH + k], o[9 * BATCH + k]
+        whist[s, w, NORMAL_FORCE] = o[10 * BATCH + k]
+        add_to_body(body_of(sbody, s), o[k], o[BATCH + k], o[2 * BATCH + k], o[3 * BATCH + k], o[4 * BATCH + k],
+                    o[5 * BATCH + k], o[6 * BATCH + k], bforce, btorque, broll)
 
 
 @lean_kernel
@@ -1010,7 +1075,8 @@ def wire_slot(i, wire, mids):
 
 @lean_kernel
 def body_forces_chunk(c, t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls, mesh,
-                      materials, abody, na, nchunks, bstart, etouch, eslot, place, wlast, cid, cgeo, ctop, finite):
+                      materials, abody, na, nchunks, bstart, etouch, eslot, place, wlast, cid, cgeo, ctop, finite,
+                      law_in, law_out, wl_):
     """``body_forces`` for the c-th of ``nchunks`` runs of the active bodies (scratch row c of
     cid, cgeo); ctop[c]: its largest overlap / radius on a plane and on a wire, and how many of
     its bodies' velocities are no longer finite (finite[b]: whether body b's are)."""
@@ -1026,6 +1092,8 @@ def body_forces_chunk(c, t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodie
     nw = place.shape[0]
     om2 = mesh.motion[MOTION_OMEGA] ** 2 if MESH else 0.0      # the screen's acceleration: −ω² u
     screen = (mvx, mvy, mvz, gx + om2 * mux, gy + om2 * muy, gz + om2 * muz)
+    a, o, wl = law_in[c], law_out[c], wl_[c]
+    nq = 0                                           # plane contacts waiting in the batch
     wtop = 0.0
     mtop = 0.0
     bad = 0
@@ -1063,16 +1131,19 @@ def body_forces_chunk(c, t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodie
                     if FRICTION:
                         h0, h1, h2 = whist[s, w, 0], whist[s, w, 1], whist[s, w, 2]
                     st = sphere_state(s, bx, bv, bw, bmass, bprev, sx, srad, sbody, smat)
-                    fx, fy, fz, tx, ty, tz, roll, hx, hy, hz, fnt = flat_force(
-                        st, wn[w, 0], wn[w, 1], wn[w, 2], delta, d,
-                        (place[w, 3], place[w, 4], place[w, 5], gx - place[w, 6], gy - place[w, 7],
-                         gz - place[w, 8]), pair_material(st[4], wmat[w], estar, gstar, damp, mu, mur), h0, h1, h2,
-                        whist[s, w, NORMAL_FORCE], dt)
-                    if FRICTION:
-                        whist[s, w, 0], whist[s, w, 1], whist[s, w, 2] = hx, hy, hz
-                    whist[s, w, NORMAL_FORCE] = fnt
-                    add_to_body(b, fx, fy, fz, tx, ty, tz, roll, bforce, btorque, broll)
+                    put_plane(a, nonneg(nq), st, wn[w, 0], wn[w, 1], wn[w, 2], delta, d,
+                              (place[w, 3], place[w, 4], place[w, 5], gx - place[w, 6], gy - place[w, 7],
+                               gz - place[w, 8]), pair_material(st[4], wmat[w], estar, gstar, damp, mu, mur),
+                              h0, h1, h2, whist[s, w, NORMAL_FORCE])
+                    wl[nonneg(nq)], wl[BATCH + nonneg(nq)] = s, w
+                    nq += 1
+                    if nq == BATCH:
+                        plane_batch(nq, dt, a, o, wl, sbody, whist, bforce, btorque, broll)
+                        nq = 0
         if MESH:
+            if nq > 0 and body_of(sbody, wl[nq - 1]) == b:    # its planes' forces before its wires'
+                plane_batch(nq, dt, a, o, wl, sbody, whist, bforce, btorque, broll)
+                nq = 0
             # a clump far from the deck: no sphere of it can touch a wire (``near_deck``)
             near = not CLUMPS or near_deck(bx[b, 0] - mux, bx[b, 1] - muy, bx[b, 2] - muz,
                                            bbound[b] + par[WIRE_R], org, tan, nrm, length)
@@ -1102,6 +1173,8 @@ def body_forces_chunk(c, t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodie
                         mhist[s, sl_, 0], mhist[s, sl_, 1], mhist[s, sl_, 2] = hx, hy, hz
                     mhist[s, sl_, NORMAL_FORCE] = fnt
                     add_to_body(b, fx, fy, fz, tx, ty, tz, roll, bforce, btorque, broll)
+    if WALLS and nq > 0:
+        plane_batch(nq, dt, a, o, wl, sbody, whist, bforce, btorque, broll)
     # every force is in: the second half kicks, in a loop of their own over the run's bodies
     # (``kick_flat``: a body's kick waits on its forces, a chain of divisions and a square root;
     # fused into the loop above, it held up the next body's forces; the same bits)
@@ -1116,7 +1189,8 @@ def body_forces_chunk(c, t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodie
 
 @stage
 def body_forces(t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls, mesh, materials,
-                abody, na, nchunks, bstart, etouch, eslot, place, wlast, cid, cgeo, ctop, finite):
+                abody, na, nchunks, bstart, etouch, eslot, place, wlast, cid, cgeo, ctop, finite, law_in, law_out,
+                wl):
     """Stage 5, per body (a parallel loop of ``body_forces_chunk`` over ``nchunks`` runs of the
     active bodies): added in place to the pair forces the chunks added, the pair sides in slots
     (ascending pair order, ``split_pairs``), then the planes' forces (at ``place``; plane by
@@ -1133,7 +1207,7 @@ def body_forces(t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, sphere
     for c in prange(nchunks):                       # an int64 c: one compiled chunk for any loop
         body_forces_chunk(np.int64(c), t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls,
                           mesh, materials, abody, na, nchunks, bstart, etouch, eslot, place, wlast, cid, cgeo, ctop,
-                          finite)
+                          finite, law_in, law_out, wl)
     wtop = mtop = 0.0
     bad = 0.0
     for c in range(nchunks):
@@ -1212,7 +1286,7 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, threads, bodies, sphere
     rbody = np.empty((nchunks, nb if CLUMPS else 0), np.int64)
     cid, cgeo = np.empty((nchunks, MAX_WIRE_CONTACTS), np.int64), np.empty((nchunks, MAX_WIRE_CONTACTS, 5))
     ctop = np.empty((nchunks, 3))
-    law_in, law_out, tl = law_scratch(nchunks, cap)
+    law_in, law_out, tl, wl = law_scratch(nchunks, cap)
     split_pairs(spheres.body, pairs.start, pairs.j, nb, nchunks, cfirst, low, pside, pentry, bstart)
     for step in range(nsteps):
         t1 = t0 + (step + 1) * dt
@@ -1243,7 +1317,7 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, threads, bodies, sphere
             wall_places(walls, t1, place)
         wtop, mtop, bad = body_forces(t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls,
                                       mesh, materials, abody, na, nchunks, bstart, etouch, eslot, place, wlast, cid,
-                                      cgeo, ctop, finite)
+                                      cgeo, ctop, finite, law_in, law_out, wl)
         if WALLS:
             if wtop > overlap_limit:
                 i, r = first_wall_over(overlap_limit, spheres, place, walls.normal, asph, nsa)
