@@ -75,10 +75,13 @@ def test_coincident_centres_forced_into_engine_raise_instability_not_nan(separat
 
 
 @pytest.mark.parametrize("threads", [1, 2])
-def test_a_spin_made_nan_behind_the_scenes_back_stops_the_run_naming_that_particle(threads):
+@pytest.mark.parametrize("steps", [1, 10])
+def test_a_spin_made_nan_behind_the_scenes_back_stops_the_run_naming_that_particle(threads, steps):
     """Five spheres apart, falling; particle 3's angular velocity set to NaN behind the scene's
     back (particle 1 waits to be fed, so the active bodies are not every body): the first step
-    stops with InstabilityError naming particle 3, step 1 and the NaN, on 1 and 2 threads."""
+    stops with InstabilityError naming particle 3, step 1 and the NaN, on 1 and 2 threads,
+    whether it is a call's last step (its second half kick in the body stage) or not (in the
+    next step's ``move``)."""
     x = np.array([[k * 2e-3, 0.0, 0.0] for k in range(5)])
     sc = dem.Scene(materials=[SAND], interactions=interactions(["sand"], 0.5),
                    particles=dem.Particles("sand", np.full(5, D), x, release_time=[0, 1.0, 0, 0, 0]),
@@ -86,7 +89,7 @@ def test_a_spin_made_nan_behind_the_scenes_back_stops_the_run_naming_that_partic
     en = Engine(sc, threads=threads)
     en.bw[3] = (0.0, np.nan, 0.0)
     with pytest.raises(dem.InstabilityError) as info:
-        en.advance(10)
+        en.advance(steps)
     msg = str(info.value)
     assert re.search(r"\bparticle 3\b", msg) and re.search(r"\bstep 1\b", msg) and "NaN" in msg, msg
 

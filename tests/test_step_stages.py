@@ -72,7 +72,8 @@ def test_a_body_beyond_a_closed_side_is_lost_there():
     abody, _ = _lists(bodies, spheres)
     nb = e.bstate.size
     assert step.move(0.25, 1e-6, 0.0, 0.0, -9.81, 0.0, 0.0, 0.0, 3e-4, bodies, spheres, mesh, run, abody,
-                     abody.size, 1, np.empty((1, step.ROT_ROWS, nb)), np.empty((1, nb), np.int64)) == (True, False)
+                     abody.size, 1, np.empty((1, step.ROT_ROWS, nb)), np.empty((1, nb), np.int64), False,
+                     np.empty(nb, np.bool_)) == (True, False, False)
     assert e.bstate[b] == REMOVED and e.bfate[b] == LOST and e.bexit_t[b] == 0.25
     assert not e.sactive[e.bsph[b]:e.bsph[b + 1]].any(), "its spheres left with it"
     np.testing.assert_array_equal(e.bexit_x[b], e.bx[b])
@@ -91,16 +92,16 @@ def test_move_zeroes_the_forces_keeps_the_last_and_says_when_a_sphere_left_the_s
     e.bforce[b], e.btorque[b], e.broll[b] = [1e-9, 2e-9, 3e-9], [4e-12, 5e-12, 6e-12], 7e-12
     abody, _ = _lists(bodies, spheres)
     nb = e.bstate.size
-    args = (np.empty((1, step.ROT_ROWS, nb)), np.empty((1, nb), np.int64))
+    args = (np.empty((1, step.ROT_ROWS, nb)), np.empty((1, nb), np.int64), False, np.empty(nb, np.bool_))
     e.sx0[:] = e.sx
     assert step.move(1e-6, 1e-6, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 3e-4, bodies, spheres, mesh, run, abody, abody.size,
-                     1, *args) == (False, False)
+                     1, *args) == (False, False, False)
     np.testing.assert_array_equal(e.bprev[b], [1e-9, 2e-9, 3e-9])
     assert not e.bforce[b].any() and not e.btorque[b].any() and e.broll[b] == 0.0
     s = e.bsph[b]
     e.sx0[s] -= [2e-4, 0.0, 0.0]                      # 0.2 mm from the last rebuild: beyond half of 0.3 mm
     assert step.move(2e-6, 1e-6, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 3e-4, bodies, spheres, mesh, run, abody, abody.size,
-                     1, *args) == (False, True)
+                     1, *args) == (False, True, False)
 
 
 @pytest.mark.parametrize("dense", [True, False])
@@ -129,7 +130,7 @@ def test_the_body_stage_names_the_first_body_whose_velocity_is_not_finite(dense)
                                mesh, materials, abody, abody.size, 1, np.zeros(nb + 1, np.int64),
                                np.zeros(2 * cap, np.bool_), np.empty((2 * cap, 7)), place,
                                np.ones((nb, walls.point.shape[0]), np.bool_), np.empty((1, 8), np.int64),
-                               np.empty((1, 8, 5)), np.empty((1, 3)), finite, *_plane_scratch())
+                               np.empty((1, 8, 5)), np.empty((1, 3)), finite, *_plane_scratch(), True)
         assert out[2] == bool(bad_bodies)
         assert step.first_not_finite(abody, abody.size, finite) == (bad_bodies[0] if bad_bodies else -1)
         good = [b for b in active if b not in bad_bodies]
@@ -222,7 +223,7 @@ def test_the_forces_are_the_same_bits_in_any_number_of_chunks():
                            abody, abody.size, nchunks, bstart, etouch, eslot, place,
                            np.ones((e.bstate.size, walls.point.shape[0]), np.bool_),
                            np.empty((nchunks, 8), np.int64), np.empty((nchunks, 8, 5)), np.empty((nchunks, 3)),
-                           np.empty(e.bstate.size, np.bool_), scratch[0], scratch[1], scratch[3])
+                           np.empty(e.bstate.size, np.bool_), scratch[0], scratch[1], scratch[3], True)
         results[nchunks] = (np.concatenate([e.bforce.ravel(), e.btorque.ravel(), e.broll, e.phist.ravel(),
                                             e.whist.ravel(), e.bv.ravel(), e.bw.ravel()]), etouch[:bstart[-1]].sum())
     one, _ = results[1]
@@ -306,7 +307,7 @@ def test_a_clump_off_a_plane_skips_its_spheres_there_and_changes_no_bit():
                            mesh, materials, abody, abody.size, 1, np.zeros(nb + 1, np.int64),
                            np.zeros(2 * cap, np.bool_), np.empty((2 * cap, 7)), place, wlast,
                            np.empty((1, 8), np.int64), np.empty((1, 8, 5)), np.empty((1, 3)), np.empty(nb, np.bool_),
-                           *_plane_scratch())
+                           *_plane_scratch(), True)
         results.append(np.concatenate([e.bforce.ravel(), e.btorque.ravel(), e.broll, e.whist.ravel(),
                                        e.bv.ravel(), e.bw.ravel()]))
     assert (e.whist != 0).any() and skipped > abody.size * nw // 2
@@ -337,3 +338,21 @@ def test_a_pair_come_apart_in_its_list_keeps_a_history_of_zeros(threads, monkeyp
         assert e.time < 2e-3, "the spheres never met and parted"
     assert np.linalg.norm(e.bx[1] - e.bx[0]) < d + e.skin and e.pstart[-1] == 1   # still listed
     assert (e.phist[pair].view(np.int64) == 0).all(), e.phist[pair]      # +0.0 bits
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_a_run_in_calls_of_any_length_is_the_same_bits_as_in_one(threads):
+    """The bench's bed of 2 000 spheres on its vibrating floor, 60 steps in one call and in calls
+    of 1, 2, 3, 10 and 44 steps: a call's last step gives its second half kick in the body
+    stage, the others in the next step's ``move``, by the same forces, so every number of the
+    state but the compile's timings ends the same bits."""
+    scene = bed_scene(*settled_bed(2000), vibrating=True)
+    ends = []
+    for calls in ([60], [1, 2, 3, 10, 44]):
+        e = Engine(scene, threads=threads)
+        for n in calls:
+            e.advance(n)
+        ends.append(e.state())
+    assert ends[0].keys() == ends[1].keys()
+    for name in sorted(set(ends[0]) - {"compile_seconds", "compile_cpu_seconds"}):
+        np.testing.assert_array_equal(ends[0][name], ends[1][name], err_msg=name)

@@ -7,13 +7,15 @@ absolute, so that a copy outside the package imports the same kernels.
 One step (velocity Verlet) is a sequence of stages, each a function compiled on its own (not
 inlined into ``advance``: each stage is compiled once per set of the switches it reads, and
 shared by the sets of effects that agree on them; a call costs a few tens of nanoseconds a
-step): ``move`` (first half kick, drift, rotation, removal, the spheres placed, the forces
-zeroed, the skin checked), ``release`` (the feed), where the list is stale ``neighbour_list``
-and ``split_pairs``, ``pair_forces``, and ``body_forces`` (planes and wires, then the second
-half kick). Three of them loop over the particles in parallel on threads: each such loop costs
-the threads a start and a wait (a few microseconds), so the work of a body is done in as few
-of them as the order of the forces allows. The contact law of a sphere on a plane runs in
-batches, like the pairs' (``plane_batch``); on a wire, it is compiled on its own
+step): ``move`` (where owed, the last step's second half kick; first half kick, drift,
+rotation, removal, the spheres placed, the forces zeroed, the skin checked), ``release`` (the
+feed), where the list is stale ``neighbour_list`` and ``split_pairs``, ``pair_forces``, and
+``body_forces`` (planes and wires, then, at a call's last step, the second half kick; at the
+others the next step's ``move`` gives it by the same forces, in the pass of its first: the
+same bits). Three of them loop over the particles in parallel on threads: each such loop
+costs the threads a start and a wait (a few microseconds), so the work of a body is done in
+as few of them as the order of the forces allows. The contact law of a sphere on a plane
+runs in batches, like the pairs' (``plane_batch``); on a wire, it is compiled on its own
 (``flat_force``). The normal damping
 of each contact is implicit in the end-of-step normal velocity, which keeps the restitution of
 short, strongly damped contacts accurate; the other forces on the two bodies enter that
@@ -340,10 +342,12 @@ def rotate(a0, a1, dt, abody, bstate, bq, binertia, bw, rot, rbody):
 
 @lean_kernel
 def move_chunk(a0, a1, t1, dt, gx, gy, gz, mux, muy, muz, half_skin2, bodies, spheres, mesh, run, abody, rot,
-               rbody):
-    """``move`` for the active bodies abody[a0:a1]; returns how many of them left and how many
-    of their spheres moved more than half the skin (half_skin2: its square, m²) since the last
-    rebuild."""
+               rbody, owed, finite):
+    """``move`` for the active bodies abody[a0:a1] (``owed``: the last step's second half kick
+    first, ``kick_checked`` into finite); returns how many of them left, how many of their
+    spheres moved more than half the skin (half_skin2: its square, m²) since the last rebuild
+    and how many velocities are no longer finite after the owed kick (then nothing else is
+    done)."""
     h = 0.5 * dt
     bx, bw, bq, bstate, bmass, binertia = (bodies.x, bodies.w, bodies.q, bodies.state, bodies.mass,
                                            bodies.inertia)
@@ -355,13 +359,21 @@ def move_chunk(a0, a1, t1, dt, gx, gy, gz, mux, muy, muz, half_skin2, bodies, sp
     org, tan, nrm, length = mesh.origin, mesh.tangent, mesh.normal, mesh.length
     discharge, wire_r = mesh.par[DISCHARGE], mesh.par[WIRE_R]
     left = 0
+    bad = 0
     rows = flat_rows(bodies)
     xf = bx.reshape(-1)
     ia = a0
     while ia < a1:
         b0, b1, ia = body_run(abody, ia, a1)
-        for b in range(b0, b1):
-            kick_drift(b, h, dt, gx, gy, gz, bstate, bmass, broll, rows, xf)
+        if owed:                     # both kicks by the same forces, in one pass over the bodies
+            for b in range(b0, b1):
+                bad += kick_checked(b, h, gx, gy, gz, bstate, bmass, broll, rows, finite)
+                kick_drift(b, h, dt, gx, gy, gz, bstate, bmass, broll, rows, xf)
+        else:
+            for b in range(b0, b1):
+                kick_drift(b, h, dt, gx, gy, gz, bstate, bmass, broll, rows, xf)
+    if bad:
+        return 0, 0, bad
     if CLUMPS:
         rotate(a0, a1, dt, abody, bstate, bq, binertia, bw, rot, rbody)
     if CLOSED or MESH:
@@ -403,30 +415,38 @@ def move_chunk(a0, a1, t1, dt, gx, gy, gz, mux, muy, muz, half_skin2, bodies, sp
                 dx, dy, dz = sx[s, 0] - sx0[s, 0], sx[s, 1] - sx0[s, 1], sx[s, 2] - sx0[s, 2]
                 if dx * dx + dy * dy + dz * dz > half_skin2:
                     moved += 1
-    return left, moved
+    return left, moved, 0
 
 
 @stage
-def move(t1, dt, gx, gy, gz, mux, muy, muz, skin, bodies, spheres, mesh, run, abody, na, nchunks, rot, rbody):
-    """Stage 1: first half kick, drift and rotation (``rotate``) of each active body; a body
+def move(t1, dt, gx, gy, gz, mux, muy, muz, skin, bodies, spheres, mesh, run, abody, na, nchunks, rot, rbody, owed,
+         finite):
+    """Stage 1: where ``owed``, the last step's second half kick of each active body (its
+    forces' and the same as ``body_forces``' would have been: the same bits; finite[b]: whether
+    body b's velocities still are, ``kick_checked``); first half kick, drift and rotation
+    (``rotate``) of each active body; a body
     outside a closed side of the domain is lost, one below a panel's mesh is undersize, one
     past the discharge end oversize (``classify``); then each body still active keeps its last
     contact force as ``prev_force`` and zeroes its force, torque and rolling capacity for this
     step's sums, its spheres follow it (position, clumps; active or not), and they are checked
-    against the pair list's skin (m). Returns whether a body left and whether a sphere moved
-    more than half the skin since the last rebuild. Bodies are independent: a parallel loop over
+    against the pair list's skin (m). Returns whether a body left, whether a sphere moved more
+    than half the skin since the last rebuild and whether a velocity of the owed kick is no
+    longer finite (``first_not_finite``). Bodies are independent: a parallel loop over
     ``nchunks`` runs of them (``move_chunk``; rot[c], rbody[c]: ``rotate``'s scratch of run c),
     one parallel loop for all (each costs the threads a start and a wait)."""
     left = 0
     moved = 0
+    bad = 0
     half_skin2 = 0.25 * skin * skin
     for c in prange(nchunks):                       # an int64 c: one compiled chunk for any loop
         k = np.int64(c)
-        nleft, nmoved = move_chunk((k * na) // nchunks, ((k + 1) * na) // nchunks, t1, dt, gx, gy, gz, mux, muy,
-                                   muz, half_skin2, bodies, spheres, mesh, run, abody, rot[k], rbody[k])
+        nleft, nmoved, nbad = move_chunk((k * na) // nchunks, ((k + 1) * na) // nchunks, t1, dt, gx, gy, gz, mux,
+                                         muy, muz, half_skin2, bodies, spheres, mesh, run, abody, rot[k], rbody[k],
+                                         owed, finite)
         left += nleft
         moved += nmoved
-    return left > 0, moved > 0
+        bad += nbad
+    return left > 0, moved > 0, bad > 0
 
 
 @inline
@@ -1076,7 +1096,7 @@ def wire_slot(i, wire, mids):
 @lean_kernel
 def body_forces_chunk(c, t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls, mesh,
                       materials, abody, na, nchunks, bstart, etouch, eslot, place, wlast, cid, cgeo, ctop, finite,
-                      law_in, law_out, wl_):
+                      law_in, law_out, wl_, kick):
     """``body_forces`` for the c-th of ``nchunks`` runs of the active bodies (scratch row c of
     cid, cgeo); ctop[c]: its largest overlap / radius on a plane and on a wire, and how many of
     its bodies' velocities are no longer finite (finite[b]: whether body b's are)."""
@@ -1175,39 +1195,42 @@ def body_forces_chunk(c, t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodie
                     add_to_body(b, fx, fy, fz, tx, ty, tz, roll, bforce, btorque, broll)
     if WALLS and nq > 0:
         plane_batch(nq, dt, a, o, wl, sbody, whist, bforce, btorque, broll)
-    # every force is in: the second half kicks, in a loop of their own over the run's bodies
-    # (``kick_flat``: a body's kick waits on its forces, a chain of divisions and a square root;
-    # fused into the loop above, it held up the next body's forces; the same bits)
-    rows = flat_rows(bodies)
-    ia, a1 = (c * na) // nchunks, ((c + 1) * na) // nchunks
-    while ia < a1:
-        b0, b1, ia = body_run(abody, ia, a1)
-        for b in range(b0, b1):
-            bad += kick_checked(b, 0.5 * dt, gx, gy, gz, bstate, bmass, broll, rows, finite)
+    # every force is in: the second half kicks, where asked, in a loop of their own over the
+    # run's bodies (``kick_flat``: a body's kick waits on its forces, a chain of divisions and a
+    # square root; fused into the loop above, it held up the next body's forces; the same bits)
+    if kick:
+        rows = flat_rows(bodies)
+        ia, a1 = (c * na) // nchunks, ((c + 1) * na) // nchunks
+        while ia < a1:
+            b0, b1, ia = body_run(abody, ia, a1)
+            for b in range(b0, b1):
+                bad += kick_checked(b, 0.5 * dt, gx, gy, gz, bstate, bmass, broll, rows, finite)
     ctop[c, 0], ctop[c, 1], ctop[c, 2] = wtop, mtop, bad
 
 
 @stage
 def body_forces(t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls, mesh, materials,
                 abody, na, nchunks, bstart, etouch, eslot, place, wlast, cid, cgeo, ctop, finite, law_in, law_out,
-                wl):
+                wl, kick):
     """Stage 5, per body (a parallel loop of ``body_forces_chunk`` over ``nchunks`` runs of the
     active bodies): added in place to the pair forces the chunks added, the pair sides in slots
     (ascending pair order, ``split_pairs``), then the planes' forces (at ``place``; plane by
     plane, sphere by sphere), then the wires' (the screen displaced by mu, moving at mv; sphere
-    by sphere, contact by contact): every force in the order of one chunk and one thread; then
-    the body's second half kick. The first touch of a wire sets the body's landing time; the
-    history of a plane or wire no longer touched is reset or freed. g: gravity (m/s²). Returns
-    the largest overlap / radius on a plane and on a wire, and whether a body's velocity or
-    angular velocity is no longer finite (``first_not_finite``); cid, cgeo, ctop: scratch, a row
-    per run; finite: scratch per active body. With clumps, wlast[b, w] (``planes_touched``):
+    by sphere, contact by contact): every force in the order of one chunk and one thread; then,
+    where ``kick`` (a call's last step), the body's second half kick (at the other steps the
+    next step's ``move`` gives it, in its pass over the bodies). The first touch of a wire sets
+    the body's landing time; the history of a plane or wire no longer touched is reset or
+    freed. g: gravity (m/s²). Returns the largest overlap / radius on a plane and on a wire,
+    and whether a body's velocity or angular velocity is no longer finite
+    (``first_not_finite``); cid, cgeo, ctop: scratch, a row per run; finite: scratch per active
+    body; law_in, law_out, wl: ``law_scratch``. With clumps, wlast[b, w] (``planes_touched``):
     whether a sphere of body b touched plane w in the last step; a clump that did not, whose
     centre is farther from the plane than its bounding radius, skips its spheres there (none
     of them touches it, and their histories are zero already: the same bits)."""
     for c in prange(nchunks):                       # an int64 c: one compiled chunk for any loop
         body_forces_chunk(np.int64(c), t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls,
                           mesh, materials, abody, na, nchunks, bstart, etouch, eslot, place, wlast, cid, cgeo, ctop,
-                          finite, law_in, law_out, wl)
+                          finite, law_in, law_out, wl, kick)
     wtop = mtop = 0.0
     bad = 0.0
     for c in range(nchunks):
@@ -1249,7 +1272,7 @@ def first_wire_over(limit, mux, muy, muz, spheres, mesh, asph, nsa, ids, geo):
 @lean_kernel
 def first_not_finite(abody, na, finite):
     """The first active body (in the order of ``abody``) whose velocity or angular velocity
-    ``body_forces`` found no longer finite, else −1."""
+    the second half kick (``body_forces`` or ``move``) found no longer finite, else −1."""
     for ia in range(na):
         if not finite[abody[ia]]:
             return abody[ia]
@@ -1294,8 +1317,11 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, threads, bodies, sphere
             mux, muy, muz, mvx, mvy, mvz = screen_motion(mesh, t1)
         moved = False
         if not (resume and step == 0):
-            changed, moved = move(t1, dt, gx, gy, gz, mux, muy, muz, skin, bodies, spheres, mesh, run, abody, na,
-                                  nchunks, rot, rbody)
+            # the last step's second half kick is owed here, except at a call's first step
+            changed, moved, bad = move(t1, dt, gx, gy, gz, mux, muy, muz, skin, bodies, spheres, mesh, run, abody,
+                                       na, nchunks, rot, rbody, step > 0, finite)
+            if bad:                      # the last step's velocities are not finite
+                return NAN, first_not_finite(abody, na, finite), step - 1, max_ratio
             if FEED:
                 changed = release(step, t1, bodies, spheres, run) or changed
             if changed:                  # bodies left or joined: the active lists again
@@ -1317,7 +1343,7 @@ def advance(nsteps, t0, dt, resume, skin, overlap_limit, threads, bodies, sphere
             wall_places(walls, t1, place)
         wtop, mtop, bad = body_forces(t1, dt, gx, gy, gz, mux, muy, muz, mvx, mvy, mvz, bodies, spheres, walls,
                                       mesh, materials, abody, na, nchunks, bstart, etouch, eslot, place, wlast, cid,
-                                      cgeo, ctop, finite, law_in, law_out, wl)
+                                      cgeo, ctop, finite, law_in, law_out, wl, step == nsteps - 1)
         if WALLS:
             if wtop > overlap_limit:
                 i, r = first_wall_over(overlap_limit, spheres, place, walls.normal, asph, nsa)
