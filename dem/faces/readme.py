@@ -153,7 +153,8 @@ def update(path=README, with_pictures: bool = True, pages=tuple(FIGURES / p for 
         pictures()
     blocks = {"presets": presets_block, "screen-knobs": screen_knobs_block, "headline": headline_block, "accuracy": accuracy_block,
               "timings": timings_block, "bench": lambda: file_block("bench.md"), "limit": lambda: file_block("limit.md"),
-              "compile": lambda: file_block("compile.md"), "order": lambda: file_block("order.md"),
+              "compile": lambda: file_block("compile.md"), "first-test": lambda: file_block("first_test.md"),
+              "order": lambda: file_block("order.md"),
               "crosscode": lambda: file_block("crosscode_summary.md"),
               "crosscode-runs": lambda: markdown(crosscode.run_sets_table()),
               "robustness": lambda: file_block("robustness_summary.md"),

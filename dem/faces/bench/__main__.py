@@ -27,7 +27,7 @@ from dem.faces import plot
 from dem.faces import readme
 from dem.faces.figures import save_figure, save_text
 from . import limit, liggghts
-from .compile import compile_table
+from .compile import compile_table, first_test_table
 from .waiting import spin_rates
 from .beds import BASE, DEEP, DT, LAYERS, SKIN, TABLE1, Interaction, bed_scene, settled_bed, shuffled
 
@@ -53,7 +53,7 @@ def twin(e: Engine, threads: int) -> Engine:
     return other
 
 
-ROUNDS = 3                         # timed rounds per engine; the fastest counts
+ROUNDS = 5                         # timed rounds per engine; the fastest counts
 
 
 def timed(*engines: Engine, steps: int, rounds: int = ROUNDS) -> list:
@@ -442,7 +442,8 @@ def main(argv=None):
     ap.add_argument("--only-compile", action="store_true",
                     help="only the compile table (writes figures/compile.md)")
     ap.add_argument("--first-test", action="store_true",
-                    help="the compile table with the first make test on an empty kernel cache (about 10 min)")
+                    help="with --only-compile: also the first make test on an empty kernel cache (about 10 min; "
+                         "writes figures/first_test.md, which a plain run keeps)")
     ap.add_argument("--only-order", action="store_true",
                     help="only the storage-order table (8000 spheres; writes figures/order.md)")
     a = ap.parse_args(argv)
@@ -455,9 +456,13 @@ def main(argv=None):
         readme.update(with_pictures=False)           # the README's and the speed page's blocks
         return
     if a.only_compile:
-        text = compile_table(a.first_test)
+        text = compile_table()
         print(text)
         save_text(text, "compile.md")
+        if a.first_test:
+            text = first_test_table()
+            print("\n" + text)
+            save_text(text, "first_test.md")
         readme.update(with_pictures=False)
         return
     with_l = not a.no_liggghts and shutil.which("liggghts") is not None
@@ -517,7 +522,7 @@ def main(argv=None):
     out("|---:|---|---:|")
     for spins, rate in rates.items():
         out(f"| {spins} | {'sleeps at once' if spins == 0 else 'spins, then sleeps (default)'} | {rate / 1e6:.2f} |")
-    save_text(compile_table(a.first_test), "compile.md")     # its own page block (figures/speed.md)
+    save_text(compile_table(), "compile.md")     # its own page block (figures/speed.md)
     n = LIMIT_SIZE
     save_text(order_table(n, steps_for(n, a.settle_sphere_steps), steps_for(n, a.sphere_steps), with_l), "order.md")
     out("\nOne screen run at 22 Hz, 2.2 mm, 39° (wall time includes the compile)\n")

@@ -74,16 +74,19 @@ def first_test() -> dict:
             "closing": stdout.strip().splitlines()[-1]}
 
 
-def compile_table(with_first_test: bool = False) -> str:
-    """The compile table (markdown), with the first ``make test`` where asked."""
+def compile_table() -> str:
+    """The compile table (markdown)."""
     lines = ["The step's compile, in new processes one after the other on one kernel cache (s)\n",
              "| process | state | compile wall | compile CPU | process start to first step |",
              "|---|---|---:|---:|---:|"]
     for c in compile_times():
         lines.append(f"| {c['what']} | {c['state']} | {c['wall']:.2f} | {c['cpu']:.2f} | {c['process']:.2f} |")
-    if with_first_test:
-        t = first_test()
-        lines += ["", "The first `make test` with an empty kernel cache (`DEM_KERNEL_CACHE` an empty folder)\n",
-                  "| wall s | CPU s | pytest |", "|---:|---:|---|",
-                  f"| {t['wall']:.0f} | {t['cpu']:.0f} | {t['closing'].strip('= ')} |"]
     return "\n".join(lines)
+
+
+def first_test_table() -> str:
+    """The first ``make test`` with an empty kernel cache (``first_test``), a table (markdown)."""
+    t = first_test()
+    return "\n".join(["The first `make test` with an empty kernel cache (`DEM_KERNEL_CACHE` an empty folder)\n",
+                      "| wall s | CPU s | pytest |", "|---:|---:|---|",
+                      f"| {t['wall']:.0f} | {t['cpu']:.0f} | {t['closing'].strip('= ')} |"])
