@@ -763,7 +763,7 @@ def law_scratch(nchunks, cap):
     """A batch's inputs and outputs, a row per chunk (of the pair law, and of the plane law in
     their first rows), the touching pairs of a pair list of capacity cap (``touching_pairs``)
     and a batch's plane contacts, a row per chunk (``plane_batch``)."""
-    return (np.empty((nchunks, LAW_IN * BATCH)), np.empty((nchunks, LAW_OUT * BATCH)),
+    return (np.empty((nchunks, max(LAW_IN, PLANE_IN) * BATCH)), np.empty((nchunks, max(LAW_OUT, PLANE_OUT) * BATCH)),
             np.empty((2, cap), np.int64), np.empty((nchunks, 2 * BATCH), np.int64))
 
 
