@@ -447,6 +447,8 @@ def main(argv=None):
     ap.add_argument("--only-order", action="store_true",
                     help="only the storage-order table (8000 spheres; writes figures/order.md)")
     a = ap.parse_args(argv)
+    if a.first_test and not a.only_compile:
+        ap.error("--first-test goes with --only-compile (it writes figures/first_test.md, which a plain run keeps)")
     if a.only_order:
         n = LIMIT_SIZE
         text = order_table(n, steps_for(n, a.settle_sphere_steps), steps_for(n, a.sphere_steps),
